@@ -1,0 +1,10 @@
+"""Lie groups: SO3, SU2, SE3, SE2, DualQuaternion (see base.LieGroup for the protocol)."""
+
+from .base import LieGroup
+from .dual_quaternion import DualQuaternion
+from .se2 import SE2
+from .se3 import SE3
+from .so3 import SO3
+from .su2 import SU2, pauli_basis
+
+__all__ = ["LieGroup", "SO3", "SU2", "SE3", "SE2", "DualQuaternion", "pauli_basis"]

@@ -1,0 +1,217 @@
+"""The protocol every group follows, and input validation shared by all groups.
+
+A group element is an ``equinox.Module`` pytree whose array leaves carry leading batch axes;
+all operations broadcast over them. ``a @ b`` composes two elements of the same group,
+``g @ points`` acts on (..., d) points. Tangent vectors live in ℝⁿ with the basis documented
+on each group (se(3): (ω, v), angular first).
+
+Jacobians are named by side (Barfoot/Solà convention):
+``exp(ξ + δ) ≈ exp(J_l(ξ) δ) exp(ξ) ≈ exp(ξ) exp(J_r(ξ) δ)``, so
+``J_l(ξ) = Σ ad(ξ)ᵏ/(k+1)!`` is Selig's dexp (eq. 16: the spatial velocity Ġ G⁻¹ of
+G = exp(ξ(t)) is J_l(ξ) ξ̇) and ``J_r(ξ) = J_l(−ξ)`` gives the body velocity G⁻¹ Ġ.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import ClassVar, Self
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+def jit_classmethod(fn):
+    """A jitted classmethod (the class is a static argument). Group operations are jitted
+    so that eager calls run one compiled kernel instead of dozens of op-by-op dispatches;
+    under an outer jit/vmap/grad they inline."""
+    return classmethod(jax.jit(fn, static_argnums=0))
+
+
+def jit_staticmethod(fn):
+    """A jitted staticmethod."""
+    return staticmethod(jax.jit(fn))
+
+
+def default_dtype(dtype=None):
+    """The canonical floating dtype (float64 → float32 when x64 is off, silently)."""
+    return jax.dtypes.canonicalize_dtype(jnp.float64 if dtype is None else dtype)
+
+
+def as_real(x, trailing: tuple[int, ...], name: str):
+    """``x`` as a real floating array with the given trailing shape, else a clear error.
+
+    Raises TypeError for complex input, ValueError for a wrong trailing shape. Integer and
+    boolean input is promoted to the default float dtype. Runs at trace time.
+    """
+    x = jnp.asarray(x)
+    if jnp.issubdtype(x.dtype, jnp.complexfloating):
+        raise TypeError(f"{name}: expected a real array, got dtype {x.dtype}")
+    if not jnp.issubdtype(x.dtype, jnp.floating):
+        x = x.astype(default_dtype())
+    n = len(trailing)
+    if x.ndim < n or tuple(x.shape[x.ndim - n:]) != tuple(trailing):
+        raise ValueError(
+            f"{name}: expected trailing shape {tuple(trailing)}, got array of shape {x.shape}"
+        )
+    return x
+
+
+def as_complex(x, trailing: tuple[int, ...], name: str):
+    """``x`` as a complex array with the given trailing shape (real input is promoted)."""
+    x = jnp.asarray(x)
+    if not jnp.issubdtype(x.dtype, jnp.complexfloating):
+        if not jnp.issubdtype(x.dtype, jnp.floating):
+            x = x.astype(default_dtype())
+        x = x.astype(jnp.result_type(x.dtype, jnp.complex64))
+    n = len(trailing)
+    if x.ndim < n or tuple(x.shape[x.ndim - n:]) != tuple(trailing):
+        raise ValueError(
+            f"{name}: expected trailing shape {tuple(trailing)}, got array of shape {x.shape}"
+        )
+    return x
+
+
+def unpack(x):
+    """The components of (..., k) as k arrays (...). Kernels compute on components and
+    ``pack`` the result: XLA CPU then runs contiguous vectorised loops (a (..., 3/4) layout
+    with last-axis slicing, reductions or stacking fused in is several times slower)."""
+    return tuple(jnp.moveaxis(x, -1, 0))
+
+
+def pack(*components):
+    """Inverse of ``unpack``: k arrays (...) → (..., k)."""
+    return jnp.moveaxis(jnp.stack(jnp.broadcast_arrays(*components), 0), 0, -1)
+
+
+def hat3(w):
+    """(..., 3) → (..., 3, 3) skew matrix [w]× with [w]× p = w × p."""
+    z = jnp.zeros_like(w[..., 0])
+    w0, w1, w2 = w[..., 0], w[..., 1], w[..., 2]
+    return jnp.stack(
+        [jnp.stack([z, -w2, w1], -1), jnp.stack([w2, z, -w0], -1), jnp.stack([-w1, w0, z], -1)],
+        axis=-2,
+    )
+
+
+def vee3(W):
+    """(..., 3, 3) skew → (..., 3), antisymmetrised: ((W₂₁−W₁₂)/2, …)."""
+    return 0.5 * jnp.stack(
+        [W[..., 2, 1] - W[..., 1, 2], W[..., 0, 2] - W[..., 2, 0], W[..., 1, 0] - W[..., 0, 1]],
+        axis=-1,
+    )
+
+
+class LieGroup(eqx.Module):
+    """Shared protocol. Subclasses implement the abstract methods; the rest is derived."""
+
+    tangent_dim: ClassVar[int]
+    #: trailing shape of the points the group acts on
+    point_shape: ClassVar[tuple[int, ...]]
+
+    # ---- construction -------------------------------------------------------------------
+    @classmethod
+    @abc.abstractmethod
+    def identity(cls, batch_shape=(), dtype=jnp.float64) -> Self: ...
+
+    @classmethod
+    @abc.abstractmethod
+    def exp(cls, xi) -> Self: ...
+
+    @classmethod
+    @abc.abstractmethod
+    def from_matrix(cls, matrix) -> Self: ...
+
+    @classmethod
+    @abc.abstractmethod
+    def sample_uniform(cls, key, batch_shape=(), dtype=jnp.float64) -> Self: ...
+
+    # ---- element operations -------------------------------------------------------------
+    @abc.abstractmethod
+    def log(self): ...
+
+    @abc.abstractmethod
+    def as_matrix(self): ...
+
+    @abc.abstractmethod
+    def inverse(self) -> Self: ...
+
+    @abc.abstractmethod
+    def adjoint(self): ...
+
+    @abc.abstractmethod
+    def normalize(self) -> Self: ...
+
+    @abc.abstractmethod
+    def _compose(self, other: Self) -> Self: ...
+
+    @abc.abstractmethod
+    def _act(self, points): ...
+
+    # ---- algebra (static) -----------------------------------------------------------------
+    @staticmethod
+    @abc.abstractmethod
+    def hat(xi): ...
+
+    @staticmethod
+    @abc.abstractmethod
+    def vee(X): ...
+
+    @staticmethod
+    @abc.abstractmethod
+    def ad(xi): ...
+
+    @classmethod
+    @abc.abstractmethod
+    def jacobian_left(cls, xi): ...
+
+    @classmethod
+    @abc.abstractmethod
+    def jacobian_left_inverse(cls, xi): ...
+
+    @jit_classmethod
+    def jacobian_right(cls, xi):
+        """J_r(ξ) = J_l(−ξ): exp(ξ + δ) ≈ exp(ξ) exp(J_r(ξ) δ)."""
+        return cls.jacobian_left(-cls._tangent(xi, "jacobian_right"))
+
+    @jit_classmethod
+    def jacobian_right_inverse(cls, xi):
+        """J_r(ξ)⁻¹ = J_l(−ξ)⁻¹."""
+        return cls.jacobian_left_inverse(-cls._tangent(xi, "jacobian_right_inverse"))
+
+    # ---- derived ----------------------------------------------------------------------------
+    def __matmul__(self, other):
+        """``a @ b``: composition (same group); ``g @ p``: action on (..., d) points."""
+        if isinstance(other, LieGroup):
+            if type(other) is not type(self):
+                raise TypeError(
+                    f"cannot compose {type(self).__name__} with {type(other).__name__}"
+                )
+            return self._compose(other)
+        return self._act(as_real(other, self.point_shape, f"{type(self).__name__} @ points"))
+
+    @jax.jit
+    def interpolate(self, other: Self, t) -> Self:
+        """Geodesic self·exp(t·log(self⁻¹·other)); t broadcasts over the batch (0 → self)."""
+        t = jnp.asarray(t, dtype=self.dtype)
+        delta = (self.inverse() @ other).log()
+        return self @ type(self).exp(t[..., None] * delta)
+
+    @classmethod
+    def _tangent(cls, xi, what: str):
+        return as_real(xi, (cls.tangent_dim,), f"{cls.__name__}.{what}: xi")
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        leaves = jax.tree_util.tree_leaves(self)
+        return tuple(np.broadcast_shapes(*(leaf.shape[:-1] for leaf in leaves)))
+
+    @property
+    def dtype(self):
+        return jax.tree_util.tree_leaves(self)[0].dtype
+
+    def __getitem__(self, index) -> Self:
+        """Index the batch axes (the trailing parameter axes are never indexed)."""
+        index = index if isinstance(index, tuple) else (index,)
+        return jax.tree_util.tree_map(lambda x: x[index + (Ellipsis, slice(None))], self)

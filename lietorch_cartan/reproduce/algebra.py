@@ -1,0 +1,189 @@
+"""Report section: the algebra identities of the Lie-group core, measured.
+
+Killing forms from structure constants, Ad-invariance of Selig's Q_p, the SU(2) → SO(3)
+homomorphism, dexp/dexp⁻¹ series against the closed forms by order, and the float32 accuracy
+of every group function against float64 across θ ∈ [1e-8, π].
+"""
+
+from __future__ import annotations
+
+import pathlib
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import algebra
+from ..groups import SE2, SE3, SO3, SU2, DualQuaternion
+
+TITLE = "Lie algebra identities (groups and algebra core)"
+
+
+def _axes(key, n, dtype=jnp.float64):
+    a = jax.random.normal(key, (n, 3), dtype)
+    return a / jnp.linalg.norm(a, axis=-1, keepdims=True)
+
+
+def killing_table() -> list[tuple[str, str, float]]:
+    """(algebra, expected, max |K − expected|) for so3, su2 (−2δ) and se3 ([[−4I,0],[0,0]])."""
+    rows = []
+    expected = {
+        "so3": ("−2δ", -2.0 * np.eye(3)),
+        "su2": ("−2δ", -2.0 * np.eye(3)),
+        "se3": ("[[−4I, 0], [0, 0]]", np.diag([-4.0] * 3 + [0.0] * 3)),
+        "se2": ("diag(−2, 0, 0)", np.diag([-2.0, 0.0, 0.0])),
+    }
+    for name, (label, K) in expected.items():
+        rows.append((name, label, float(np.abs(algebra.killing_form(name) - K).max())))
+    return rows
+
+
+def ad_invariance(n: int = 256, seed: int = 0) -> list[tuple[float, float, float]]:
+    """(α, β, max |Ad(G)ᵀ Q_p Ad(G) − Q_p|) over n random G ∈ SE(3) (Selig eq. 22)."""
+    G = SE3.sample_uniform(jax.random.PRNGKey(seed), (n,))
+    G = SE3(G.rotation, 3.0 * G.translation)
+    Ad = G.adjoint()
+    out = []
+    for alpha, beta in [(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (-0.7, 2.5)]:
+        Qp = algebra.bi_invariant_metric(alpha, beta)
+        res = jnp.abs(jnp.swapaxes(Ad, -1, -2) @ Qp @ Ad - Qp).max()
+        out.append((alpha, beta, float(res)))
+    return out
+
+
+def su2_homomorphism(n: int = 256, seed: int = 1) -> dict[str, float]:
+    """Residuals of SU2 → SO3: to_so3(ab) = to_so3(a) to_so3(b), S X S⁻¹ = (R ξ)·σ̄, and
+    SU2.exp(ξ).to_so3() = SO3.exp(ξ)."""
+    k1, k2, k3 = jax.random.split(jax.random.PRNGKey(seed), 3)
+    a, b = SU2.sample_uniform(k1, (n,)), SU2.sample_uniform(k2, (n,))
+    xi = 2.0 * jax.random.normal(k3, (n, 3))
+    hom = jnp.abs((a @ b).to_so3().as_matrix() - a.to_so3().as_matrix() @ b.to_so3().as_matrix())
+    S = a.as_matrix()
+    conj = S @ SU2.hat(xi) @ jnp.conj(jnp.swapaxes(S, -1, -2))
+    adj = jnp.abs(conj - SU2.hat(a.to_so3() @ xi))
+    expo = jnp.abs(SU2.exp(xi).to_so3().as_matrix() - SO3.exp(xi).as_matrix())
+    mat = jnp.abs((a @ b).as_matrix() - S @ b.as_matrix())
+    return {
+        "to_so3(ab) − to_so3(a)·to_so3(b)": float(hom.max()),
+        "S (ξ·σ̄) S⁻¹ − (R ξ)·σ̄": float(adj.max()),
+        "SU2.exp(ξ).to_so3() − SO3.exp(ξ)": float(expo.max()),
+        "matrix(a ⊗ b) − matrix(a)·matrix(b)": float(mat.max()),
+    }
+
+
+def dexp_convergence(orders=(1, 2, 4, 8, 12, 16, 24), n: int = 64, seed: int = 2,
+                     scale: float = 2.0) -> dict[str, list[float]]:
+    """max |series(order) − closed form| of dexp and dexp⁻¹ for so3 and se3, |ω| ≲ scale."""
+    out = {}
+    for name in ("so3", "se3", "se2"):
+        G = algebra.group_of(name)
+        key = jax.random.PRNGKey(seed)
+        xi = jax.random.normal(key, (n, G.tangent_dim))
+        xi = scale * xi / jnp.maximum(jnp.linalg.norm(xi[..., :3] if name != "se2" else
+                                                      xi[..., :1], axis=-1, keepdims=True), 1.0)
+        closed, closed_inv = algebra.dexp(xi, name), algebra.dexp_inv(xi, name)
+        out[f"dexp {name}"] = [float(jnp.abs(algebra.dexp(xi, name, k) - closed).max())
+                               for k in orders]
+        out[f"dexp⁻¹ {name}"] = [float(jnp.abs(algebra.dexp_inv(xi, name, k) - closed_inv).max())
+                                 for k in orders]
+    return out
+
+
+def _functions() -> dict[str, tuple[int, Callable, bool]]:
+    """name → (tangent dim, f(ξ) → array, input is a group element (log) or a tangent)."""
+    return {
+        "SO3.exp": (3, lambda x: SO3.exp(x).wxyz, False),
+        "SO3.log": (3, lambda q: SO3(q).log(), True),
+        "SO3.jacobian_left": (3, SO3.jacobian_left, False),
+        "SO3.jacobian_left_inverse": (3, SO3.jacobian_left_inverse, False),
+        "SU2.exp": (3, lambda x: SU2.exp(x).wxyz, False),
+        "SU2.log": (3, lambda q: SU2(q).log(), True),
+        "SE3.exp": (6, lambda x: SE3.exp(x).as_matrix(), False),
+        "SE3.log": (6, lambda m: SE3.from_matrix(m).log(), True),
+        "SE3.jacobian_left": (6, SE3.jacobian_left, False),
+        "SE3.jacobian_left_inverse": (6, SE3.jacobian_left_inverse, False),
+        "SE2.exp": (3, lambda x: SE2.exp(x).as_matrix(), False),
+        "SE2.log": (3, lambda m: SE2.from_matrix(m).log(), True),
+        "DualQuaternion.exp": (6, lambda x: jnp.concatenate(
+            [DualQuaternion.exp(x).real, DualQuaternion.exp(x).dual], -1), False),
+    }
+
+
+def _element(name: str, xi):
+    if name.startswith("SO3") or name.startswith("SU2"):
+        return SO3.exp(xi).wxyz
+    if name.startswith("SE3"):
+        return SE3.exp(xi).as_matrix()
+    return SE2.exp(xi).as_matrix()
+
+
+def float32_accuracy(n_theta: int = 64, n_axes: int = 4, seed: int = 3,
+                     theta_max: float = float(np.pi)) -> dict[str, tuple[float, float]]:
+    """Worst norm-wise relative error of float32 vs float64, θ log-spaced in [1e-8, θ_max].
+
+    Both precisions evaluate the *same* float32 input (the float32 rounding of the argument
+    is not counted, only the function's own error). Returns name → (worst error, its θ).
+    Tangents: ω = θ·axis, v a random unit-scale vector; SE2: (θ, v).
+    """
+    theta = np.geomspace(1e-8, theta_max, n_theta)
+    k1, k2 = jax.random.split(jax.random.PRNGKey(seed))
+    axes = np.asarray(_axes(k1, n_axes))
+    v = np.asarray(jax.random.normal(k2, (n_axes, 3)))
+    w = (theta[:, None, None] * axes[None]).reshape(-1, 3)
+    vv = np.broadcast_to(v[None], (n_theta, n_axes, 3)).reshape(-1, 3)
+    signs = np.where(np.arange(n_axes) % 2 == 0, 1.0, -1.0)
+    se2 = np.concatenate([(theta[:, None] * signs[None]).reshape(-1, 1), vv[:, :2]], -1)
+    tangents = {3: w, 6: np.concatenate([w, vv], -1)}
+    th_flat = np.repeat(theta, n_axes)
+    fns = _functions()
+    args = {}
+    for name, (dim, _, on_group) in fns.items():
+        xi = se2 if name.startswith("SE2") else tangents[dim]
+        arg = _element(name, jnp.asarray(xi)) if on_group else jnp.asarray(xi)
+        args[name] = jnp.asarray(arg, jnp.float32)
+
+    evaluate = jax.jit(lambda a: {k: fns[k][1](v) for k, v in a.items()})
+    y32 = evaluate(args)
+    y64 = evaluate(jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float64), args))
+    out = {}
+    for name in fns:
+        lo = np.asarray(y32[name], np.float64).reshape(len(th_flat), -1)
+        hi = np.asarray(y64[name]).reshape(len(th_flat), -1)
+        err = np.linalg.norm(lo - hi, axis=-1) / np.maximum(np.linalg.norm(hi, axis=-1), 1e-30)
+        i = int(np.argmax(err))
+        out[name] = (float(err[i]), float(th_flat[i]))
+    return out
+
+
+def run(out_dir: pathlib.Path, progress) -> str:
+    lines = ["### Killing forms from structure constants", "",
+             "| algebra | expected | max residual |", "|---|---|---|"]
+    lines += [f"| {a} | {e} | {r:.1e} |" for a, e, r in killing_table()]
+    progress("killing forms")
+
+    lines += ["", "### Ad-invariance of Q_p (Selig eq. 22), 256 random G ∈ SE(3)", "",
+              "| α | β | max ‖Ad(G)ᵀ Q_p Ad(G) − Q_p‖ |", "|---|---|---|"]
+    lines += [f"| {a:g} | {b:g} | {r:.1e} |" for a, b, r in ad_invariance()]
+    progress("Q_p invariance")
+
+    lines += ["", "### SU(2) → SO(3) homomorphism (normalised Pauli basis), 256 samples", "",
+              "| identity | max residual |", "|---|---|"]
+    lines += [f"| {k} | {v:.1e} |" for k, v in su2_homomorphism().items()]
+    progress("SU2 → SO3")
+
+    orders = (1, 2, 4, 8, 12, 16, 24)
+    conv = dexp_convergence(orders)
+    lines += ["", "### dexp / dexp⁻¹ series (Selig eqs. 15–16) vs closed form, |ω| ≤ 2", "",
+              "| series | " + " | ".join(f"order {k}" for k in orders) + " |",
+              "|---|" + "---|" * len(orders)]
+    lines += [f"| {k} | " + " | ".join(f"{e:.1e}" for e in v) + " |" for k, v in conv.items()]
+    progress("dexp series")
+
+    acc = float32_accuracy()
+    lines += ["", "### float32 vs float64, θ ∈ [1e-8, π] (same float32 inputs)", "",
+              "| function | worst relative error | at θ |", "|---|---|---|"]
+    lines += [f"| {k} | {e:.2e} | {t:.2e} |" for k, (e, t) in acc.items()]
+    lines += ["", f"float32 machine epsilon: {np.finfo(np.float32).eps:.2e}."]
+    progress("float32 accuracy")
+    return "\n".join(lines)
