@@ -1,0 +1,28 @@
+"""Batched products of small matrices and vectors, written as broadcast multiply-and-sum
+(private). XLA:CPU compiles these much faster than the many tiny ``dot_general``s that
+``einsum``/``@`` produce in the unrolled recursions (and runs them as fast)."""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from lietorch_cartan.groups._quaternion import cross  # noqa: F401  (re-exported)
+
+
+def matvec(A, x):
+    """A x for (..., m, n) A and (..., n) x."""
+    return jnp.sum(A * x[..., None, :], axis=-1)
+
+
+def rmatvec(A, x):
+    """Aᵀ x for (..., m, n) A and (..., m) x."""
+    return jnp.sum(A * x[..., :, None], axis=-2)
+
+
+def matmul(A, B):
+    """A B for (..., m, k) A and (..., k, n) B."""
+    return jnp.sum(A[..., :, :, None] * B[..., None, :, :], axis=-2)
+
+
+def transpose(A):
+    return jnp.swapaxes(A, -1, -2)

@@ -1,0 +1,175 @@
+"""MuJoCo models: from a compiled ``mujoco.MjModel`` or an MJCF file, and back to MJCF.
+
+``from_mujoco`` reads the compiled model (so MuJoCo's own parser and compiler have already
+resolved defaults, includes, ``fromto`` and inertias from geometry): one body per hinge or
+slide joint, bodies without joints welded (merged) into their parent, in MuJoCo's body order,
+so q is MuJoCo's qpos order. A joint's anchor ``jnt_pos`` becomes the body (joint) frame
+origin; when it is not the MuJoCo body origin the MuJoCo body frame is kept as the extra
+frame ``"<body>/mujoco"``; welded bodies and sites become extra frames too. Rejected, naming the element: free and ball joints, bodies with
+several joints, joints with a nonzero reference position (``ref``/``qpos0``). Hinges are
+``"revolute"`` joints (MuJoCo does not tell continuous joints apart). Passive and
+constraint terms (damping, armature, friction loss, springs, limits) are not part of a
+``Model``: it is rigid-body dynamics only.
+
+``to_mjcf`` writes an MJCF that MuJoCo loads: nested bodies, one hinge/slide joint each
+(no limits, damping, armature, friction or stiffness), ``<inertial pos mass fullinertia>``,
+extra frames as sites, no geoms; gravity as given. MuJoCo rejects moving bodies whose mass or
+inertia is below mjMINVAL (zero-mass intermediate bodies, point masses): such models (e.g.
+``planar_2link``, ``insect_leg``) cannot be written for MuJoCo.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from lietorch_cartan.models.model import Model, Topology
+from lietorch_cartan.models.urdf import combine_inertials
+
+
+def _rot(wxyz) -> np.ndarray:
+    return Rotation.from_quat(np.asarray(wxyz, np.float64), scalar_first=True).as_matrix()
+
+
+def _quat(R) -> np.ndarray:
+    return Rotation.from_matrix(R).as_quat(scalar_first=True)
+
+
+def from_mujoco(mj_model, dtype=None) -> Model:
+    """A :class:`Model` from a compiled ``mujoco.MjModel`` (module docstring)."""
+    import mujoco
+
+    name_of = lambda obj, i, prefix: (mujoco.mj_id2name(mj_model, obj, i)  # noqa: E731
+                                      or f"{prefix}{i}")
+    hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
+    carrier = {0: (-1, np.eye(3), np.zeros(3))}  # MuJoCo body → (our body, pose in it)
+    parents, types, axes, jnames, bnames, placements = [], [], [], [], [], []
+    frames = []
+    for b in range(1, mj_model.nbody):
+        bname = name_of(mujoco.mjtObj.mjOBJ_BODY, b, "body")
+        k, Rk, pk = carrier[int(mj_model.body_parentid[b])]
+        R = Rk @ _rot(mj_model.body_quat[b])
+        p = pk + Rk @ mj_model.body_pos[b]
+        nj = int(mj_model.body_jntnum[b])
+        if nj == 0:
+            carrier[b] = (k, R, p)
+            frames.append((bname, k, R, p))
+            continue
+        if nj > 1:
+            raise ValueError(f"MuJoCo body {bname!r} has {nj} joints; one joint per body is "
+                             "supported")
+        j = int(mj_model.body_jntadr[b])
+        jname = name_of(mujoco.mjtObj.mjOBJ_JOINT, j, "joint")
+        jtype = int(mj_model.jnt_type[j])
+        if jtype not in (hinge, slide):
+            raise ValueError(f"MuJoCo joint {jname!r}: unsupported type "
+                             f"{mujoco.mjtJoint(jtype).name} (hinge and slide are supported)")
+        if mj_model.qpos0[mj_model.jnt_qposadr[j]] != 0:
+            raise ValueError(f"MuJoCo joint {jname!r}: nonzero reference position "
+                             f"{mj_model.qpos0[mj_model.jnt_qposadr[j]]} is not supported")
+        anchor = np.asarray(mj_model.jnt_pos[j], np.float64)
+        axis = np.asarray(mj_model.jnt_axis[j], np.float64)
+        if abs(np.linalg.norm(axis) - 1.0) > 4 * np.finfo(np.float64).eps:
+            axis = axis / np.linalg.norm(axis)
+        carrier[b] = (len(parents), np.eye(3), -anchor)
+        parents.append(k)
+        types.append("revolute" if jtype == hinge else "prismatic")
+        axes.append(tuple(float(x) for x in axis))
+        jnames.append(jname)
+        bnames.append(bname)
+        placements.append((R, p + R @ anchor))
+        if np.any(anchor != 0):
+            frames.append((f"{bname}/mujoco", len(parents) - 1, np.eye(3), -anchor))
+    for s in range(mj_model.nsite):
+        k, R, p = carrier[int(mj_model.site_bodyid[s])]
+        frames.append((name_of(mujoco.mjtObj.mjOBJ_SITE, s, "site"), k,
+                       R @ _rot(mj_model.site_quat[s]), p + R @ mj_model.site_pos[s]))
+    nb = len(parents)
+    parts: list[list] = [[] for _ in range(nb)]
+    for b in range(1, mj_model.nbody):
+        k, R, p = carrier[b]
+        if k < 0:
+            continue
+        Ri = R @ _rot(mj_model.body_iquat[b])
+        parts[k].append((float(mj_model.body_mass[b]), p + R @ mj_model.body_ipos[b],
+                         Ri @ np.diag(mj_model.body_inertia[b]) @ Ri.T))
+    merged = [combine_inertials(p) for p in parts]
+    top = Topology(parents=tuple(parents), joint_types=tuple(types), axes=tuple(axes),
+                   joint_names=tuple(jnames), body_names=tuple(bnames),
+                   frame_names=tuple(f[0] for f in frames),
+                   frame_bodies=tuple(int(f[1]) for f in frames),
+                   root_name=mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_BODY, 0) or "world")
+    nf = len(frames)
+    return Model(top,
+                 joint_rotation=np.asarray([_quat(R) for R, _ in placements]).reshape(nb, 4),
+                 joint_translation=np.asarray([p for _, p in placements]).reshape(nb, 3),
+                 mass=np.asarray([m for m, _, _ in merged]).reshape(nb),
+                 com=np.asarray([c for _, c, _ in merged]).reshape(nb, 3),
+                 inertia=np.asarray([i for _, _, i in merged]).reshape(nb, 3, 3),
+                 frame_rotation=np.asarray([_quat(f[2]) for f in frames]).reshape(nf, 4),
+                 frame_translation=np.asarray([f[3] for f in frames]).reshape(nf, 3),
+                 dtype=dtype)
+
+
+def from_mjcf(source, dtype=None) -> Model:
+    """A :class:`Model` from an MJCF file path or XML string (compiled by MuJoCo)."""
+    import mujoco
+
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        mj_model = mujoco.MjModel.from_xml_string(source)
+    else:
+        mj_model = mujoco.MjModel.from_xml_path(os.fspath(source))
+    return from_mujoco(mj_model, dtype=dtype)
+
+
+def _fmt(x) -> str:
+    return " ".join(repr(float(v)) for v in np.ravel(x))
+
+
+def to_mjcf(model: Model, gravity=(0.0, 0.0, -9.81), name: str = "lietorch_cartan") -> str:
+    """MJCF XML of the model for MuJoCo (module docstring); ``from_mjcf(to_mjcf(m))`` gives
+    m back up to rounding (MuJoCo stores inertias diagonalised)."""
+    top = model.topology
+    rot = np.asarray(model.joint_rotation, np.float64)
+    trans = np.asarray(model.joint_translation, np.float64)
+    mass, com = np.asarray(model.mass, np.float64), np.asarray(model.com, np.float64)
+    inertia = np.asarray(model.inertia, np.float64)
+    frot = np.asarray(model.frame_rotation, np.float64)
+    ftrans = np.asarray(model.frame_translation, np.float64)
+
+    def sites(body: int, indent: str) -> list[str]:
+        return [f'{indent}<site name="{f}" pos="{_fmt(ftrans[k])}" quat="{_fmt(frot[k])}"/>'
+                for k, (f, b) in enumerate(zip(top.frame_names, top.frame_bodies)) if b == body]
+
+    def body(i: int, depth: int) -> list[str]:
+        ind = "  " * depth
+        ii = inertia[i]
+        jtype = "slide" if top.joint_types[i] == "prismatic" else "hinge"
+        full = (ii[0, 0], ii[1, 1], ii[2, 2], ii[0, 1], ii[0, 2], ii[1, 2])
+        lines = [f'{ind}<body name="{top.body_names[i]}" pos="{_fmt(trans[i])}" '
+                 f'quat="{_fmt(rot[i])}">',
+                 f'{ind}  <joint name="{top.joint_names[i]}" type="{jtype}" '
+                 f'axis="{_fmt(top.axes[i])}" pos="0 0 0" limited="false" damping="0" '
+                 f'armature="0" frictionloss="0" stiffness="0"/>',
+                 f'{ind}  <inertial pos="{_fmt(com[i])}" mass="{_fmt(mass[i])}" '
+                 f'fullinertia="{_fmt(full)}"/>']
+        lines += sites(i, ind + "  ")
+        for c in top.children[i]:
+            lines += body(c, depth + 1)
+        return lines + [f"{ind}</body>"]
+
+    out = [f'<mujoco model="{name}">',
+           '  <compiler angle="radian" autolimits="false" inertiafromgeom="false" '
+           'balanceinertia="false" boundmass="0" boundinertia="0"/>',
+           f'  <option gravity="{_fmt(gravity)}" integrator="Euler">',
+           '    <flag contact="disable" limit="disable" equality="disable" '
+           'frictionloss="disable"/>',
+           "  </option>", "  <worldbody>"]
+    out += sites(-1, "    ")
+    for i in range(top.nb):
+        if top.parents[i] < 0:
+            out += body(i, 2)
+    out += ["  </worldbody>", "</mujoco>"]
+    return "\n".join(out) + "\n"

@@ -1,0 +1,244 @@
+"""Report section: Colón's Cartan-connection dynamics, worked through and measured.
+
+Craig's 2-link arm (Colón §6) computed step by step with 2×2 complex su(2) matrices (Ξ(1),
+Ξ(2), ∂ₜΞ, A_O(2), the forces and torques of eqs. 33–37) and checked against the library's
+recursion and the closed form; the closed form at many random states in both
+representations; agreement of ``rnea``, ``mass_matrix`` and ``forward_dynamics`` with
+Pinocchio and MuJoCo C on robots of example-robot-data; float32 against float64.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import time
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..dynamics import forward_dynamics, mass_matrix, rnea
+from ..groups import SU2
+from ..kinematics import cartan_connections
+from ..models import (load_example_robot, mujoco_dynamics, mujoco_from_urdf, planar_2link,
+                      pinocchio_dynamics)
+from ..models.robots import example_robot_urdf
+
+TITLE = "Colón: Cartan connections and the recursive dynamics of robots"
+
+ROBOTS = ("double_pendulum", "ur5", "kinova", "panda", "talos")
+#: m1, m2, L1, L2 and the state (θ, θ̇, θ̈) of the worked example
+EXAMPLE = dict(m1=1.3, m2=0.7, l1=0.9, l2=0.6, q=(0.4, -1.1), qd=(0.8, 0.3), qdd=(-0.5, 1.7))
+
+
+def craig_torques(m1, m2, l1, l2, q, qd, qdd, g):
+    """Craig's closed form (the digest), gravity g along −y of the base frame."""
+    c1, c2, s2 = jnp.cos(q[0]), jnp.cos(q[1]), jnp.sin(q[1])
+    c12 = jnp.cos(q[0] + q[1])
+    t2 = (m2 * l1 * l2 * c2 * qdd[0] + m2 * l1 * l2 * s2 * qd[0] ** 2
+          + m2 * l2**2 * (qdd[0] + qdd[1]) + m2 * l2 * g * c12)
+    t1 = (m2 * l2**2 * (qdd[0] + qdd[1]) + m2 * l1 * l2 * c2 * (2 * qdd[0] + qdd[1])
+          + (m1 + m2) * l1**2 * qdd[0] - m2 * l1 * l2 * s2 * qd[1] ** 2
+          - 2 * m2 * l1 * l2 * s2 * qd[0] * qd[1] + m2 * l2 * g * c12 + (m1 + m2) * l1 * g * c1)
+    return jnp.stack([t1, t2])
+
+
+def _c(z: complex) -> str:
+    re, im = float(np.real(z)), float(np.imag(z))
+    if abs(im) < 5e-13:
+        return f"{re:.4f}"
+    if abs(re) < 5e-13:
+        return f"{im:.4f}i"
+    return f"{re:.4f}{im:+.4f}i"
+
+
+def _mat(X) -> str:
+    X = np.asarray(X)
+    return "[[" + ", ".join(_c(z) for z in X[0]) + "], [" + ", ".join(_c(z) for z in X[1]) + "]]"
+
+
+def _vec(x) -> str:
+    return "(" + ", ".join(f"{float(v):.6f}" for v in np.asarray(x)) + ")"
+
+
+def worked_example() -> tuple[str, dict[str, float]]:
+    """Colón §6 step by step in su(2) matrices (g = 0, as in the paper); Markdown and the
+    discrepancies with the library recursion and the closed form."""
+    p = EXAMPLE
+    m1, m2, l1, l2 = p["m1"], p["m2"], p["l1"], p["l2"]
+    th, thd, thdd = (np.asarray(p[k]) for k in ("q", "qd", "qdd"))
+    s3 = np.asarray(SU2.hat(jnp.asarray([0.0, 0.0, 1.0])))
+    s1 = np.asarray(SU2.hat(jnp.asarray([1.0, 0.0, 0.0])))
+    expm = lambda a: np.asarray(SU2.exp(jnp.asarray([0.0, 0.0, a])).as_matrix())  # noqa: E731
+    br = lambda X, Y: X @ Y - Y @ X  # noqa: E731
+    inner = lambda X, Y: float(np.real(-2.0 * np.trace(X @ Y)))  # ⟨X, Y⟩ = −½ K(X, Y)  # noqa: E731
+    R1 = expm(th[1])  # R(1) = e^{θ₂ σ̄₃}: S(2) → S(1)
+    inv = np.linalg.inv
+    # eq. 27 and eq. 30 (Ξ(0) ≡ 0)
+    xi1, xi1d = thd[0] * s3, thdd[0] * s3
+    xi2 = inv(R1) @ xi1 @ R1 + thd[1] * s3
+    xi2d = inv(R1) @ xi1d @ R1 - br(thd[1] * s3, inv(R1) @ xi1 @ R1) + thdd[1] * s3
+    X1, X2 = l1 * s1, l2 * s1  # centres of mass (the link tips); also P(2) = L1 σ̄₁
+    # Lemma 6 / eq. 33: A_O(2) = R(1)⁻¹ (∂ₜΞ(1) X(1) + Ξ(1)(Ξ(1) X(1))) R(1), A_O(1) = 0
+    a_o2 = inv(R1) @ (br(xi1d, X1) + br(xi1, br(xi1, X1))) @ R1
+    # Theorem 3 / eq. 35 (point masses: 𝕀 = 0, so T(i) = 0)
+    F1 = m1 * (br(xi1d, X1) + br(xi1, br(xi1, X1)))
+    F2 = m2 * (br(xi2d, X2) + br(xi2, br(xi2, X2)) + a_o2)
+    # eq. 36: n(2) = [X(2), F(2)];  eq. 37: n(1) = R n(2) R⁻¹ + [X(1), F(1)] + [P(2), R F(2) R⁻¹]
+    N2 = br(X2, F2)
+    N1 = R1 @ N2 @ inv(R1) + br(X1, F1) + br(X1, R1 @ F2 @ inv(R1))
+    tau = np.asarray([inner(N1, s3), inner(N2, s3)])
+
+    arm = planar_2link(m1, m2, l1, l2)
+    conn = cartan_connections(arm, th, thd, thdd, "su2")
+    ref = np.asarray(craig_torques(m1, m2, l1, l2, th, thd, thdd, 0.0))
+    lib = {rep: np.asarray(rnea(arm, th, thd, thdd, gravity=(0.0, 0.0, 0.0), representation=rep))
+           for rep in ("su2", "so3")}
+    vee = lambda X: np.asarray(SU2.vee(jnp.asarray(X)))  # noqa: E731
+    errors = {
+        "Ξ(2), ∂ₜΞ(2) vs cartan_connections": float(max(
+            np.abs(vee(xi2) - conn.xi[1]).max(), np.abs(vee(xi2d) - conn.xi_dot[1]).max())),
+        "A_O(2) vs cartan_connections": float(np.abs(vee(a_o2) - conn.a_origin[1]).max()),
+        "τ (matrices) vs Craig closed form": float(np.abs(tau - ref).max()),
+        "rnea su2 vs Craig closed form": float(np.abs(lib["su2"] - ref).max()),
+        "rnea so3 vs Craig closed form": float(np.abs(lib["so3"] - ref).max()),
+    }
+    lines = [
+        f"Craig's arm with point masses m₁ = {m1}, m₂ = {m2} at the tips of links L₁ = {l1}, "
+        f"L₂ = {l2}, g = 0 (as in the paper), at θ = {p['q']}, θ̇ = {p['qd']}, "
+        f"θ̈ = {p['qdd']}. Elements of su(2) are 2×2 complex matrices x·σ̄ in the normalised "
+        "Pauli basis (σ̄₃ = (i/2)σ₃ = " + _mat(s3) + "); brackets are matrix commutators, the "
+        "adjoint action S X S⁻¹ a matrix product, ⟨X, Y⟩ = −½K(X, Y) = −2 tr(XY).",
+        "",
+        "| quantity (paper eq.) | su(2) matrix | coordinates in σ̄ |",
+        "|---|---|---|",
+        f"| R(1) = e^(θ₂σ̄₃) | {_mat(R1)} | quaternion {_vec(SU2.exp(jnp.asarray([0, 0, th[1]])).wxyz)} |",
+        f"| Ξ(1) = Ω(0) (27) | {_mat(xi1)} | {_vec(vee(xi1))} |",
+        f"| Ξ(2) = R(1)⁻¹Ξ(1)R(1) + Ω(1) (27) | {_mat(xi2)} | {_vec(vee(xi2))} |",
+        f"| ∂ₜΞ(1) = Ω̇(0) (30) | {_mat(xi1d)} | {_vec(vee(xi1d))} |",
+        f"| ∂ₜΞ(2) (30) | {_mat(xi2d)} | {_vec(vee(xi2d))} |",
+        f"| A_O(2) (33) | {_mat(a_o2)} | {_vec(vee(a_o2))} |",
+        f"| F(1) (35) | {_mat(F1)} | {_vec(vee(F1))} |",
+        f"| F(2) (35) | {_mat(F2)} | {_vec(vee(F2))} |",
+        f"| n(2) = [X(2), F(2)] (36) | {_mat(N2)} | {_vec(vee(N2))} |",
+        f"| n(1) (37) | {_mat(N1)} | {_vec(vee(N1))} |",
+        "",
+        f"Joint torques τᵢ = ⟨n(i), σ̄₃⟩ = {_vec(tau)}; Craig's closed form {_vec(ref)}.",
+        "",
+        "| check | max abs difference |", "|---|---|",
+    ] + [f"| {k} | {v:.1e} |" for k, v in errors.items()]
+    return "\n".join(lines), errors
+
+
+def closed_form_agreement(n: int = 1000, seed: int = 0) -> list[tuple[str, float, float]]:
+    """(representation, g, max |rnea − closed form|) over n random arms and states."""
+    rng = np.random.default_rng(seed)
+    params = rng.uniform(0.3, 2.0, (n, 4))
+    q, qd, qdd = rng.uniform(-np.pi, np.pi, (n, 2)), rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
+    rows = []
+    for rep in ("su2", "so3"):
+        for g in (0.0, 9.81):
+            tau = jax.vmap(lambda p, *s: rnea(planar_2link(*p), *s, gravity=(0.0, -g, 0.0),
+                                              representation=rep))(params, q, qd, qdd)
+            ref = jax.vmap(lambda p, *s: craig_torques(*p, *s, g))(params, q, qd, qdd)
+            rows.append((rep, g, float(jnp.abs(tau - ref).max())))
+    return rows
+
+
+def _errors(ours, ref) -> tuple[float, float]:
+    """(max abs, max over samples of the ∞-norm relative error)."""
+    ours, ref = np.asarray(ours, np.float64), np.asarray(ref, np.float64)
+    axes = tuple(range(1, ref.ndim))
+    abs_err = np.abs(ours - ref).max(axis=axes)
+    return float(abs_err.max()), float((abs_err / np.abs(ref).max(axis=axes)).max())
+
+
+def _states(model, n, seed):
+    rng = np.random.default_rng(seed)
+    return (rng.uniform(-np.pi, np.pi, (n, model.nq)), rng.normal(size=(n, model.nv)),
+            rng.normal(size=(n, model.nv)), rng.normal(size=(n, model.nv)))
+
+
+@jax.jit
+def _ours(model, q, qd, qdd, tau) -> dict[str, jax.Array]:
+    """The four functions of the peer table on a batch of states, in one compiled program."""
+    return {
+        "rnea (so3)": jax.vmap(lambda *s: rnea(model, *s))(q, qd, qdd),
+        "rnea (su2)": jax.vmap(lambda *s: rnea(model, *s, representation="su2"))(q, qd, qdd),
+        "mass_matrix": jax.vmap(lambda x: mass_matrix(model, x))(q),
+        "forward_dynamics": jax.vmap(lambda *s: forward_dynamics(model, *s))(q, qd, tau),
+    }
+
+
+def peer_table(n: int = 4, seed: int = 0, progress: Callable[[str], None] = lambda s: None):
+    """Rows (robot, nq, function, peer, max abs, max rel) against Pinocchio and MuJoCo C
+    (each loading the same URDF; MuJoCo with limits, damping, friction, armature, springs
+    and equality constraints off)."""
+    import pinocchio as pin
+
+    rows = []
+    for name in ROBOTS:
+        progress(name)
+        model = load_example_robot(name)
+        urdf = str(example_robot_urdf(name))
+        q, qd, qdd, tau = _states(model, n, seed)
+        ours = _ours(model, q, qd, qdd, tau)
+        peers = {"Pinocchio": pinocchio_dynamics(model, pin.buildModelFromUrdf(urdf), q, qd, qdd,
+                                                 tau),
+                 "MuJoCo": mujoco_dynamics(model, mujoco_from_urdf(urdf), q, qd, qdd, tau)}
+        for fname, value in ours.items():
+            key = fname.split(" ")[0]
+            for peer, ref in peers.items():
+                rows.append((name, model.nq, fname, peer, *_errors(value, ref[key])))
+    return rows
+
+
+def float32_table(n: int = 4, seed: int = 1) -> list[tuple[str, str, float]]:
+    """(robot, function, max relative error of float32 vs float64) for the Panda and Talos
+    (float32 parameters and states; the float64 reference at the float32-rounded states)."""
+    rows = []
+    for name in ("panda", "talos"):
+        model = load_example_robot(name)
+        m32 = model.astype(jnp.float32)
+        q, qd, qdd, _ = (x.astype(np.float32) for x in _states(model, n, seed))
+        r64 = _ours(model, *(x.astype(np.float64) for x in (q, qd, qdd, qdd)))
+        r32 = _ours(m32, q, qd, qdd, qdd)
+        for fname in ("rnea (so3)", "rnea (su2)", "mass_matrix", "forward_dynamics"):
+            rows.append((name, fname, _errors(r32[fname], r64[fname])[1]))
+    return rows
+
+
+def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
+    progress("worked example")
+    example, _ = worked_example()
+    progress("closed form")
+    closed = closed_form_agreement()
+    start = time.perf_counter()
+    peers = peer_table(progress=progress)
+    peer_time = time.perf_counter() - start
+    progress("float32")
+    f32 = float32_table()
+    parts = [
+        "Colón's recursions, as implemented in `lietorch_cartan.kinematics.cartan_connections` "
+        "and `lietorch_cartan.dynamics.rnea`: the Cartan connection Ξ(i) = R⁻¹Ξ(i−1)R + Ω "
+        "(eq. 11), its derivative ∂ₜΞ(i) = R⁻¹∂ₜΞ(i−1)R − [Ω, R⁻¹Ξ(i−1)R] + Ω̇ (eq. 21), origin "
+        "accelerations by Lemma 6, Newton (Theorem 3) and Euler (Theorem 2) per body, and the "
+        "inward Craig-style propagation with brackets and adjoint actions.",
+        "", "### Craig's 2-link arm worked through (§6)", "", example, "",
+        "The paper's final expressions for τ₂ (eq. 36) and τ₁ (eq. 37) equal Craig's closed "
+        "form at g = 0; with gravity along −y the digest's closed form is reproduced too:",
+        "", "| representation | g | max abs error over 1000 random arms and states |",
+        "|---|---|---|",
+    ] + [f"| {r} | {g} | {e:.1e} |" for r, g, e in closed] + [
+        "", "### Agreement with Pinocchio and MuJoCo C", "",
+        "Random states q ∈ [−π, π], q̇, q̈, τ ~ N(0, 1), 4 per robot, float64; forward dynamics "
+        "at the sampled τ. Relative error: max over samples of max|ours − peer| / max|peer|. "
+        "Joint vectors are mapped by joint name (Pinocchio: (cos, sin) for continuous joints).",
+        "", "| robot | nq | function | peer | max abs error | max rel error |",
+        "|---|---|---|---|---|---|",
+    ] + [f"| {r} | {nq} | {f} | {p} | {a:.1e} | {e:.1e} |" for r, nq, f, p, a, e in peers] + [
+        "", f"(peer comparisons computed in {peer_time:.1f} s, compilation included)", "",
+        "### float32 against float64", "",
+        "| robot | function | max rel error |", "|---|---|---|",
+    ] + [f"| {r} | {f} | {e:.1e} |" for r, f, e in f32]
+    return "\n".join(parts)
