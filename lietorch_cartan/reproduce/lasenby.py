@@ -1,0 +1,256 @@
+"""Reproduction of Lasenby, Gamage, Ringer & Doran: rotor IK, rotors from frames, marker-based
+inverse dynamics and EKF tracking (small defaults; see tests/test_ik.py, test_mocap.py)."""
+
+from __future__ import annotations
+
+import pathlib
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+TITLE = "Geometric algebra: rotor IK, inverse dynamics from markers, tracking (Lasenby et al.)"
+
+LENGTHS = np.array([0.3, 0.5, 0.6])
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(out)
+
+
+def ik_study(n: int = 2000, seed: int = 0) -> str:
+    from lietorch_cartan.ga import insect_leg
+    from lietorch_cartan.ik import insect_leg_arctan, insect_leg_ik
+
+    rng = np.random.default_rng(seed)
+    ang = rng.uniform(-np.pi, np.pi, (5, n))
+    _, _, x_p = insect_leg(*ang, LENGTHS)
+    x_p = np.asarray(x_p)
+
+    def score(psi, alpha, beta, valid):
+        _, _, foot = insect_leg(ang[0][:, None], ang[1][:, None], psi, alpha, beta, LENGTHS)
+        err = np.linalg.norm(np.asarray(foot) - x_p[:, None], axis=-1)
+        err = np.where(valid, err, np.inf)
+        d = np.stack([_wrap(psi - ang[2][:, None]), _wrap(alpha - ang[3][:, None]),
+                      _wrap(beta - ang[4][:, None])])
+        truth = (np.abs(d).max(0) < 1e-8) & valid
+        reach = err <= 1e-10
+        return truth, reach, err
+
+    sol = jax.jit(lambda xp, a, b: insect_leg_ik(xp, a, b, LENGTHS))(x_p, ang[0], ang[1])
+    valid = np.asarray(sol.valid)
+    truth, reach, err = score(sol.psi, sol.alpha, sol.beta, valid)
+    rows = [["geometric (§1.4, 4 candidates)", f"{truth.any(1).mean():.2%}",
+             f"{err[valid].max():.1e}", int((~reach.any(1)).sum()), int((~truth.any(1)).sum()),
+             f"{valid.sum(1).mean():.2f}"]]
+    eq28 = truth[:, :2].any(1)
+    rows.append(["geometric, eq. 28's x_B only", f"{eq28.mean():.2%}", "", "", int((~eq28).sum()),
+                 f"{valid[:, :2].sum(1).mean():.2f}"])
+    for use_atan2, name in ((False, "eq. 16 as printed (arctan)"), (True, "eq. 16 with atan2")):
+        psi, alpha, beta = insect_leg_arctan(x_p, ang[0], ang[1], LENGTHS, use_atan2=use_atan2)
+        ok = np.ones(np.shape(psi), bool)
+        truth, reach, err = score(psi, alpha, beta, ok)
+        rows.append([name, f"{truth.any(1).mean():.2%}", f"{np.median(err.min(1)):.1e} (median)",
+                     int((~reach.any(1)).sum()), int((~truth.any(1)).sum()), "2"])
+    return (f"Insect leg (l = {tuple(LENGTHS)}), {n} random configurations with ψ, α, β, φ, θ "
+            "uniform on (−π, π]; φ, θ given. A solution *reaches* the foot if its forward "
+            "kinematics is within 1e-10 of x_P; *truth found* means the generating angles are "
+            "among the candidates (mod 2π).\n\n"
+            + _table(["method", "truth found", "max foot error", "fail to reach foot",
+                      "truth missed", "candidates/config"], rows)
+            + "\n\nThe notes' eq. 28 gives only the knee on the foot's side of e₃′; over the full "
+            "angle range the coxa can point away from the foot, and that second knee (two more "
+            "x_C) is needed for the true configuration in about a third of the cases.")
+
+
+def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
+    import matplotlib.pyplot as plt
+    from scipy.spatial.transform import Rotation
+
+    from lietorch_cartan.ga import Rotor, rotor_from_frames
+
+    rng = np.random.default_rng(seed)
+    axes = rng.normal(size=(n, 3))
+    axes /= np.linalg.norm(axes, axis=-1, keepdims=True)
+    angle = np.concatenate([rng.uniform(0, np.pi, n // 2), np.pi - 10.0 ** rng.uniform(-16, -6, n - n // 2)])
+    r = Rotation.from_rotvec(angle[:, None] * axes)
+    truth = Rotor.from_quaternion(r.as_quat(scalar_first=True))
+    e = rng.normal(size=(n, 3, 3))
+    f = np.stack([r.apply(e[:, k]) for k in range(3)], 1)
+    solve = {m: jax.jit(lambda e, f, m=m: rotor_from_frames(e, f, m).coeffs)
+             for m in ("eq20", "least_squares")}
+    sigmas = [0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 3e-2, 1e-1]
+    rows, curves = [], {m: [] for m in solve}
+    for s in sigmas:
+        noisy = f + s * rng.normal(size=f.shape)
+        row = [f"{s:g}"]
+        for m, fn in solve.items():
+            c = np.abs(np.sum(np.asarray(fn(e, noisy)) * np.asarray(truth.coeffs), -1))
+            err = 2 * np.arccos(np.clip(c, 0, 1))
+            curves[m].append(np.median(err))
+            row += [f"{np.median(err):.2e}", f"{err.max():.2e}"]
+        rows.append(row)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for m, ys in curves.items():
+        ax.loglog(np.maximum(sigmas, 1e-9), np.maximum(ys, 1e-17), "o-", label=m)
+    ax.set_xlabel("noise σ on fₖ (frames of random, non-orthogonal vectors)")
+    ax.set_ylabel("median rotation error (rad)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_dir / "lasenby_frames_noise.png", dpi=120)
+    plt.close(fig)
+    return (f"Rotor from frames (eq. 20 with reciprocal frames), {n} random rotations, half of "
+            "them within 1e-6 of π, on random non-orthogonal frames eₖ:\n\n"
+            + _table(["σ", "eq20 median", "eq20 max", "least squares median", "least squares max"], rows)
+            + "\n\n![rotor from frames vs noise](lasenby_frames_noise.png)")
+
+
+def savgol_study(seed: int = 2) -> str:
+    from scipy.signal import savgol_filter as scipy_savgol
+
+    from lietorch_cartan.mocap import MODES, savgol_filter
+
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(4, 60))
+    rows = []
+    for mode in MODES:
+        worst = 0.0
+        for window in (5, 8, 11, 21):
+            for polyorder in (2, 3, 4):
+                for deriv in range(3):
+                    ref = scipy_savgol(x, window, polyorder, deriv=deriv, delta=0.01, mode=mode)
+                    got = np.asarray(savgol_filter(x, window, polyorder, deriv=deriv, delta=0.01,
+                                                   mode=mode))
+                    worst = max(worst, np.abs(got - ref).max() / max(1.0, np.abs(ref).max()))
+        rows.append([mode, f"{worst:.1e}"])
+    return ("JAX Savitzky–Golay vs `scipy.signal.savgol_filter` (windows 5, 8, 11, 21; "
+            "polyorders 2–4; derivatives 0–2; max relative difference):\n\n"
+            + _table(["mode", "max rel. difference"], rows))
+
+
+def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
+    import matplotlib.pyplot as plt
+
+    from lietorch_cartan.mocap import (add_marker_noise, leg_recovery, recovery_errors,
+                                       simulate_leg)
+
+    data = simulate_leg(duration, 100.0)
+    noise = [0.0, 0.001, 0.002, 0.005]
+    filters = [("central", 3), ("savgol", 11), ("savgol", 21), ("savgol", 41)]
+    rows, curves = [], {}
+    for method, window in filters:
+        fn = leg_recovery(data, method, window, 3)
+        label = "central (eq. 55)" if method == "central" else f"Savitzky–Golay w={window}"
+        curves[label] = []
+        for k, sigma in enumerate(noise):
+            mk = tuple(jnp.asarray(m) for m in add_marker_noise(data.markers, sigma, seed=k))
+            err = recovery_errors(data, fn(mk), max(5, window // 2))
+            tau_err, f_err = err["torque"], err["force"]
+            curves[label].append(tau_err)
+            rows.append([label, f"{1000 * sigma:g}", f"{tau_err:.2e}", f"{f_err:.2e}"])
+    conv = []
+    for rate in (100.0, 200.0, 400.0):
+        d = simulate_leg(2.0, rate)
+        out = leg_recovery(d, "central")(tuple(jnp.asarray(m) for m in d.markers))
+        err = recovery_errors(d, out, 5)
+        conv.append((rate, err["torque"], err["force"]))
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for label, ys in curves.items():
+        ax.semilogy([1000 * s for s in noise], np.maximum(ys, 1e-12), "o-", label=label)
+    ax.set_xlabel("marker noise σ (mm), 100 Hz")
+    ax.set_ylabel("relative RMS error of joint torques")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out_dir / "lasenby_mocap_noise.png", dpi=120)
+    plt.close(fig)
+    conv_rows = [[f"{r:g}", f"{t:.2e}", f"{f:.2e}"] for r, t, f in conv]
+    orders = np.log2(np.array([c[1] for c in conv[:-1]]) / np.array([c[1] for c in conv[1:]]))
+    return ("Leg (thigh, shank, foot: solid cylinders of 7, 3.5, 1 kg; ball hip, hinge knee and "
+            "ankle) hanging from a platform that sways sideways (3 cm, 1 Hz, the bridge "
+            "experiment), prescribed smooth motion, ground truth from MuJoCo's inverse dynamics "
+            "(`mj_inverse`, `mj_rnePostConstraint`). Three markers per link (least-squares "
+            f"poses), {duration:g} s at 100 Hz. Errors: relative RMS over interior samples of the "
+            "five hinge torques (axis · recovered joint moment) and of the three joint forces.\n\n"
+            + _table(["derivatives", "noise (mm)", "torque error", "force error"], rows)
+            + "\n\n![error vs noise](lasenby_mocap_noise.png)\n\nZero noise, central "
+            "differences: the error is the differentiation error, O(h²) (fitted orders "
+            + ", ".join(f"{o:.2f}" for o in orders) + "):\n\n"
+            + _table(["rate (Hz)", "torque error", "force error"], conv_rows))
+
+
+def ekf_study(out_dir: pathlib.Path, steps: int = 200) -> str:
+    import matplotlib.pyplot as plt
+
+    from lietorch_cartan.mocap import Cameras, TwoRodLegTracking, gimbal_lock_sequence, run_ekf
+    from lietorch_cartan.mocap.ekf import rotation_error
+
+    cams = Cameras.ring(3)
+    models = {p: TwoRodLegTracking(cams, 0.01, pixel_noise=2.0, parametrisation=p)
+              for p in ("rotor", "bivector", "euler")}
+    runs = {p: jax.jit(lambda x0, S0, y, m, model=model: run_ekf(model, x0, S0, y, m)[0])
+            for p, model in models.items()}
+
+    def track(p, seq):
+        model = models[p]
+        c0 = model.from_rotor(seq.rotor[0], seq.theta2[0], jnp.zeros(3), 0.0)
+        c1 = model.from_rotor(seq.rotor[1], seq.theta2[1], jnp.zeros(3), 0.0)
+        rate = seq.omega[0] if p == "rotor" else (c1 - c0)[:3] / 0.01
+        x0 = model.from_rotor(seq.rotor[0], seq.theta2[0], rate, seq.theta2_dot[0])
+        S0 = jnp.diag(jnp.asarray([0.05] * 4 + [0.5] * 4))
+        xs = runs[p](x0, S0, seq.pixels, seq.mask)
+        return np.asarray(rotation_error(jax.vmap(model.rotor)(xs), seq.rotor))
+
+    rms = lambda e, s: float(np.sqrt(np.mean(e[s] ** 2)))
+    lock, away = slice(steps // 2 - 10, steps // 2 + 30), slice(steps // 10, steps // 2 - 20)
+    rows, shown = [], None
+    for miss in (0.0, 0.03, 0.1, 0.3):
+        seq = gimbal_lock_sequence(models["rotor"], steps, miss=miss)
+        errs = {p: track(p, seq) for p in models}
+        rows.append([f"{miss:g}"] + [f"{rms(errs[p], lock):.4f} / {rms(errs[p], away):.4f}"
+                                     for p in models])
+        if miss == 0.1:
+            shown = (np.asarray(seq.t), errs)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for p, e in shown[1].items():
+        ax.plot(shown[0], e, label=p)
+    ax.axvline(shown[0][steps // 2], color="k", lw=0.5)
+    ax.set_xlabel("t (s); hip 0.1 rad from gimbal lock at the line")
+    ax.set_ylabel("hip rotation error (rad)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_dir / "lasenby_ekf.png", dpi=120)
+    plt.close(fig)
+    return ("Square-root EKF (eq. 8) tracking the two-rod leg (eqs. 5–7: hip rotor, knee angle, "
+            "4 markers) from 3 pinhole cameras, 2 px noise, 10 % random occlusions plus a "
+            "15-frame block hiding two markers from two cameras; constant-velocity process model "
+            "in each parametrisation. The hip passes at distance *miss* from the ZYX gimbal lock "
+            "at mid-sequence. RMS rotation error (rad) near the lock / away from it:\n\n"
+            + _table(["miss (rad)", "rotor (error state on the group)", "bivector (notes' state)",
+                      "Euler ZYX"], rows)
+            + "\n\nPassing exactly through the lock is benign for the Euler filter (a smooth "
+            "lift exists, pitch crosses π/2); a near miss forces yaw and roll to turn by about π "
+            "within a few frames, which a constant-rate model cannot follow.\n\n"
+            "![EKF error](lasenby_ekf.png)")
+
+
+def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
+    out_dir = pathlib.Path(out_dir)
+    parts = []
+    progress("geometric IK")
+    parts.append("### Insect-leg IK: geometric vs arctan\n\n" + ik_study())
+    progress("rotor from frames")
+    parts.append("### Rotors from frames\n\n" + frames_study(out_dir))
+    progress("Savitzky–Golay")
+    parts.append("### Savitzky–Golay filter\n\n" + savgol_study())
+    progress("inverse dynamics from markers")
+    parts.append("### Inverse dynamics from markers\n\n" + mocap_study(out_dir))
+    progress("EKF tracking")
+    parts.append("### EKF tracking through gimbal lock\n\n" + ekf_study(out_dir))
+    return "\n\n".join(parts)
