@@ -1,0 +1,156 @@
+"""Time integration of the forward dynamics: fixed-step rollouts and adaptive simulation.
+
+``rollout`` is a jitted ``lax.scan`` over a torque sequence held constant over each step
+(a zero-order hold, as MuJoCo holds ``qfrc_applied``), with MuJoCo's integrators operation
+for operation, so that with equal ``dt`` the toolkit and ``mj_step`` agree to rounding:
+
+``"semi_implicit_euler"`` (``mjINT_EULER``, ``mj_Euler`` → ``mj_advance``; velocity first,
+then the position with the new velocity)::
+
+    q̈ₖ = FD(qₖ, q̇ₖ, τₖ),   q̇ₖ₊₁ = q̇ₖ + q̈ₖ·dt,   qₖ₊₁ = qₖ + dt·q̇ₖ₊₁
+
+MuJoCo integrates joint damping implicitly in this step ((M + dt·D) q̈ = f); the toolkit has
+no damping, and the ground-truth harness sets it to zero, where the two steps are identical.
+
+``"rk4"`` (``mjINT_RK4``, ``mj_RungeKutta(m, d, 4)``): the classical tableau
+A = diag(½, ½, 1) (sub-diagonal), B = (1/6, 1/3, 1/3, 1/6), stage i from the state at the
+start of the step, and the final update through ``mj_advance`` with the B-weighted sums::
+
+    (q₁, q̇₁) = (q, q̇),  a₁ = FD(q₁, q̇₁, τ)
+    (qᵢ, q̇ᵢ) = (q + dt·(q̇ᵢ₋₁·Aᵢ), q̇ + (aᵢ₋₁·Aᵢ)·dt),  aᵢ = FD(qᵢ, q̇ᵢ, τ)   (i = 2, 3, 4)
+    q̇ₖ₊₁ = q̇ + (Σᵢ aᵢ·Bᵢ)·dt,   qₖ₊₁ = q + dt·(Σᵢ q̇ᵢ·Bᵢ)
+
+(the sums accumulated in stage order, as MuJoCo's ``mju_addToScl`` does).
+
+``simulate`` integrates the same zero-order-hold ODE with diffrax's adaptive solvers (the
+knots are jump times of the step-size controller), a reference for accuracy studies.
+
+All joints of a toolkit model have one coordinate (``nq == nv``), so positions integrate
+as q + dt·q̇ (MuJoCo's ``mj_integratePos`` for hinge and slide joints). Everything is
+differentiable (``jax.grad`` through the scan or the diffrax solve).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import diffrax
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from lietorch_cartan.dynamics.aba import forward_dynamics
+from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY, gravity_vector
+from lietorch_cartan.models.model import Model, state_dtype
+
+INTEGRATORS: tuple[str, ...] = ("semi_implicit_euler", "rk4")
+
+#: MuJoCo's RK4 tableau (engine_forward.c: RK4_A is diagonal below the main diagonal).
+_RK4_A = (0.5, 0.5, 1.0)
+_RK4_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
+
+
+def _check_inputs(model: Model, q0, qd0, tau, integrator: str | None = None):
+    if integrator is not None and integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+    q0, qd0, tau = jnp.asarray(q0), jnp.asarray(qd0), jnp.asarray(tau)
+    nv = model.nv
+    for name, x in (("q0", q0), ("qd0", qd0)):
+        if x.shape != (nv,):
+            raise ValueError(f"{name} must have shape ({nv},) for joints {model.joint_names}, "
+                             f"got {x.shape}")
+    if tau.ndim != 2 or tau.shape[1] != nv:
+        raise ValueError(f"tau must have shape (T, {nv}) (one torque per step), got {tau.shape}")
+    dtype = state_dtype(model, q0, qd0, tau)
+    return q0.astype(dtype), qd0.astype(dtype), tau.astype(dtype), dtype
+
+
+def euler_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
+    """One semi-implicit Euler step (MuJoCo's ``mj_Euler`` without damping): (q, qd) → next."""
+    qdd = forward_dynamics(model, q, qd, tau, gravity, method=method)
+    qd_next = qd + qdd * dt
+    return q + dt * qd_next, qd_next
+
+
+def rk4_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
+    """One classical RK4 step in MuJoCo's ``mj_RungeKutta`` order of operations.
+
+    The four stages run as one ``lax.scan`` (one forward-dynamics graph to compile instead
+    of four); the first stage uses A₁ = 0 on a zero acceleration, which reproduces
+    (q, q̇) exactly, and the sums start from zero (0 + x·B₁ = x·B₁ exactly).
+    """
+    ab = jnp.asarray([(0.0, _RK4_B[0])] + list(zip(_RK4_A, _RK4_B[1:])), q.dtype)
+
+    def stage(carry, ab_i):
+        qd_i, qdd_i, qd_sum, qdd_sum = carry
+        a, b = ab_i[0], ab_i[1]
+        q_i, qd_i = q + dt * (qd_i * a), qd + (qdd_i * a) * dt
+        qdd_i = forward_dynamics(model, q_i, qd_i, tau, gravity, method=method)
+        return (qd_i, qdd_i, qd_sum + qd_i * b, qdd_sum + qdd_i * b), None
+
+    zero = jnp.zeros_like(qd)
+    (_, _, qd_sum, qdd_sum), _ = jax.lax.scan(stage, (qd, zero, zero, zero), ab)
+    return q + dt * qd_sum, qd + qdd_sum * dt
+
+
+_STEPS = {"semi_implicit_euler": euler_step, "rk4": rk4_step}
+
+
+@functools.partial(jax.jit, static_argnames=("integrator", "method"))
+def rollout(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],
+            tau: Float[Array, "T nv"], dt, integrator: str = "semi_implicit_euler",
+            gravity=DEFAULT_GRAVITY, method: str = "aba"
+            ) -> tuple[Float[Array, "T+1 nv"], Float[Array, "T+1 nv"]]:
+    """Fixed-step simulation from (q0, qd0) (nv,) under torques ``tau`` (T, nv), ``tau[k]``
+    held over [k·dt, (k+1)·dt]. Returns (q, qd), each (T+1, nv), row 0 the initial state.
+
+    ``integrator``: ``"semi_implicit_euler"`` or ``"rk4"``, MuJoCo's ``mjINT_EULER`` and
+    ``mjINT_RK4`` step for step (module docstring); ``gravity`` (3,); ``method`` the
+    ``forward_dynamics`` method (``"aba"`` or ``"crba"``). Differentiable in every array
+    argument (states, torques, dt, gravity, model parameters).
+    """
+    q0, qd0, tau, dtype = _check_inputs(model, q0, qd0, tau, integrator)
+    dt = jnp.asarray(dt, dtype)
+    g = gravity_vector(gravity, dtype)
+    step = _STEPS[integrator]
+
+    def body(state, tau_k):
+        nxt = step(model, *state, tau_k, dt, g, method)
+        return nxt, nxt
+
+    _, (q, qd) = jax.lax.scan(body, (q0, qd0), tau)
+    return jnp.concatenate([q0[None], q]), jnp.concatenate([qd0[None], qd])
+
+
+def simulate(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],
+             tau: Float[Array, "T nv"], dt, gravity=DEFAULT_GRAVITY, *, rtol: float = 1e-10,
+             atol: float = 1e-10, solver: diffrax.AbstractSolver | None = None,
+             max_steps: int = 100_000, adjoint: diffrax.AbstractAdjoint | None = None
+             ) -> tuple[Float[Array, "T+1 nv"], Float[Array, "T+1 nv"]]:
+    """Adaptive-step solution of q̈ = FD(q, q̇, τ(t)) with the zero-order-hold torque of
+    :func:`rollout` (same arguments), sampled at the knots t_k = k·dt: (q, qd) (T+1, nv).
+
+    diffrax ``diffeqsolve`` with ``solver`` (default ``Dopri8``), a PID controller with
+    tolerances ``rtol``/``atol``, the knots as jump times (no step straddles a torque
+    change), and ``adjoint`` (default ``RecursiveCheckpointAdjoint``: differentiable).
+    Raises (through diffrax) if ``max_steps`` is exceeded.
+    """
+    q0, qd0, tau, dtype = _check_inputs(model, q0, qd0, tau)
+    n_steps = tau.shape[0]
+    dt = jnp.asarray(dt, dtype)
+    g = gravity_vector(gravity, dtype)
+    ts = dt * jnp.arange(n_steps + 1, dtype=dtype)
+
+    def field(t, y, args):
+        q, qd = y
+        k = jnp.clip(jnp.searchsorted(ts, t, side="right") - 1, 0, n_steps - 1)
+        return qd, forward_dynamics(model, q, qd, tau[k], g)
+
+    controller = diffrax.ClipStepSizeController(diffrax.PIDController(rtol=rtol, atol=atol),
+                                                jump_ts=ts)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field), diffrax.Dopri8() if solver is None else solver,
+        t0=ts[0], t1=ts[-1], dt0=dt, y0=(q0, qd0), saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=controller, max_steps=max_steps,
+        adjoint=diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint)
+    return sol.ys

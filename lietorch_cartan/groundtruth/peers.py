@@ -1,0 +1,227 @@
+"""Batched rollouts and dynamics by the three simulators, all in the toolkit's joint order.
+
+Shapes: initial states ``q0``, ``qd0`` (B, nv); torques ``tau`` (B, T, nv), ``tau[b, k]``
+held over step k (MuJoCo's ``qfrc_applied``); trajectories (B, T+1, nv), row 0 the initial
+state. Dynamics at states ``q``, ``qd``, ``tau``, ``qdd`` (N, nv): forward accelerations
+(N, nv), mass matrices (N, nv, nv), inverse dynamics (N, nv) (``mj_inverse``/``mjx.inverse``:
+M q̈ + bias, the force that produces ``qdd``).
+
+* toolkit: ``jax.vmap`` of ``dynamics.rollout`` / ``forward_dynamics``, ``mass_matrix``,
+  ``rnea``;
+* MuJoCo C: ``mujoco.rollout`` (``mj_step`` on ``nthread`` threads), ``mj_forward``,
+  ``mj_fullM``, ``mj_inverse``;
+* MJX: ``jax.jit(jax.vmap)`` of a ``lax.scan`` of ``mjx.step`` with ``qfrc_applied`` set
+  per step; ``mjx.forward``, ``mjx.full_m``, ``mjx.inverse``. ``dtype="float32"`` runs MJX
+  with x64 switched off (MJX's float32 mode); ``"float64"`` needs ``jax_enable_x64``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import os
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import mjx
+from mujoco import rollout as mj_rollout_module
+
+from lietorch_cartan.dynamics.aba import forward_dynamics
+from lietorch_cartan.dynamics.crba import mass_matrix
+from lietorch_cartan.dynamics.rnea import rnea
+from lietorch_cartan.dynamics.rollout import rollout
+from lietorch_cartan.groundtruth.harness import GroundTruth
+
+MJX_DTYPES = ("float32", "float64")
+
+
+def _batch_inputs(gt: GroundTruth, q0, qd0, tau):
+    q0, qd0, tau = (np.asarray(x, dtype=np.float64) for x in (q0, qd0, tau))
+    nv = gt.nv
+    if q0.ndim != 2 or q0.shape[1] != nv or qd0.shape != q0.shape:
+        raise ValueError(f"q0 and qd0 must have shape (B, {nv}), got {q0.shape}, {qd0.shape}")
+    if tau.ndim != 3 or tau.shape[0] != q0.shape[0] or tau.shape[2] != nv:
+        raise ValueError(f"tau must have shape ({q0.shape[0]}, T, {nv}), got {tau.shape}")
+    return q0, qd0, tau
+
+
+def _states(gt: GroundTruth, *xs):
+    nv = gt.nv
+    out = [np.asarray(x, dtype=np.float64) for x in xs]
+    for x in out:
+        if x.ndim != 2 or x.shape[1] != nv or x.shape[0] != out[0].shape[0]:
+            raise ValueError(f"states must all have shape (N, {nv}), got {[y.shape for y in out]}")
+    return out
+
+
+# -- toolkit ---------------------------------------------------------------------------------
+@functools.partial(jax.jit, static_argnames=("integrator",))
+def _toolkit_batch(model, q0, qd0, tau, dt, gravity, integrator):
+    return jax.vmap(lambda a, b, c: rollout(model, a, b, c, dt, integrator, gravity))(q0, qd0, tau)
+
+
+def toolkit_rollouts(gt: GroundTruth, q0, qd0, tau, dtype=None):
+    """The toolkit's rollouts (B, T+1, nv) ×2 (q, qd) in ``dtype`` (default: the model's)."""
+    q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
+    model = gt.model if dtype is None else gt.model.astype(dtype)
+    cast = [jnp.asarray(x, model.dtype) for x in (q0, qd0, tau)]
+    return _toolkit_batch(model, *cast, jnp.asarray(gt.dt, model.dtype),
+                          jnp.asarray(gt.gravity, model.dtype), gt.integrator)
+
+
+@jax.jit
+def _toolkit_dyn(model, q, qd, tau, qdd, gravity):
+    def one(q, qd, tau, qdd):
+        return (forward_dynamics(model, q, qd, tau, gravity), mass_matrix(model, q),
+                rnea(model, q, qd, qdd, gravity))
+    return jax.vmap(one)(q, qd, tau, qdd)
+
+
+def toolkit_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype=None):
+    """(qacc (N, nv), M (N, nv, nv), inverse (N, nv)) by the toolkit."""
+    model = gt.model if dtype is None else gt.model.astype(dtype)
+    xs = [jnp.asarray(x, model.dtype) for x in _states(gt, q, qd, tau, qdd)]
+    return _toolkit_dyn(model, *xs, jnp.asarray(gt.gravity, model.dtype))
+
+
+# -- MuJoCo C --------------------------------------------------------------------------------
+def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None):
+    """MuJoCo C ``mj_step`` rollouts via ``mujoco.rollout`` on ``nthread`` threads (default:
+    all cores): (q, qd) (B, T+1, nv) float64."""
+    q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
+    m, idx = gt.mj_model, gt.dof_index
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    nstate = mujoco.mj_stateSize(m, spec)
+    qpos_at = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_TIME)
+    qvel_at = qpos_at + m.nq
+    data = mujoco.MjData(m)
+    state0 = np.empty((q0.shape[0], nstate))
+    for b in range(q0.shape[0]):
+        mujoco.mj_resetData(m, data)
+        data.qpos[idx], data.qvel[idx] = q0[b], qd0[b]
+        mujoco.mj_getState(m, data, state0[b], spec)
+    control = np.zeros(tau.shape[:2] + (m.nv,))
+    control[..., idx] = tau
+    nthread = nthread or os.cpu_count() or 1
+    datas = [mujoco.MjData(m) for _ in range(nthread)]
+    state, _ = mj_rollout_module.rollout(m, datas, state0, control,
+                                         control_spec=mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+    q = np.concatenate([q0[:, None], state[..., qpos_at:qpos_at + m.nq][..., idx]], axis=1)
+    qd = np.concatenate([qd0[:, None], state[..., qvel_at:qvel_at + m.nv][..., idx]], axis=1)
+    return q, qd
+
+
+def mujoco_dynamics(gt: GroundTruth, q, qd, tau, qdd):
+    """(qacc (N, nv), M (N, nv, nv), inverse (N, nv)) by MuJoCo C (``mj_forward`` with
+    ``qfrc_applied = tau``, ``mj_fullM``, ``mj_inverse`` at ``qdd``), float64."""
+    q, qd, tau, qdd = _states(gt, q, qd, tau, qdd)
+    m, idx = gt.mj_model, gt.dof_index
+    d = mujoco.MjData(m)
+    n, nv = q.shape
+    qacc, inv, mass = np.empty((n, nv)), np.empty((n, nv)), np.empty((n, nv, nv))
+    full = np.empty((m.nv, m.nv))
+    for i in range(n):
+        d.qpos[idx], d.qvel[idx], d.qfrc_applied[idx] = q[i], qd[i], tau[i]
+        mujoco.mj_forward(m, d)
+        qacc[i] = d.qacc[idx]
+        mujoco.mj_fullM(m, d, full)
+        mass[i] = full[np.ix_(idx, idx)]
+        d.qacc[idx] = qdd[i]
+        mujoco.mj_inverse(m, d)
+        inv[i] = d.qfrc_inverse[idx]
+    return qacc, mass, inv
+
+
+# -- MJX -------------------------------------------------------------------------------------
+def mjx_precision(dtype: str):
+    """Context in which MJX runs in ``dtype``: ``"float64"`` (requires ``jax_enable_x64``;
+    a no-op) or ``"float32"`` (x64 off: MJX's float32 mode). Enter it once around
+    ``put_mjx_model`` and every call that uses the model (nesting is cheap)."""
+    if dtype not in MJX_DTYPES:
+        raise ValueError(f"MJX dtype must be one of {MJX_DTYPES}, got {dtype!r}")
+    if dtype == "float64":
+        if not jax.config.jax_enable_x64:
+            raise ValueError("MJX in float64 needs jax_enable_x64 (jax.config.update("
+                             "'jax_enable_x64', True) before creating arrays)")
+        return contextlib.nullcontext()
+    return _float32_mode()
+
+
+_FLOAT32_DEPTH = [0]
+
+
+@contextlib.contextmanager
+def _float32_mode():
+    """x64 off. JAX caches compiled helpers (e.g. ``jnp.tril``, which MJX's RK4 calls on a
+    NumPy constant) without the x64 flag in the key, so a function compiled in one mode is
+    reused in the other and fails to lower: the outermost entry and exit clear the caches."""
+    outer = _FLOAT32_DEPTH[0] == 0 and jax.config.jax_enable_x64
+    if outer:
+        jax.clear_caches()
+    _FLOAT32_DEPTH[0] += 1
+    try:
+        with jax.enable_x64(False):
+            yield
+    finally:
+        _FLOAT32_DEPTH[0] -= 1
+        if outer:
+            jax.clear_caches()
+
+
+def _mjx_data(mx, idx, q, qd):
+    d = mjx.make_data(mx)
+    return d.replace(qpos=d.qpos.at[idx].set(q), qvel=d.qvel.at[idx].set(qd))
+
+
+def mjx_trajectory(mx, idx, q0, qd0, tau):
+    """MJX's single rollout as a differentiable JAX function: ``(q, qd)`` (T+1, nv) from
+    (nv,), (nv,), (T, nv) in toolkit order; ``mx = mjx.put_model(gt.mj_model)``,
+    ``idx = gt.dof_index``."""
+    def step(d, tau_k):
+        d = mjx.step(mx, d.replace(qfrc_applied=d.qfrc_applied.at[idx].set(tau_k)))
+        return d, (d.qpos[idx], d.qvel[idx])
+
+    _, (q, qd) = jax.lax.scan(step, _mjx_data(mx, idx, q0, qd0), tau)
+    return jnp.concatenate([q0[None], q]), jnp.concatenate([qd0[None], qd])
+
+
+@jax.jit
+def _mjx_batch(mx, idx, q0, qd0, tau):
+    return jax.vmap(lambda a, b, c: mjx_trajectory(mx, idx, a, b, c))(q0, qd0, tau)
+
+
+def put_mjx_model(gt: GroundTruth, dtype: str = "float64"):
+    """``mjx.put_model(gt.mj_model)`` in ``dtype``; use it inside ``mjx_precision(dtype)``."""
+    with mjx_precision(dtype):
+        return mjx.put_model(gt.mj_model)
+
+
+def mjx_rollouts(gt: GroundTruth, q0, qd0, tau, dtype: str = "float64"):
+    """MJX rollouts (q, qd) (B, T+1, nv) in ``dtype`` ("float32" or "float64") as NumPy."""
+    q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
+    with mjx_precision(dtype):
+        mx = mjx.put_model(gt.mj_model)
+        q, qd = _mjx_batch(mx, jnp.asarray(gt.dof_index), *(jnp.asarray(x) for x in (q0, qd0, tau)))
+        return np.asarray(q), np.asarray(qd)
+
+
+@jax.jit
+def _mjx_dyn(mx, idx, q, qd, tau, qdd):
+    def one(q, qd, tau, qdd):
+        d = _mjx_data(mx, idx, q, qd)
+        d = mjx.forward(mx, d.replace(qfrc_applied=d.qfrc_applied.at[idx].set(tau)))
+        mass = mjx.full_m(mx, d)[idx][:, idx]
+        inv = mjx.inverse(mx, d.replace(qacc=d.qacc.at[idx].set(qdd)))
+        return d.qacc[idx], mass, inv.qfrc_inverse[idx]
+    return jax.vmap(one)(q, qd, tau, qdd)
+
+
+def mjx_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype: str = "float64"):
+    """(qacc, M, inverse) by MJX (``mjx.forward``, ``mjx.full_m``, ``mjx.inverse``)."""
+    xs = _states(gt, q, qd, tau, qdd)
+    with mjx_precision(dtype):
+        mx = mjx.put_model(gt.mj_model)
+        out = _mjx_dyn(mx, jnp.asarray(gt.dof_index), *(jnp.asarray(x) for x in xs))
+        return tuple(np.asarray(o) for o in out)
