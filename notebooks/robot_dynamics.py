@@ -23,7 +23,7 @@ import jax.numpy as jnp  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lietorch_cartan.dynamics import (forward_dynamics, gravity_torques, kinetic_energy,  # noqa: E402
+from lietorch_cartan.dynamics import (forward_dynamics, gravity_torques,  # noqa: E402
                                       mass_matrix, rnea)
 from lietorch_cartan.models import load_example_robot  # noqa: E402
 
@@ -62,7 +62,7 @@ qdd_back = jax.vmap(lambda *s: forward_dynamics(robot, *s))(q, qd, tau)
 M = jax.vmap(lambda x: mass_matrix(robot, x))(q)
 print("max |ABA(RNEA(q̈)) − q̈| =", float(jnp.abs(qdd_back - qdd).max()))
 print("min eigenvalue of M along the path =", float(jnp.linalg.eigvalsh(M).min()))
-energy = jax.vmap(lambda *s: kinetic_energy(robot, *s))(q, qd)
+energy = 0.5 * jnp.einsum("ti,tij,tj->t", qd, M, qd)  # kinetic energy ½ q̇ᵀ M q̇
 
 # %% [markdown]
 # The same torques from Pinocchio (if installed).

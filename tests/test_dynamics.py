@@ -61,7 +61,8 @@ def test_craig_closed_form(representation):
     rng = np.random.default_rng(1)
     n = 1000
     params = rng.uniform(0.3, 2.0, (n, 4))
-    q, qd, qdd = rng.uniform(-np.pi, np.pi, (n, 2)), rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
+    q = rng.uniform(-np.pi, np.pi, (n, 2))
+    qd, qdd = rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
 
     @jax.jit
     def ours(g):

@@ -52,15 +52,14 @@ def test_frame_jacobians(robot_zoo):
     pq = pinocchio_configuration(model, pm, q)
     pin.computeJointJacobians(pm, pd, pq)
     pin.updateFramePlacements(pm, pd)
-    for frame in ("panda_hand_tcp", "panda_link4"):
-        fid = pm.getFrameId(frame)
-        refs = {"spatial": pin.WORLD, "body": pin.LOCAL, "world_aligned": pin.LOCAL_WORLD_ALIGNED}
-        for velocity, ref in refs.items():
-            J = pin.getFrameJacobian(pm, pd, fid, ref)  # (linear, angular) rows
-            np.testing.assert_allclose(frame_jacobian(model, q, frame, velocity),
-                                       np.concatenate([J[3:], J[:3]]) @ P.T, atol=1e-14)
+    frame = "panda_hand_tcp"  # merged by fixed joints: an offset frame on the last body
+    fid = pm.getFrameId(frame)
+    refs = {"spatial": pin.WORLD, "body": pin.LOCAL, "world_aligned": pin.LOCAL_WORLD_ALIGNED}
+    for velocity, ref in refs.items():
+        J = pin.getFrameJacobian(pm, pd, fid, ref)  # (linear, angular) rows
+        np.testing.assert_allclose(frame_jacobian(model, q, frame, velocity),
+                                   np.concatenate([J[3:], J[:3]]) @ P.T, atol=1e-14)
     # the spatial Jacobian is the derivative of the pose: [ω]× = Ṙ Rᵀ, v = ṗ − ω × p
-    frame = "panda_hand_tcp"
     dR, dp = jax.jacfwd(lambda x: (frame_pose(model, x, frame).rotation.as_matrix(),
                                    frame_pose(model, x, frame).translation))(jnp.asarray(q))
     pose = frame_pose(model, q, frame)

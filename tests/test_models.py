@@ -70,7 +70,8 @@ URDF = """<robot name="t">
   <link name="base"/>
   <link name="a"><inertial><origin xyz="0.1 0 0" rpy="0.3 -0.2 0.5"/><mass value="1.5"/>
     <inertia ixx="0.1" ixy="0.01" ixz="0" iyy="0.2" iyz="0.02" izz="0.25"/></inertial></link>
-  <link name="b"><inertial><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
+  <link name="b"><inertial><mass value="0.5"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
     </inertial></link>
   <link name="tool"><inertial><origin xyz="0 0 0.2"/><mass value="0.25"/>
     <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.001"/></inertial></link>

@@ -17,4 +17,5 @@ def test_notebook_runs(path, tmp_path):
                PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     result = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
                             capture_output=True, text=True, timeout=900)
-    assert result.returncode == 0, f"{path.name} failed:\n{result.stdout[-3000:]}\n{result.stderr[-6000:]}"
+    assert result.returncode == 0, (f"{path.name} failed:\n{result.stdout[-3000:]}\n"
+                                    f"{result.stderr[-6000:]}")

@@ -6,7 +6,8 @@ maps body i's force coordinates to the parent's; crm = SE3.ad, crf = −crmᵀ.
 
     pass 1 (out):  v_i = X_i v_p + S_i q̇_i,  c_i = v_i ×ₘ S_i q̇_i,  p_i = v_i ×f I_i v_i − f_ext,i
     pass 2 (in):   U_i = I^A_i S_i, D_i = S_iᵀU_i, u_i = τ_i − S_iᵀp^A_i,
-                   I^A_p += X_iᵀ (I^A_i − U_iU_iᵀ/D_i) X_i,  p^A_p += X_iᵀ (p^A_i + I^a_i c_i + U_i u_i/D_i)
+                   I^a_i = I^A_i − U_iU_iᵀ/D_i,  I^A_p += X_iᵀ I^a_i X_i,
+                   p^A_p += X_iᵀ (p^A_i + I^a_i c_i + U_i u_i/D_i)
     pass 3 (out):  a'_i = X_i a_p + c_i,  q̈_i = (u_i − U_iᵀa'_i)/D_i,  a_i = a'_i + S_i q̈_i
 with a_base = (0, −g). One tree depth at a time (``models._sweep``).
 """

@@ -65,7 +65,8 @@ def planar_chain(n: int, lengths=1.0, masses=1.0) -> Model:
     masses = jnp.broadcast_to(jnp.asarray(masses, dtype=float), (n,))
     z = jnp.zeros(())
     top = Topology(parents=tuple(range(-1, n - 1)), joint_types=("revolute",) * n,
-                   axes=((0.0, 0.0, 1.0),) * n, joint_names=tuple(f"joint{i + 1}" for i in range(n)),
+                   axes=((0.0, 0.0, 1.0),) * n,
+                   joint_names=tuple(f"joint{i + 1}" for i in range(n)),
                    body_names=tuple(f"link{i + 1}" for i in range(n)), frame_names=("tip",),
                    frame_bodies=(n - 1,), root_name="base")
     offsets = jnp.concatenate([jnp.zeros(1), lengths[:-1]])

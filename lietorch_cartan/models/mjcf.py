@@ -5,9 +5,10 @@ resolved defaults, includes, ``fromto`` and inertias from geometry): one body pe
 slide joint, bodies without joints welded (merged) into their parent, in MuJoCo's body order,
 so q is MuJoCo's qpos order. A joint's anchor ``jnt_pos`` becomes the body (joint) frame
 origin; when it is not the MuJoCo body origin the MuJoCo body frame is kept as the extra
-frame ``"<body>/mujoco"``; welded bodies and sites become extra frames too. Rejected, naming the element: free and ball joints, bodies with
-several joints, joints with a nonzero reference position (``ref``/``qpos0``). Hinges are
-``"revolute"`` joints (MuJoCo does not tell continuous joints apart). Passive and
+frame ``"<body>/mujoco"``; welded bodies and sites become extra frames too. Rejected,
+naming the element: free and ball joints, bodies with several joints, joints with a nonzero
+reference position (``ref``/``qpos0``). Hinges are ``"revolute"`` joints (MuJoCo does not
+tell continuous joints apart). Passive and
 constraint terms (damping, armature, friction loss, springs, limits) are not part of a
 ``Model``: it is rigid-body dynamics only.
 

@@ -112,7 +112,7 @@ def worked_example() -> tuple[str, dict[str, float]]:
         "",
         "| quantity (paper eq.) | su(2) matrix | coordinates in σ̄ |",
         "|---|---|---|",
-        f"| R(1) = e^(θ₂σ̄₃) | {_mat(R1)} | quaternion {_vec(SU2.exp(jnp.asarray([0, 0, th[1]])).wxyz)} |",
+        f"| R(1) = e^(θ₂σ̄₃) | {_mat(R1)} | quaternion {_vec(SU2.from_matrix(R1).wxyz)} |",
         f"| Ξ(1) = Ω(0) (27) | {_mat(xi1)} | {_vec(vee(xi1))} |",
         f"| Ξ(2) = R(1)⁻¹Ξ(1)R(1) + Ω(1) (27) | {_mat(xi2)} | {_vec(vee(xi2))} |",
         f"| ∂ₜΞ(1) = Ω̇(0) (30) | {_mat(xi1d)} | {_vec(vee(xi1d))} |",
@@ -134,14 +134,16 @@ def closed_form_agreement(n: int = 1000, seed: int = 0) -> list[tuple[str, float
     """(representation, g, max |rnea − closed form|) over n random arms and states."""
     rng = np.random.default_rng(seed)
     params = rng.uniform(0.3, 2.0, (n, 4))
-    q, qd, qdd = rng.uniform(-np.pi, np.pi, (n, 2)), rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
+    q = rng.uniform(-np.pi, np.pi, (n, 2))
+    qd, qdd = rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
     rows = []
     for rep in ("su2", "so3"):
+        ours = jax.jit(lambda g, rep=rep: jax.vmap(
+            lambda p, *s: rnea(planar_2link(*p), *s, gravity=jnp.stack([0.0, -g, 0.0]),
+                               representation=rep))(params, q, qd, qdd))
         for g in (0.0, 9.81):
-            tau = jax.vmap(lambda p, *s: rnea(planar_2link(*p), *s, gravity=(0.0, -g, 0.0),
-                                              representation=rep))(params, q, qd, qdd)
             ref = jax.vmap(lambda p, *s: craig_torques(*p, *s, g))(params, q, qd, qdd)
-            rows.append((rep, g, float(jnp.abs(tau - ref).max())))
+            rows.append((rep, g, float(jnp.abs(ours(g) - ref).max())))
     return rows
 
 
