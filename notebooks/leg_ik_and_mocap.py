@@ -44,14 +44,16 @@ lengths = np.array([0.3, 0.5, 0.6])
 # x_P = R_A{l₁e₂ + R_B′{l₂e₂ + R_C′ l₃e₂ R̃_C′}R̃_B′}R̃_A.
 
 # %%
-phi, theta, psi, alpha, beta = 0.4, 1.1, 2.6, -2.2, 1.9  # the coxa points away from the foot
+phi, theta, psi, alpha, beta = 0.4, 1.1, 2.6, 2.0, 2.0  # femur and tibia fold back
 x_b, x_c, x_p = (np.asarray(p) for p in insect_leg(phi, theta, psi, alpha, beta, lengths))
 print("knee", x_b, "ankle", x_c, "foot", x_p)
 
 # %% [markdown]
 # ## 2. Geometric IK (§1.4)
 # Knee from the plane of the leg (eq. 28, *both* signs), ankle from the conformal meet
-# sphere(x_B, l₂) ∧ sphere(x_P, l₃) ∧ plane, rotors from frames by eq. 20.
+# sphere(x_B, l₂) ∧ sphere(x_P, l₃) ∧ plane, rotors from frames by eq. 20. Here the leg
+# folds back over the coxa: the knee of eq. 28 (candidates 0–1) cannot reach the foot, the
+# opposite knee (candidates 2–3) can, and candidate 3 is the truth.
 
 # %%
 sol = insect_leg_ik(x_p, phi, theta, lengths)

@@ -21,25 +21,11 @@ TS = jnp.linspace(0.0, 2.0, 21)
 DT = 2.0 / 1900  # the samples fall between steps: dense output is exercised
 
 
-def _explicit_jet(curve):
-    V = lambda t: curve(t)[1]  # noqa: E731
-    dV = jax.jacfwd(V)
-
-    def jet(t):
-        G, v = curve(t)
-        return G, v, dV(t), jax.jacfwd(dV)(t)
-
-    return jet
-
-
 @functools.cache
 def _jet_samples(i):
     """(G, V, V̇, V̈) of example i at TS: derivatives by jacfwd of the closed-form V(t), or the
     closed-form jet of the frame motions."""
-    ex = EXAMPLES[i]
-    if ex.jet is not None:
-        return ex.jet(TS)
-    return jax.jit(jax.vmap(_explicit_jet(ex.curve)))(TS)
+    return cf.example_jet(EXAMPLES[i], TS)
 
 
 @functools.cache

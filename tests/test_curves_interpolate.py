@@ -1,15 +1,15 @@
 """Boundary-value interpolation and C² splines of stationary acceleration."""
 
-import diffrax
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 import scipy.interpolate
+from _curves_reference import stationary_curve
 
 from lietorch_cartan.curves.interpolate import interpolate, spline
-from lietorch_cartan.curves.solvers import RKMK45
-from lietorch_cartan.curves.stationary import integrate_stationary_acceleration
 from lietorch_cartan.groups import SE3, SO3
 
 XI0 = jnp.array([0.1, 0.2, -0.3, 0.5, 0.0, 0.2])
@@ -21,21 +21,17 @@ _interp = jax.jit(interpolate)
 _at = jax.jit(lambda curve, t: curve(t))  # one compiled evaluation per curve type
 
 
-def _reintegrate(curve, T):
-    """An independent, tighter integration (adaptive RKMK45, rtol 1e-13) of the curve."""
-    return integrate_stationary_acceleration(
-        curve.G0, curve.V0, curve.dV0, curve.ddV0, jnp.array([0.0, T]), solver=RKMK45(),
-        dt=1e-2, stepsize_controller=diffrax.PIDController(rtol=1e-13, atol=1e-13))
-
-
 def test_interpolate_hits_both_ends():
+    """The curve's initial state, integrated independently (scipy DOP853 in 4×4 matrices),
+    reaches (G1, V1) at T."""
     G0, G1 = SE3.exp(XI0), SE3.exp(XI1)
     c = _interp(G0, G1, V0, V1, 1.3)
     assert bool(c.converged)
     assert float(np.abs(c.residual).max()) < 1e-12
-    r = _reintegrate(c, 1.3)
-    err_G = float(np.abs((r.G[-1] @ G1.inverse()).log()).max())
-    err_V = float(np.abs(r.V[-1] - V1).max())
+    X = np.asarray(G0.inverse().adjoint() @ c.ddV0)
+    G, V, _ = stationary_curve(np.asarray(G0.as_matrix()), c.V0, c.dV0, X, [0.0, 1.3])
+    err_G = float(np.abs((SE3.from_matrix(jnp.asarray(G[-1])) @ G1.inverse()).log()).max())
+    err_V = float(np.abs(V[-1] - V1).max())
     print("interpolate end errors (independent re-integration):", err_G, err_V,
           "Newton steps", int(c.num_newton_steps))
     assert err_G <= 1e-10 and err_V <= 1e-10
@@ -61,19 +57,20 @@ def test_interpolate_pure_translations_is_the_cubic_hermite():
         np.testing.assert_allclose(G.rotation.wxyz, [1, 0, 0, 0], atol=1e-14)
 
 
+@pytest.mark.slow
 def test_interpolate_gradients_match_finite_differences():
     """Implicit differentiation: d(V̇₀, V̈₀)/d(G1, V1, T) equals central differences."""
     G0 = SE3.exp(XI0)
     w = jax.random.normal(jax.random.PRNGKey(7), (12,))
 
-    def loss(delta, v1, T):
+    def loss(delta, v1, T, solve=interpolate):
         G1 = SE3.exp(delta) @ SE3.exp(XI1)
-        c = interpolate(G0, G1, V0, v1, T)
+        c = solve(G0, G1, V0, v1, T)
         return jnp.dot(w, jnp.concatenate([c.dV0, c.ddV0]))
 
     args = (jnp.zeros(6), V1, jnp.array(1.3))
     grads = jax.jit(jax.grad(loss, argnums=(0, 1, 2)))(*args)
-    f = jax.jit(loss)
+    f = functools.partial(loss, solve=_interp)  # the compiled solve of the tests above
     h = 1e-5
     for k, g in enumerate(grads):
         g = np.atleast_1d(np.asarray(g))
@@ -90,11 +87,11 @@ def test_interpolate_gradients_match_finite_differences():
 def test_failure_is_reported_and_raises_on_request():
     R0, R1 = SO3.exp(jnp.array([0.1, 0.2, 0.3])), SO3.exp(jnp.array([2.0, -1.0, 1.5]))
     w0, w1 = jnp.array([0.5, -0.3, 0.2]), jnp.array([-0.4, 0.8, 0.1])
-    c = interpolate(R0, R1, w0, w1, 1.0, max_steps=1)
+    c = jax.jit(functools.partial(interpolate, max_steps=1))(R0, R1, w0, w1, 1.0)
     assert not bool(c.converged)
     assert float(np.abs(c.residual).max()) > 1e-6
     with pytest.raises(Exception, match="steps"):
-        interpolate(R0, R1, w0, w1, 1.0, max_steps=1, throw=True)
+        jax.jit(functools.partial(interpolate, max_steps=1, throw=True))(R0, R1, w0, w1, 1.0)
     with pytest.raises(ValueError, match="V1"):
         interpolate(R0, R1, w0, w1[:2], 1.0)
     with pytest.raises(TypeError, match="same LieGroup"):
@@ -108,8 +105,9 @@ def test_interpolate_vmaps():
     W = 0.5 * jax.random.normal(keys[2], (2, 3, 3))
     batch = jax.jit(jax.vmap(lambda a, b, c, d: interpolate(a, b, c, d, 1.0)))(R0, R1, W[0], W[1])
     assert bool(jnp.all(batch.converged))
+    single = jax.jit(interpolate)
     for i in range(3):
-        one = interpolate(R0[i], R1[i], W[0, i], W[1, i], 1.0)
+        one = single(R0[i], R1[i], W[0, i], W[1, i], 1.0)
         np.testing.assert_allclose(batch.dV0[i], one.dV0, atol=1e-10)
         np.testing.assert_allclose(batch.ddV0[i], one.ddV0, atol=1e-10)
 
@@ -129,6 +127,7 @@ def _translations():
     return SE3(SO3.identity((4,)), p), p
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("clamped", [False, True], ids=["natural", "clamped"])
 def test_spline_through_keyframes_is_c2(clamped):
     K = _keyframes()

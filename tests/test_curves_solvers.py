@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-import scipy.integrate
+from _curves_reference import stationary_curve
 
 from lietorch_cartan.curves.invariants import first_integral, inner, lie_quadratic_constant
 from lietorch_cartan.curves.solvers import CF4, CG3, RKMK4, RKMK45, LieODETerm, fixed_step_solve
@@ -26,27 +26,10 @@ X = np.array([0.4, -0.2, 0.5, 0.3, 0.1, -0.7])
 T_END = 2.0
 
 
-def _hat(w):
-    return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-
-
 def _scipy_reference(t_end):
-    """The same ODE in 4×4 matrices, Ġ = V^ G, by scipy's DOP853 (independent of our groups)."""
     G0 = np.asarray(SE3.exp(jnp.asarray(XI0)).as_matrix())
-
-    def rhs(t, y):
-        G = y[:16].reshape(4, 4)
-        V, dV = y[16:22], y[22:]
-        S = np.zeros((4, 4))
-        S[:3, :3], S[:3, 3] = _hat(V[:3]), V[3:]
-        R, p = G[:3, :3], G[:3, 3]
-        Ad = np.block([[R, np.zeros((3, 3))], [_hat(p) @ R, R]])
-        return np.concatenate([(S @ G).ravel(), dV, Ad @ X])
-
-    y0 = np.concatenate([G0.ravel(), V0, DV0])
-    sol = scipy.integrate.solve_ivp(rhs, (0, t_end), y0, method="DOP853", rtol=1e-13, atol=1e-13)
-    y = sol.y[:, -1]
-    return y[:16].reshape(4, 4), y[16:22], y[22:]
+    G, V, dV = stationary_curve(G0, V0, DV0, X, [0.0, t_end])
+    return G[-1], V[-1], dV[-1]
 
 
 @functools.partial(jax.jit, static_argnums=0)

@@ -21,6 +21,7 @@ from lietorch_cartan.ga import conformal as cga
 from lietorch_cartan.kinematics import body_poses, frame_pose
 from lietorch_cartan.models import Model, Topology
 from lietorch_cartan.models import insect_leg as insect_leg_model
+from lietorch_cartan.mocap import rotation_error
 
 RNG = np.random.default_rng(20010812)
 
@@ -103,8 +104,10 @@ def test_vector_products_against_vector_algebra():
 def hamilton(p, q):
     w1, x1, y1, z1 = np.moveaxis(p, -1, 0)
     w2, x2, y2, z2 = np.moveaxis(q, -1, 0)
-    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], -1)
+    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                     w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                     w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], -1)
 
 
 def test_even_subalgebra_is_the_quaternions():
@@ -167,7 +170,8 @@ def test_exp_log():
     # finite gradients at B = 0 (double-where), equal to finite differences nearby
     g = jax.grad(lambda c: jnp.sum(exp(Bivector(c)).coeffs * jnp.arange(1.0, 5.0)))(jnp.zeros(3))
     assert np.allclose(g, [2, 3, 4], atol=1e-12)  # d/db (cos|b|, b sinc|b|) = (0, I) at 0
-    check_grads(jax.jit(lambda c: exp(Bivector(c)).coeffs), (jnp.asarray([1e-9, -2e-9, 0.5e-9]),), 1)
+    tiny = jnp.asarray([1e-9, -2e-9, 0.5e-9])
+    check_grads(jax.jit(lambda c: exp(Bivector(c)).coeffs), (tiny,), 1)
     check_grads(jax.jit(lambda c: log(Rotor(c)).coeffs), (jnp.asarray(Rq.coeffs[3]),), 1)
 
 
@@ -268,7 +272,7 @@ def test_rotor_from_frames_noise_and_gradients():
     D[:, 2] = np.sign(np.linalg.det(U @ Vt))
     nearest = (U * D[:, None, :]) @ Vt
     assert np.allclose(ls.as_matrix(), nearest, atol=1e-10)
-    err = lambda est: np.asarray(2 * np.arccos(np.clip(np.abs(np.sum(est.coeffs * rotor_of(r).coeffs, -1)), 0, 1)))
+    err = lambda est: np.asarray(rotation_error(est, rotor_of(r)))
     assert np.mean(err(ls)) < np.mean(err(cand))
     check_grads(jax.jit(lambda ff: rotor_from_frames(e[0], ff, "least_squares").coeffs), (f[0],), 1)
     check_grads(jax.jit(lambda ff: rotor_from_frames(e[0], ff, "eq20").coeffs), (f[0],), 1)
@@ -407,7 +411,8 @@ def test_insect_leg_rotor_fk_equals_chain_dh_and_tree():
     for got, ref in ((x_b, xb), (x_c, xc), (x_p, xp)):
         assert np.allclose(got, ref, atol=1e-13)
     # Euler-angle rotor R_A against scipy (intrinsic z–x–z)
-    assert same_rotation(R_A, rotor_of(Rotation.from_euler("ZXZ", np.stack([phi, theta, psi], 1)))) < 1e-14
+    zxz = Rotation.from_euler("ZXZ", np.stack([phi, theta, psi], 1))
+    assert same_rotation(R_A, rotor_of(zxz)) < 1e-14
     # DH form, eq. 15 (ψ̃ = ψ + π/2)
     assert np.allclose(insect_leg_dh(phi, theta, psi + np.pi / 2, alpha, beta, lengths),
                        x_p - x_a, atol=1e-13)
@@ -506,8 +511,8 @@ def test_inertial_torque_eq41_against_newton_euler_and_rnea():
     top = Topology(parents=(-1, 0, 1), joint_types=("revolute",) * 3,
                    axes=((0, 0, 1.0), (0, 1.0, 0), (1.0, 0, 0)), joint_names=("z", "y", "x"),
                    body_names=("g1", "g2", "body"))
-    model = Model(top, joint_rotation=np.tile([1.0, 0, 0, 0], (3, 1)), joint_translation=np.zeros((3, 3)),
-                  mass=[0, 0, 2.0], com=np.zeros((3, 3)), inertia=[np.zeros((3, 3))] * 2 + [J])
+    model = Model(top, joint_rotation=np.tile([1.0, 0, 0, 0], (3, 1)),
+                  joint_translation=np.zeros((3, 3)), mass=[0, 0, 2.0], com=np.zeros((3, 3)), inertia=[np.zeros((3, 3))] * 2 + [J])
 
     @jax.jit
     def quantities(q, qd, qdd):

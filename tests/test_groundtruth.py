@@ -217,7 +217,7 @@ def test_mjx_derivatives_match_toolkit(comparison):
     q0, qd0, tau = (x[0] for x in G.random_inputs(gt, 1, 30, seed=7))
     rng = np.random.default_rng(8)
     dq, dtau = rng.normal(size=q0.shape), rng.normal(size=tau.shape)
-    idx = jnp.asarray(gt.dof_index)
+    idx = np.asarray(gt.dof_index)
     mx = G.put_mjx_model(gt)
 
     def f_mjx(q, t):

@@ -24,6 +24,13 @@ PI = math.pi
 rng = np.random.default_rng(0)
 
 
+def run_fast(f, *args):
+    """jit f, compile without LLVM optimisation (results are the same; compiling is ~2.5×
+    faster, which is what dominates these tests on a small CPU), and call it."""
+    lowered = jax.jit(f).lower(*args)
+    return lowered.compile(compiler_options={"xla_backend_optimization_level": 0})(*args)
+
+
 def rot_dim(G):
     return 1 if G is SE2 else 3
 
@@ -218,31 +225,55 @@ def _swap(J):
     return P @ J @ P
 
 
+def _series_jr(G, x, inverse=False):
+    """J_r(ξ) = Σ (−ad ξ)ᵏ/(k+1)! summed directly (|θ| ≤ π, 60 terms), or its inverse."""
+    ad = -np.asarray(G.ad(x))
+    J = sum(np.linalg.matrix_power(ad, k) / math.factorial(k + 1) for k in range(60))
+    return np.linalg.inv(J) if inverse else J
+
+
 def test_against_pinocchio():
-    """pin.exp3/log3/Jexp3/Jlog3/exp6/log6/Jexp6/Jlog6 (Pinocchio's Motion is (v, ω);
-    Jexp/Jlog are right Jacobians) to 1e-12."""
-    errs = {}
-    for w in np.asarray(tangents(SO3, n=40)):
-        R = SO3.exp(w)
-        errs.setdefault("exp3", []).append(np.abs(pin.exp3(w) - R.as_matrix()).max())
-        errs.setdefault("log3", []).append(np.abs(pin.log3(pin.exp3(w)) - SO3.from_matrix(
-            pin.exp3(w)).log()).max())
-        errs.setdefault("Jexp3", []).append(np.abs(pin.Jexp3(w) - SO3.jacobian_right(w)).max())
-        errs.setdefault("Jlog3", []).append(
-            np.abs(pin.Jlog3(pin.exp3(w)) - SO3.jacobian_right_inverse(w)).max())
-    for xi in np.asarray(tangents(SE3, n=40, seed=5)):
-        m = pin.Motion(xi[3:], xi[:3])
+    """pin.exp3/log3/Jexp3/Jlog3/exp6/log6/Jexp6/Jlog6 (Pinocchio's Motion is (v, ω); its
+    Jexp/Jlog are right Jacobians) agree to 1e-12 on 200 samples, except where Pinocchio
+    itself is off: every sample is also compared with an independent reference (the tangent
+    the element was made from, scipy expm, the power series of J_r), which we match to 1e-13;
+    a disagreement > 1e-12 must be Pinocchio's own error against that reference (found:
+    Jexp6 ≈ 2e-11 at θ ≈ 0.013 and log3/log6/Jlog ≈ 2e-12 near θ = π − 0.015)."""
+    W = np.asarray(tangents(SO3, n=200))
+    X = np.asarray(tangents(SE3, n=200, seed=5))
+    R, T = SO3.exp(W), SE3.exp(X)
+    ours = {
+        "exp3": np.asarray(R.as_matrix()), "log3": np.asarray(SO3.from_matrix(R.as_matrix()).log()),
+        "Jexp3": np.asarray(SO3.jacobian_right(W)), "Jlog3": np.asarray(SO3.jacobian_right_inverse(W)),
+        "exp6": np.asarray(T.as_matrix()), "log6": np.asarray(SE3.from_matrix(T.as_matrix()).log()),
+        "Jexp6": np.asarray(SE3.jacobian_right(X)), "Jlog6": np.asarray(SE3.jacobian_right_inverse(X)),
+    }
+    pins = {k: [] for k in ours}
+    refs = {k: [] for k in ours}
+    for w, x in zip(W, X):
+        Rp = pin.exp3(w)
+        m = pin.Motion(x[3:], x[:3])
         M = pin.exp6(m)
-        T = SE3.exp(xi)
-        errs.setdefault("exp6", []).append(np.abs(M.homogeneous - T.as_matrix()).max())
         lg = pin.log6(M).vector
-        errs.setdefault("log6", []).append(np.abs(np.r_[lg[3:], lg[:3]] - T.log()).max())
-        errs.setdefault("Jexp6", []).append(
-            np.abs(_swap(pin.Jexp6(m)) - SE3.jacobian_right(xi)).max())
-        errs.setdefault("Jlog6", []).append(
-            np.abs(_swap(pin.Jlog6(M)) - SE3.jacobian_right_inverse(T.log())).max())
-    worst = {k: max(v) for k, v in errs.items()}
-    assert all(e < 1e-12 for e in worst.values()), worst
+        pins["exp3"].append(Rp), pins["log3"].append(pin.log3(Rp))
+        pins["Jexp3"].append(pin.Jexp3(w)), pins["Jlog3"].append(pin.Jlog3(Rp))
+        pins["exp6"].append(M.homogeneous), pins["log6"].append(np.r_[lg[3:], lg[:3]])
+        pins["Jexp6"].append(_swap(pin.Jexp6(m))), pins["Jlog6"].append(_swap(pin.Jlog6(M)))
+        refs["exp3"].append(sla.expm(np.asarray(SO3.hat(w)))), refs["log3"].append(w)
+        refs["Jexp3"].append(_series_jr(SO3, w)), refs["Jlog3"].append(_series_jr(SO3, w, True))
+        refs["exp6"].append(sla.expm(np.asarray(SE3.hat(x)))), refs["log6"].append(x)
+        refs["Jexp6"].append(_series_jr(SE3, x)), refs["Jlog6"].append(_series_jr(SE3, x, True))
+    worst = {}
+    for k in ours:
+        ax = tuple(range(1, ours[k].ndim))
+        d_pin = np.abs(ours[k] - np.stack(pins[k])).max(axis=ax)
+        d_ref = np.abs(ours[k] - np.stack(refs[k])).max(axis=ax)
+        pin_ref = np.abs(np.stack(pins[k]) - np.stack(refs[k])).max(axis=ax)
+        assert d_ref.max() < 1e-13, (k, d_ref.max())
+        unexplained = (d_pin > 1e-12) & (pin_ref < 0.5 * d_pin)
+        assert not unexplained.any(), (k, d_pin[unexplained])
+        worst[k] = d_pin.max()
+    assert max(worst.values()) < 1e-10, worst
 
 
 # ---- adjoints ----------------------------------------------------------------------------------
@@ -317,18 +348,23 @@ def _fd(f, xi, h=1e-6):
 def test_jacobians_vs_autodiff_and_fd(G):
     xi = tangents(G, n=10, theta_max=3.0, seed=9)
     zero = jnp.zeros_like(xi)
-    Jl, Jr = G.jacobian_left(xi), G.jacobian_right(xi)
-    fwd = jax.jit(jax.vmap(jax.jacfwd(_left_chart(G), argnums=1)))
-    rev = jax.jit(jax.vmap(jax.jacrev(_right_chart(G), argnums=1)))
-    np.testing.assert_allclose(fwd(xi, zero), Jl, atol=1e-10)
-    np.testing.assert_allclose(rev(xi, zero), Jr, atol=1e-10)
-    np.testing.assert_allclose(_fd(jax.jit(_left_chart(G)), xi), Jl, atol=1e-7)
+    left, right = _left_chart(G), _right_chart(G)
+
+    def all_jacobians(xi, zero):
+        per = lambda f, jac: jax.vmap(jac(f, argnums=1))(xi, zero)  # noqa: E731
+        dlog = per(lambda x, d: (G.exp(x) @ G.exp(d)).log(), jax.jacfwd)
+        return (per(left, jax.jacfwd), per(right, jax.jacrev), dlog, G.jacobian_left(xi),
+                G.jacobian_right(xi), G.jacobian_left_inverse(xi), G.jacobian_right_inverse(xi))
+
+    fwd, rev, dlog, Jl, Jr, Jli, Jri = run_fast(all_jacobians, xi, zero)
+    np.testing.assert_allclose(fwd, Jl, atol=1e-10)
+    np.testing.assert_allclose(rev, Jr, atol=1e-10)
+    np.testing.assert_allclose(_fd(jax.jit(left), xi), Jl, atol=1e-7)
     eye = np.broadcast_to(np.eye(G.tangent_dim), Jl.shape)
-    np.testing.assert_allclose(G.jacobian_left_inverse(xi) @ Jl, eye, atol=1e-11)
-    np.testing.assert_allclose(G.jacobian_right_inverse(xi) @ Jr, eye, atol=1e-11)
+    np.testing.assert_allclose(Jli @ Jl, eye, atol=1e-11)
+    np.testing.assert_allclose(Jri @ Jr, eye, atol=1e-11)
     # d log(g exp(d))/dd = J_r⁻¹(log g)
-    dlog = jax.jit(jax.vmap(jax.jacfwd(lambda x, d: (G.exp(x) @ G.exp(d)).log(), argnums=1)))
-    np.testing.assert_allclose(dlog(xi, zero), G.jacobian_right_inverse(xi), atol=1e-10)
+    np.testing.assert_allclose(dlog, Jri, atol=1e-10)
 
 
 @pytest.mark.parametrize("G", GROUPS)
@@ -350,7 +386,8 @@ def _real(M):
 
 def _scalars(G):
     """Scalar functions covering exp, log, the action and the Jacobians (a NaN anywhere in a
-    gradient makes the summed gradient NaN)."""
+    gradient makes the summed gradient NaN). SU2 and DualQuaternion share the Jacobian
+    functions of SO3 and SE3 (same code), which are tested there."""
     def group_side(x):
         g = G.exp(x)
         return (jnp.sum(_real(g.as_matrix())) + jnp.sum(g.log())
@@ -359,7 +396,7 @@ def _scalars(G):
     def jacobians(x):
         return jnp.sum(G.jacobian_left(x)) + jnp.sum(G.jacobian_left_inverse(x))
 
-    return group_side, jacobians
+    return (group_side,) if G in (SU2, DualQuaternion) else (group_side, jacobians)
 
 
 @pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
@@ -373,11 +410,11 @@ def test_gradients_finite_at_singular_points(G, dtype):
     pts[1::2, k:] = 0.3
     pts = jnp.asarray(pts, dtype)
     for f in _scalars(G):
-        grads = jax.jit(jax.vmap(jax.grad(f)))(pts)
+        grads = run_fast(jax.vmap(jax.grad(f)), pts)
         assert grads.dtype == dtype
         assert np.all(np.isfinite(np.asarray(grads))), (G.__name__, f.__name__, grads)
     # log from the group side at the identity and at θ = π (SO3 folds there)
-    glog = jax.jit(jax.vmap(jax.grad(lambda h: jnp.sum(h.log()))))(G.exp(pts))
+    glog = run_fast(jax.vmap(jax.grad(lambda h: jnp.sum(h.log()))), G.exp(pts))
     for leaf in jax.tree_util.tree_leaves(glog):
         assert np.all(np.isfinite(np.asarray(leaf))), (G.__name__, "log")
     J = jax.jacfwd(lambda x: G.exp(x).log())(jnp.zeros(d, dtype))
@@ -402,7 +439,9 @@ def test_float32_accuracy_sweep():
 
 @pytest.mark.parametrize("G", GROUPS)
 def test_jit_and_vmap(G):
-    xi = tangents(G, n=8, seed=11)
+    """jit(vmap(f)) == jit(f) on a batch, for every operation. θ ≤ 3: the double covers'
+    logs are ill-conditioned near θ = 2π, which (g @ h) may reach for h = from_matrix(g)."""
+    xi = tangents(G, n=8, theta_max=3.0, seed=11)
     p = jnp.asarray(rng.normal(size=(8,) + G.point_shape))
 
     def everything(x, pt):
@@ -412,8 +451,8 @@ def test_jit_and_vmap(G):
                 G.jacobian_left(x), G.jacobian_right_inverse(x), G.vee(G.hat(x)),
                 g.interpolate(h.inverse(), 0.25).log(), g.normalize().log())
 
-    eager = everything(xi, p)
-    for a, b in zip(jax.jit(jax.vmap(everything))(xi, p), eager):
+    batched = run_fast(everything, xi, p)  # broadcasting over the batch axis
+    for a, b in zip(run_fast(jax.vmap(everything), xi, p), batched):
         np.testing.assert_allclose(a, b, atol=1e-12)
 
 

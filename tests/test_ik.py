@@ -116,8 +116,9 @@ def test_arctan_ik_eq16(configurations, geometric):
 def test_geometric_ik_float32_and_jit_shapes():
     ang = RNG.uniform(-np.pi, np.pi, (5, 64))
     _, _, x_p = insect_leg(*ang, LENGTHS)
-    sol = insect_leg_ik(np.asarray(x_p, np.float32), ang[0].astype(np.float32),
-                        ang[1].astype(np.float32), LENGTHS.astype(np.float32))
+    solve = jax.jit(lambda xp, a, b, lengths: insect_leg_ik(xp, a, b, lengths))
+    sol = solve(np.asarray(x_p, np.float32), ang[0].astype(np.float32),
+                ang[1].astype(np.float32), LENGTHS.astype(np.float32))
     assert sol.psi.dtype == jnp.float32 and sol.psi.shape == (64, 4)
     _, _, foot = insect_leg(ang[0][:, None], ang[1][:, None], sol.psi.astype(float),
                             sol.alpha.astype(float), sol.beta.astype(float), LENGTHS)
@@ -129,16 +130,16 @@ def test_geometric_ik_float32_and_jit_shapes():
 
 def test_numerical_ik_insect_leg_lands_on_a_geometric_solution():
     """LM over (ψ, α, β) with φ, θ fixed: every converged solution is one of the geometric
-    IK's candidates (an independent route)."""
+    IK's candidates (an independent route); dq*/dx_P is the inverse of the foot Jacobian
+    (implicit differentiation through the solver)."""
     model = insect_leg_model(*LENGTHS)
-    solve = jax.jit(jax.vmap(lambda q0, target: solve_ik(model, {"foot": target}, q0,
-                                                         active=(2, 3, 4))))
+    solve = jax.jit(lambda q0, target: solve_ik(model, {"foot": target}, q0, active=(2, 3, 4)))
     n = 64
     ang = RNG.uniform(-np.pi, np.pi, (5, n))
     _, _, x_p = insect_leg(*ang, LENGTHS)
     q0 = ang.T.copy()
     q0[:, 2:] += RNG.normal(size=(n, 3)) * 0.7
-    res = solve(jnp.asarray(q0), jnp.asarray(x_p))
+    res = jax.jit(jax.vmap(solve))(jnp.asarray(q0), jnp.asarray(x_p))
     ok = np.asarray(res.success) & (np.abs(np.asarray(res.residual)).max(-1) < 1e-10)
     assert ok.mean() > 0.9
     geo = insect_leg_ik(x_p, ang[0], ang[1], LENGTHS)
@@ -148,24 +149,23 @@ def test_numerical_ik_insect_leg_lands_on_a_geometric_solution():
     match = (np.abs(d).max(0) < 1e-7) & np.asarray(geo.valid)
     assert match.any(1)[ok].all()
     assert np.array_equal(q[:, :2], q0[:, :2])  # inactive joints untouched
+    k = int(np.argmax(ok))
+    dq = jax.jacfwd(lambda x: solve(jnp.asarray(q0[k]), x).q)(jnp.asarray(x_p[k]))
+    J = frame_jacobian(model, res.q[k], "foot", velocity="world_aligned")[3:, 2:]
+    assert np.allclose(dq[2:], np.linalg.inv(J), atol=1e-8)
+    assert np.allclose(dq[:2], 0)
 
 
-def test_numerical_ik_full_pose_gradient_and_status():
-    """A 6-joint spatial chain reaches random reachable SE3 targets; dq*/d(target) is the
-    inverse of the frame Jacobian (implicit differentiation); an unreachable target
-    returns without raising and with a large residual."""
+def test_numerical_ik_full_pose_and_status():
+    """A 6-joint spatial chain reaches random reachable SE3 targets; an unreachable target
+    returns without raising, with a large residual; bad targets fail at trace time."""
     model = spatial_chain(6, lengths=0.3)
-    key = jax.random.PRNGKey(3)
-    q_true = jax.random.uniform(key, (6,), minval=-1.5, maxval=1.5)
+    q_true = jax.random.uniform(jax.random.PRNGKey(3), (6,), minval=-1.5, maxval=1.5)
     target = frame_pose(model, q_true, "tip")
     q0 = q_true + 0.2 * jnp.asarray(RNG.normal(size=6))
     solve = jax.jit(lambda q0, target: solve_ik(model, {"tip": target}, q0))
     res = solve(q0, target)
     assert bool(res.success) and np.abs(res.residual).max() < 1e-10
-    # d q*/d ε for target·exp(ε): ε = J_body δq, so dq*/dε = J_body⁻¹
-    dq = jax.jacfwd(lambda eps: solve(q0, target @ SE3.exp(eps)).q)(jnp.zeros(6))
-    J = frame_jacobian(model, res.q, "tip", velocity="body")
-    assert np.allclose(dq, np.linalg.inv(J), atol=1e-6)
     far = SE3.from_rotation_translation(SO3.identity(), jnp.asarray([5.0, 0.0, 0.0]))
     res = solve(q0, far)
     assert np.linalg.norm(res.residual) > 1.0
@@ -173,3 +173,5 @@ def test_numerical_ik_full_pose_gradient_and_status():
         solve_ik(model, {"nope": jnp.zeros(3)}, q0)
     with pytest.raises(ValueError, match="out of range"):
         solve_ik(model, {"tip": jnp.zeros(3)}, q0, active=(7,))
+    with pytest.raises(ValueError, match="SE3 or a \\(3,\\) position"):
+        solve_ik(model, {"tip": jnp.zeros(4)}, q0)

@@ -14,9 +14,9 @@ from scipy.spatial.transform import Rotation
 from lietorch_cartan.dynamics import rnea
 from lietorch_cartan.mocap import (MODES, Cameras, TwoRodLegTracking, add_marker_noise,
                                    central_difference, ekf_step, fit_link_motion,
-                                   gimbal_lock_sequence, inverse_dynamics_from_markers,
-                                   joint_center, leg_marker_chain, leg_recovery, recovery_errors,
-                                   rotation_error, run_ekf, savgol_filter, simulate_leg, tria)
+                                   gimbal_lock_sequence, joint_center, leg_recovery,
+                                   recovery_errors, run_ekf, savgol_filter, simulate_leg,
+                                   track_sequence, tria)
 from lietorch_cartan.mocap.ekf import FilterState
 from lietorch_cartan.mocap.synthetic import HIP_HEIGHT, JOINT_LINK, LINKS, LegMotion
 from lietorch_cartan.models import Model, Topology
@@ -123,7 +123,8 @@ def leg_model(d) -> Model:
     z3 = np.zeros((3, 3))
     top = Topology(parents=(-1, 0, 1, 2, 3, 4),
                    joint_types=("prismatic",) + ("revolute",) * 5,
-                   axes=((0, 1.0, 0), (1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0), (0, 1.0, 0), (0, 1.0, 0)),
+                   axes=((0, 1.0, 0), (1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0), (0, 1.0, 0),
+                         (0, 1.0, 0)),
                    joint_names=("platform_y", "hip_x", "hip_y", "hip_z", "knee", "ankle"),
                    body_names=("platform", "hx", "hy", "thigh", "shank", "foot"))
     mass = [d.mass[0], 0, 0, d.mass[1], d.mass[2], d.mass[3]]
@@ -163,8 +164,12 @@ def test_inverse_dynamics_noise_free_converges_like_h2():
     errs = []
     for rate in (100.0, 200.0, 400.0):
         data = simulate_leg(2.0, rate)
-        errs.append(recovery_errors(data, recover(data, data.markers, "central")))
-    for key in ("force", "moment", "torque"):
+        out = recover(data, data.markers, "central")
+        errs.append(recovery_errors(data, out))
+        com_acc = np.stack([np.asarray(link.com_acc) for link in out.links], 1)
+        scale = np.abs(data.com_acc).max()
+        errs[-1]["com_acc"] = np.abs(com_acc - data.com_acc)[5:-5].max() / scale
+    for key in ("force", "moment", "torque", "com_acc"):
         e = np.array([x[key] for x in errs])
         order = np.log2(e[:-1] / e[1:])
         assert np.all(np.abs(order - 2) < 0.3), (key, e, order)
@@ -197,7 +202,8 @@ def test_tria_and_square_root_update_equal_covariance_form():
     x = model.from_rotor(seq.rotor[0], seq.theta2[0], jnp.asarray([0.1, 0.2, -0.1]), 0.3)
     S = jnp.asarray(np.linalg.cholesky(np.diag(RNG.uniform(0.01, 0.1, 8)) + 0.001))
     mask = seq.mask[1].at[:6].set(False)
-    new = jax.jit(lambda st, y, m: ekf_step(model, st, y, m))(FilterState(x, S), seq.pixels[1], mask)
+    step = jax.jit(lambda st, y, m: ekf_step(model, st, y, m))
+    new = step(FilterState(x, S), seq.pixels[1], mask)
     # reference: covariance-form EKF
     F = jax.jacfwd(model.propagate)(x)
     Qs = model.process_sqrt(x.dtype)
@@ -229,13 +235,7 @@ def test_masked_markers_carry_no_information():
 def track(parametrisation, seq, cams, pixel_noise=2.0):
     model = TwoRodLegTracking(cams, 0.01, pixel_noise=pixel_noise,
                               parametrisation=parametrisation)
-    c0 = model.from_rotor(seq.rotor[0], seq.theta2[0], jnp.zeros(3), 0.0)
-    c1 = model.from_rotor(seq.rotor[1], seq.theta2[1], jnp.zeros(3), 0.0)
-    rate = seq.omega[0] if parametrisation == "rotor" else (c1 - c0)[:3] / 0.01
-    x0 = model.from_rotor(seq.rotor[0], seq.theta2[0], rate, seq.theta2_dot[0])
-    S0 = jnp.diag(jnp.asarray([0.05] * 4 + [0.5] * 4))
-    xs, _ = jax.jit(lambda y, m: run_ekf(model, x0, S0, y, m))(seq.pixels, seq.mask)
-    return np.asarray(rotation_error(jax.vmap(model.rotor)(xs), seq.rotor))
+    return np.asarray(track_sequence(model, seq)[1])
 
 
 def test_ekf_tracks_through_gimbal_lock_where_euler_degrades():

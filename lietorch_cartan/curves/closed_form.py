@@ -35,6 +35,7 @@ __all__ = [
     "coaxial_screw",
     "cubic_screw",
     "embed_se2",
+    "example_jet",
     "examples",
     "frame_motion",
     "frame_velocity_jet",
@@ -232,8 +233,8 @@ def frame_motion(t, body_twist: Callable, G0: SE3 | None = None, n_steps: int = 
 
 def frame_velocity_jet(G: SE3, xi, dxi, ddxi):
     """(V, V̇, V̈) of a motion with body twist ξ_b from ξ_b, ξ̇_b, ξ̈_b at G:
-    V = Ad(G) ξ_b, V̇ = Ad(G) ξ̇_b, V̈ = Ad(G)(ξ̈_b + [ξ_b, ξ̇_b]); hence G⁻¹V̈G = ξ̈_b + [ξ_b, ξ̇_b]
-    (the general form of eqs. 102 and 112)."""
+    V = Ad(G) ξ_b, V̇ = Ad(G) ξ̇_b, V̈ = Ad(G)(ξ̈_b + [ξ_b, ξ̇_b]); hence
+    G⁻¹V̈G = ξ̈_b + [ξ_b, ξ̇_b] (the general form of eqs. 102 and 112)."""
     Ad = G.adjoint()
     return _mv(Ad, xi), _mv(Ad, dxi), _mv(Ad, ddxi + group_bracket(SE3, xi, dxi))
 
@@ -287,6 +288,21 @@ class Example(NamedTuple):
     stationary: bool
     #: t ↦ (G, V, V̇, V̈) where the derivatives are known in closed form (else None)
     jet: Callable | None = None
+
+
+def example_jet(example: Example, ts):
+    """(G, V, V̇, V̈) of an example at the times ``ts`` (T,): its closed-form jet where it has
+    one, else V̇, V̈ by forward-mode autodiff of the closed-form V(t)."""
+    if example.jet is not None:
+        return example.jet(ts)
+    V = lambda t: example.curve(t)[1]  # noqa: E731
+    dV = jax.jacfwd(V)
+
+    def jet(t):
+        G, v = example.curve(t)
+        return G, v, dV(t), jax.jacfwd(dV)(t)
+
+    return jax.jit(jax.vmap(jet))(ts)
 
 
 def _pexp(name, equation, group, family, params, stationary) -> Example:

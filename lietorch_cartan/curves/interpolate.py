@@ -2,10 +2,12 @@
 shooting and C² splines through keyframes.
 
 A curve is represented by its initial state (G₀, V₀, V̇₀, V̈₀) and integrated by the
-third-order form of eq. 56 with ``n_steps`` fixed steps of ``solver`` (default RKMK45, 5th
-order). Unknown initial data are found by ``optimistix.root_find`` (Newton by default); its
-implicit adjoint differentiates the solution with respect to the end conditions exactly
-(implicit function theorem), without differentiating through the Newton iterations.
+third-order form of eq. 56 with ``n_steps`` fixed steps of ``solver`` (default RKMK4 with
+512 steps: end conditions met to ~1e-11 for unit-size data over unit time; RKMK45 gets there
+with 64 steps but compiles about twice as slowly). Unknown initial data are found by
+``optimistix.root_find`` (Newton by default); its implicit adjoint differentiates the
+solution with respect to the end conditions exactly (implicit function theorem), without
+differentiating through the Newton iterations.
 
 Failure is reported, never hidden: every result carries ``result`` (``optimistix.RESULTS``),
 ``converged`` and the end-condition ``residual``; ``throw=True`` raises instead.
@@ -20,12 +22,14 @@ import jax.numpy as jnp
 import optimistix as optx
 from jaxtyping import Array, Float
 
-from lietorch_cartan.groups import LieGroup
+from lietorch_cartan.groups import SE3, SO3, LieGroup
 
-from .solvers import RKMK45, LieODETerm, fixed_step_solve, group_bracket
+from .solvers import RKMK4, LieODETerm, fixed_step_solve, group_bracket
 from .stationary import stationary_acceleration_vf
 
-__all__ = ["Spline", "StationaryCurve", "interpolate", "spline"]
+__all__ = [
+    "Spline", "StationaryCurve", "hermite_so3xr3", "interpolate", "screw_motion", "spline",
+]
 
 _TERM = LieODETerm(stationary_acceleration_vf)
 
@@ -99,8 +103,9 @@ def _check_pair(G0, G1, V0, V1, where):
                              f"got {jnp.shape(v)}")
 
 
-def interpolate(G0: LieGroup, G1: LieGroup, V0, V1, T=1.0, *, solver=None, n_steps: int = 64,
-                root_finder=None, max_steps: int = 32, throw: bool = False) -> StationaryCurve:
+def interpolate(G0: LieGroup, G1: LieGroup, V0, V1, T=1.0, *, solver=None,
+                n_steps: int = 512, root_finder=None, max_steps: int = 32,
+                throw: bool = False) -> StationaryCurve:
     """The stationary-acceleration curve from (G0, V0) at t = 0 to (G1, V1) at t = T.
 
     Shooting on (V̇(0), V̈(0)) ∈ ℝ²ⁿ: the residual (log(G(T) G1⁻¹), V(T) − V1) of the flow of
@@ -113,7 +118,7 @@ def interpolate(G0: LieGroup, G1: LieGroup, V0, V1, T=1.0, *, solver=None, n_ste
     V0 = jnp.asarray(V0, dtype)
     V1 = jnp.asarray(V1, dtype)
     T = jnp.asarray(T, dtype)
-    solver = RKMK45() if solver is None else solver
+    solver = RKMK4() if solver is None else solver
     dV0, ddV0 = _hermite_guess(G0, G1, V0, V1, T)
     args = (solver, n_steps, G0, G1, V0, V1, T)
     sol = optx.root_find(_shoot, root_finder or _default_root_finder(dtype),
@@ -167,7 +172,7 @@ def _spline_residual(Z, args):
 
 
 def spline(keyframes: LieGroup, times, V_start=None, V_end=None, *, solver=None,
-           n_steps: int = 32, root_finder=None, max_steps: int = 32,
+           n_steps: int = 128, root_finder=None, max_steps: int = 32,
            throw: bool = False) -> Spline:
     """C² piecewise curve of stationary acceleration through ``keyframes`` (group batch K+1) at
     increasing ``times`` (K+1,).
@@ -198,7 +203,7 @@ def spline(keyframes: LieGroup, times, V_start=None, V_end=None, *, solver=None,
     dtype = keyframes.dtype
     V_start = None if V_start is None else jnp.asarray(V_start, dtype)
     V_end = None if V_end is None else jnp.asarray(V_end, dtype)
-    solver = RKMK45() if solver is None else solver
+    solver = RKMK4() if solver is None else solver
 
     # Initial guess: chord velocities Δ_k/h_k (spatial), Catmull–Rom averages at interior knots.
     h = times[1:] - times[:-1]
@@ -216,3 +221,43 @@ def spline(keyframes: LieGroup, times, V_start=None, V_end=None, *, solver=None,
                          args=args, max_steps=max_steps, throw=throw)
     return Spline(times, keyframes, sol.value, sol.result, _spline_residual(sol.value, args),
                   solver, n_steps)
+
+
+# ---- baselines for comparison (same end data) -------------------------------------------------
+
+
+def screw_motion(t, G0: LieGroup, G1: LieGroup, T=1.0):
+    """The geodesic (screw motion) G(t) = exp((t/T) Δ) G0, Δ = log(G1 G0⁻¹), and its constant
+    spatial velocity Δ/T. It joins the poses but ignores end velocities."""
+    delta = (G1 @ G0.inverse()).log()
+    s = jnp.asarray(t, delta.dtype) / T
+    V = jnp.broadcast_to(delta / T, s.shape + delta.shape)
+    return type(G0).exp(s[..., None] * delta) @ G0, V
+
+
+def _cubic_hermite(t, T, y0, m0, y1, m1):
+    """Cubic Hermite value and derivative on [0, T] (slopes m in units per time)."""
+    s = (t / T)[..., None]
+    s2, s3 = s * s, s * s * s
+    h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
+    d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s
+    y = h00 * y0 + h10 * T * m0 + h01 * y1 + h11 * T * m1
+    dy = (d00 * y0 + d01 * y1) / T + d10 * m0 + d11 * m1
+    return y, dy
+
+
+def hermite_so3xr3(t, G0: SE3, G1: SE3, V0, V1, T=1.0):
+    """The cubic Hermite curve in SO(3) × ℝ³ through the same data (a common spline baseline):
+    R(t) = exp(θ(t)) R0 with θ the cubic Hermite in so(3) (θ(0) = 0, θ'(0) = ω0,
+    θ(T) = log(R1 R0ᵀ), θ'(T) = J_l(θ(T))⁻¹ ω1) and p(t) the cubic Hermite of the positions
+    (ṗ = v + ω × p). Returns (G(t), spatial V(t)); matches G, V at both ends."""
+    t = jnp.asarray(t, G0.dtype)
+    R0, R1, p0, p1 = G0.rotation, G1.rotation, G0.translation, G1.translation
+    w0, w1 = V0[:3], V1[:3]
+    th1 = (R1 @ R0.inverse()).log()
+    z = jnp.zeros_like(th1)
+    th, dth = _cubic_hermite(t, T, z, w0, th1, SO3.jacobian_left_inverse(th1) @ w1)
+    p, dp = _cubic_hermite(t, T, p0, V0[3:] + jnp.cross(w0, p0), p1, V1[3:] + jnp.cross(w1, p1))
+    w = jnp.einsum("...ij,...j->...i", SO3.jacobian_left(th), dth)
+    G = SE3(SO3.exp(th) @ R0, p)
+    return G, jnp.concatenate([w, dp - jnp.cross(w, p)], axis=-1)

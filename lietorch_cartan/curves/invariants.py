@@ -7,7 +7,8 @@ given by its spatial coordinates, therefore ∇_V W = Ẇ − ½[V, W]. Hence
 
 - acceleration ∇_V V = V̇ (eq. 39, unchanged: [V, V] = 0);
 - jerk ∇_V∇_V V = V̈ − ½[V, V̇]. **Erratum:** Selig's eq. 40 prints V̈ + ½[V, V̇], which is the
-  formula for the *body* velocity G⁻¹Ġ. Found by a numerical check (tests/test_curves_invariants.py):
+  formula for the *body* velocity G⁻¹Ġ. Found by a numerical check
+  (tests/test_curves_invariants.py):
   on SO(3) ⊂ ℝ³ˣ³ with the Frobenius (bi-invariant) metric the covariant derivative along
   R(t) is the tangential projection of d/dt, and P(d/dt P(R̈)) R⁻¹ equals V̈ − ½[V, V̇].
 
@@ -21,7 +22,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from lietorch_cartan.algebra import bi_invariant_metric
-from lietorch_cartan.groups import SE2, SE3, LieGroup
+from lietorch_cartan.groups import SE2, SE3, SO3, SU2, LieGroup
 
 from .solvers import group_bracket
 
@@ -42,6 +43,9 @@ def bi_invariant_form(group: type[LieGroup], alpha=1.0, beta=1.0, dtype=jnp.floa
     """The matrix Q (n, n) of a bi-invariant symmetric form on the algebra of ``group``."""
     if group is SE3:
         return bi_invariant_metric(alpha, beta, dtype)
+    if group not in (SO3, SU2, SE2):
+        raise TypeError(f"bi_invariant_form: no form implemented for {group.__name__}; "
+                        "use SE3, SO3, SU2 or SE2")
     n = group.tangent_dim
     diag = jnp.zeros(n, dtype).at[0 if group is SE2 else slice(None)].set(-2.0 * alpha)
     return jnp.diag(diag)

@@ -126,7 +126,9 @@ def _lincomb(coeffs, ks):
 
 
 def _scale(c, k):
-    return jtu.tree_map(lambda x: c * x, k)
+    """c·k on every leaf, c cast to the leaf's dtype (float64 times never promote float32
+    states)."""
+    return jtu.tree_map(lambda x: jnp.asarray(c, x.dtype) * x, k)
 
 
 def _error_in_state_coordinates(y1, err):

@@ -25,12 +25,13 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from lietorch_cartan.groups import LieGroup
+from lietorch_cartan.groups import SE3, LieGroup
 
 from .solvers import RKMK4, LieODETerm, group_bracket
 
 __all__ = [
     "StationaryAccelerationResult",
+    "adjoint_apply",
     "first_integral_vf",
     "integrate_first_integral",
     "integrate_lie_quadratic",
@@ -54,11 +55,21 @@ def lie_quadratic_vf(t, y, C):
     return (V, dV, C + group_bracket(type(G), V, dV))
 
 
+def adjoint_apply(G: LieGroup, x):
+    """Ad(G) x = G x G⁻¹ (..., n). SE3 without forming the 6×6 matrix:
+    Ad(R, p)(ω, v) = (Rω, p × Rω + Rv) (faster than the matrix in the benchmark); other groups:
+    G.adjoint() @ x."""
+    if isinstance(G, SE3):
+        w = G.rotation @ x[..., :3]
+        return jnp.concatenate([w, jnp.cross(G.translation, w) + G.rotation @ x[..., 3:]], -1)
+    return jnp.einsum("...ij,...j->...i", G.adjoint(), x)
+
+
 def first_integral_vf(t, y, X):
     """(G, V, V̇) ↦ (V, V̇, Ad(G) X): the first integral V̈ = G X G⁻¹ (eq. 59)."""
     del t
     G, V, dV = y
-    return (V, dV, jnp.einsum("...ij,...j->...i", G.adjoint(), X))
+    return (V, dV, adjoint_apply(G, X))
 
 
 class StationaryAccelerationResult(eqx.Module):
@@ -101,7 +112,8 @@ def _check(G0, vectors: dict, where: str):
 def _solve(vf, y0, args, ts, solver, dt, stepsize_controller, max_steps, throw):
     ts = jnp.asarray(ts)
     if ts.ndim != 1 or ts.shape[0] < 1:
-        raise ValueError(f"ts must be a non-empty 1-D array of increasing times, got shape {ts.shape}")
+        raise ValueError(
+            f"ts must be a non-empty 1-D array of increasing times, got shape {ts.shape}")
     t0, t1 = ts[0], ts[-1]
     if dt is None:
         dt = (t1 - t0) / 256
@@ -136,7 +148,7 @@ def integrate_stationary_acceleration(G0: LieGroup, V0, dV0, ddV0, ts, solver=No
     V0, dV0, ddV0 = _check(G0, dict(V0=V0, dV0=dV0, ddV0=ddV0), "integrate_stationary_acceleration")
     solver = RKMK4() if solver is None else solver
     if form == "first_integral":
-        X = jnp.einsum("...ij,...j->...i", G0.inverse().adjoint(), ddV0)
+        X = adjoint_apply(G0.inverse(), ddV0)
         return integrate_first_integral(G0, V0, dV0, X, ts, solver, dt,
                                         stepsize_controller=stepsize_controller,
                                         max_steps=max_steps, throw=throw)
@@ -171,6 +183,6 @@ def integrate_first_integral(G0: LieGroup, V0, dV0, X, ts, solver=None, dt=None,
     sol = _solve(first_integral_vf, (G0, V0, dV0), X, ts, RKMK4() if solver is None else solver,
                  dt, stepsize_controller, max_steps, throw)
     G, V, dV = sol.ys
-    ddV = jnp.einsum("...ij,j->...i", G.adjoint(), X)
+    ddV = adjoint_apply(G, X)
     return StationaryAccelerationResult(sol.ts, G, V, dV, ddV, sol.result, sol.stats["num_steps"])
 

@@ -4,7 +4,8 @@ Generators e₁, e₂, e₃, e₊ (e₊² = 1), e₋ (e₋² = −1); null vecto
 and n∞ = e₋ + e₊ (infinity), n₀·n∞ = −1. A multivector is a ``Conformal`` pytree holding the
 coefficients of only the blades it can have (its static ``idx``), so products stay sparse.
 
-Products with scalar-only results return plain arrays. Objects in inner-product (IPNS) form, X·A = 0 ⟺ the point X lies on A:
+Products with scalar-only results return plain arrays. Objects in inner-product (IPNS)
+form, X·A = 0 ⟺ the point X lies on A:
 
 - point X = x + ½x² n∞ + n₀ (X·Y = −½|x − y|²);
 - sphere S = C − ½ρ² n∞ (C the centre point); plane π = n + d n∞ (unit normal n, x·n = d);
@@ -21,7 +22,6 @@ import itertools
 
 import equinox as eqx
 import jax.numpy as jnp
-import numpy as np
 from jaxtyping import Array, Float
 
 from lietorch_cartan.groups.base import as_real

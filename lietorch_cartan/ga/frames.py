@@ -139,5 +139,6 @@ def rotor_from_vectors(a, b, weights=None) -> Rotor:
     if a.shape[-2] < 2:
         raise ValueError(f"rotor_from_vectors: need at least 2 vector pairs, got {a.shape[-2]}")
     shape = jnp.broadcast_shapes(a.shape[:-2], b.shape[:-2])
-    w = jnp.ones(shape + a.shape[-2:-1], a.dtype) if weights is None else jnp.asarray(weights, a.dtype)
+    w = (jnp.ones(shape + a.shape[-2:-1], a.dtype) if weights is None
+         else jnp.asarray(weights, a.dtype))
     return _least_squares(_candidate_matrix(a, b, w))

@@ -187,9 +187,31 @@ def mjx_trajectory(mx, idx, q0, qd0, tau):
     return jnp.concatenate([q0[None], q]), jnp.concatenate([qd0[None], qd])
 
 
-@jax.jit
-def _mjx_batch(mx, idx, q0, qd0, tau):
-    return jax.vmap(lambda a, b, c: mjx_trajectory(mx, idx, a, b, c))(q0, qd0, tau)
+BATCHING = ("auto", "vmap", "map")
+
+
+def _batching(batching: str) -> str:
+    if batching not in BATCHING:
+        raise ValueError(f"batching must be one of {BATCHING}, got {batching!r}")
+    if batching == "auto":
+        return "map" if jax.default_backend() == "cpu" else "vmap"
+    return batching
+
+
+@functools.lru_cache(maxsize=16)
+def _mjx_batch(gt: GroundTruth, dtype: str, batching: str):
+    """Jitted batched MJX rollout of ``gt`` (cached per model, precision and batching). The
+    MJX model is a closed-over constant: passed as a traced argument, MJX's step runs
+    several times slower on CPU (its index arrays become dynamic gathers)."""
+    mx = mjx.put_model(gt.mj_model)
+    idx = np.asarray(gt.dof_index)
+
+    def one(a, b, c):
+        return mjx_trajectory(mx, idx, a, b, c)
+
+    if batching == "vmap":
+        return jax.jit(jax.vmap(one))
+    return jax.jit(lambda a, b, c: jax.lax.map(lambda x: one(*x), (a, b, c)))
 
 
 def put_mjx_model(gt: GroundTruth, dtype: str = "float64"):
@@ -198,30 +220,41 @@ def put_mjx_model(gt: GroundTruth, dtype: str = "float64"):
         return mjx.put_model(gt.mj_model)
 
 
-def mjx_rollouts(gt: GroundTruth, q0, qd0, tau, dtype: str = "float64"):
-    """MJX rollouts (q, qd) (B, T+1, nv) in ``dtype`` ("float32" or "float64") as NumPy."""
+def mjx_rollouts(gt: GroundTruth, q0, qd0, tau, dtype: str = "float64", batching: str = "auto"):
+    """MJX rollouts (q, qd) (B, T+1, nv) in ``dtype`` ("float32" or "float64") as NumPy.
+
+    ``batching``: ``"vmap"`` (one vectorised scan: the way to use an accelerator), ``"map"``
+    (``lax.map``, one rollout after the other) or ``"auto"``: map on CPU, vmap elsewhere.
+    On CPU, MJX's vmapped step can cost far more than B single steps (measured for the
+    Panda: 7× the time of B = 1 at B = 2), so one at a time is faster there."""
     q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
     with mjx_precision(dtype):
-        mx = mjx.put_model(gt.mj_model)
-        q, qd = _mjx_batch(mx, jnp.asarray(gt.dof_index), *(jnp.asarray(x) for x in (q0, qd0, tau)))
+        fn = _mjx_batch(gt, dtype, _batching(batching))
+        q, qd = fn(*(jnp.asarray(x) for x in (q0, qd0, tau)))
         return np.asarray(q), np.asarray(qd)
 
 
-@jax.jit
-def _mjx_dyn(mx, idx, q, qd, tau, qdd):
+@functools.lru_cache(maxsize=16)
+def _mjx_dyn(gt: GroundTruth, dtype: str):
+    mx = mjx.put_model(gt.mj_model)
+    idx = np.asarray(gt.dof_index)
+
     def one(q, qd, tau, qdd):
         d = _mjx_data(mx, idx, q, qd)
         d = mjx.forward(mx, d.replace(qfrc_applied=d.qfrc_applied.at[idx].set(tau)))
         mass = mjx.full_m(mx, d)[idx][:, idx]
         inv = mjx.inverse(mx, d.replace(qacc=d.qacc.at[idx].set(qdd)))
         return d.qacc[idx], mass, inv.qfrc_inverse[idx]
-    return jax.vmap(one)(q, qd, tau, qdd)
+
+    if _batching("auto") == "vmap":
+        return jax.jit(jax.vmap(one))
+    return jax.jit(lambda *xs: jax.lax.map(lambda x: one(*x), xs))
 
 
 def mjx_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype: str = "float64"):
-    """(qacc, M, inverse) by MJX (``mjx.forward``, ``mjx.full_m``, ``mjx.inverse``)."""
+    """(qacc, M, inverse) by MJX (``mjx.forward``, ``mjx.full_m``, ``mjx.inverse``),
+    batched as ``mjx_rollouts(batching="auto")``."""
     xs = _states(gt, q, qd, tau, qdd)
     with mjx_precision(dtype):
-        mx = mjx.put_model(gt.mj_model)
-        out = _mjx_dyn(mx, jnp.asarray(gt.dof_index), *(jnp.asarray(x) for x in xs))
+        out = _mjx_dyn(gt, dtype)(*(jnp.asarray(x) for x in xs))
         return tuple(np.asarray(o) for o in out)

@@ -81,7 +81,7 @@ def gradient_comparison(gt: GroundTruth, q0, qd0, tau, mjx_dtypes=("float64", "f
     for dtype in mjx_dtypes:
         with peers.mjx_precision(dtype):
             mx = peers.put_mjx_model(gt, dtype)
-            idx = jnp.asarray(gt.dof_index)
+            idx = np.asarray(gt.dof_index)
 
             @jax.jit
             def jac_mjx(a, b, c):

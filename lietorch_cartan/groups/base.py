@@ -58,13 +58,18 @@ def as_real(x, trailing: tuple[int, ...], name: str):
     return x
 
 
+def complex_dtype(real_dtype):
+    """complex128 for float64, complex64 otherwise."""
+    return jnp.complex128 if jnp.dtype(real_dtype) == jnp.float64 else jnp.complex64
+
+
 def as_complex(x, trailing: tuple[int, ...], name: str):
     """``x`` as a complex array with the given trailing shape (real input is promoted)."""
     x = jnp.asarray(x)
     if not jnp.issubdtype(x.dtype, jnp.complexfloating):
         if not jnp.issubdtype(x.dtype, jnp.floating):
             x = x.astype(default_dtype())
-        x = x.astype(jnp.result_type(x.dtype, jnp.complex64))
+        x = x.astype(complex_dtype(x.dtype))
     n = len(trailing)
     if x.ndim < n or tuple(x.shape[x.ndim - n:]) != tuple(trailing):
         raise ValueError(

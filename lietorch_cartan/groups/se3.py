@@ -131,7 +131,8 @@ class SE3(LieGroup):
         R = self.rotation.as_matrix()
         t = jnp.broadcast_to(self.translation, R.shape[:-2] + (3,))
         top = jnp.concatenate([R, t[..., None]], axis=-1)
-        bottom = jnp.broadcast_to(jnp.asarray([0.0, 0.0, 0.0, 1.0], R.dtype), top.shape[:-2] + (1, 4))
+        last = jnp.asarray([0.0, 0.0, 0.0, 1.0], R.dtype)
+        bottom = jnp.broadcast_to(last, top.shape[:-2] + (1, 4))
         return jnp.concatenate([top, bottom], axis=-2)
 
     @jax.jit

@@ -22,20 +22,25 @@ import jax
 import jax.numpy as jnp
 
 from . import _quaternion as Q
-from .base import as_complex, as_real, jit_classmethod, jit_staticmethod, unpack
+from .base import (
+    as_complex,
+    as_real,
+    complex_dtype,
+    jit_classmethod,
+    jit_staticmethod,
+    unpack,
+)
 from .so3 import SO3, QuaternionGroup
 
 
-def pauli_basis(dtype=jnp.complex128):
-    """The normalised Pauli matrices σ̄₁, σ̄₂, σ̄₃ stacked as (3, 2, 2)."""
+def pauli_basis(dtype=None):
+    """The normalised Pauli matrices σ̄₁, σ̄₂, σ̄₃ stacked as (3, 2, 2) (default complex128,
+    complex64 when x64 is off)."""
+    dtype = jax.dtypes.canonicalize_dtype(jnp.complex128 if dtype is None else dtype)
     s1 = jnp.array([[0, 1], [1, 0]], dtype)
     s2 = jnp.array([[0, -1j], [1j, 0]], dtype)
     s3 = jnp.array([[1, 0], [0, -1]], dtype)
     return jnp.stack([0.5j * s1, -0.5j * s2, 0.5j * s3])
-
-
-def _complex_dtype(real_dtype):
-    return jnp.result_type(real_dtype, jnp.complex64)
 
 
 class SU2(QuaternionGroup):
@@ -70,16 +75,15 @@ class SU2(QuaternionGroup):
     def as_matrix(self):
         """Complex 2×2 matrix w I + 2(x σ̄₁ + y σ̄₂ + z σ̄₃) (..., 2, 2)."""
         w, x, y, z = unpack(self.wxyz)
-        c = _complex_dtype(self.wxyz.dtype)
-        a = jnp.asarray(w, c) + 1j * z
-        b = -y + 1j * x
+        a = jax.lax.complex(w, z)
+        b = jax.lax.complex(-y, x)
         return jnp.stack([jnp.stack([a, b], -1), jnp.stack([-jnp.conj(b), jnp.conj(a)], -1)], -2)
 
     @jit_staticmethod
     def hat(xi):
         """ξ (..., 3) → ξ·σ̄ (..., 2, 2) complex (an element of su(2))."""
         xi = as_real(xi, (3,), "SU2.hat: xi")
-        basis = pauli_basis(_complex_dtype(xi.dtype))
+        basis = pauli_basis(complex_dtype(xi.dtype))
         return jnp.einsum("...i,ijk->...jk", xi.astype(basis.dtype), basis)
 
     @jit_staticmethod

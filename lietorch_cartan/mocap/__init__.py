@@ -6,7 +6,7 @@ from lietorch_cartan.mocap.derivatives import (MODES, central_difference, savgol
 from lietorch_cartan.mocap.ekf import (PARAMETRISATIONS, Cameras, FilterState,
                                        TrackingSequence, TwoRodLegTracking, ekf_step,
                                        euler_zyx, gimbal_lock_sequence, rotation_error,
-                                       run_ekf, tria)
+                                       run_ekf, track_sequence, tria)
 from lietorch_cartan.mocap.inverse_dynamics import (LinkDynamics, MarkerChain,
                                                     MarkerInverseDynamics, chain_wrenches,
                                                     differentiate, external_wrench,
@@ -27,4 +27,5 @@ __all__ = [
     "leg_recovery", "recovery_errors",
     "PARAMETRISATIONS", "Cameras", "TwoRodLegTracking", "FilterState", "TrackingSequence",
     "ekf_step", "run_ekf", "tria", "euler_zyx", "gimbal_lock_sequence", "rotation_error",
+    "track_sequence",
 ]

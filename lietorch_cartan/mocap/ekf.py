@@ -25,6 +25,7 @@ pitch ±π/2: gimbal lock).
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import equinox as eqx
@@ -146,26 +147,27 @@ class TwoRodLegTracking(eqx.Module):
         return jnp.concatenate([rot, jnp.atleast_1d(th + self.dt * thd), rate, jnp.atleast_1d(thd)])
 
     def process_sqrt(self, dtype):
-        """Q^½ (8, 8): white acceleration noise per degree of freedom."""
-        dt, q = self.dt, self.process_noise
-        block = q * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
-        Q = np.zeros((8, 8))
-        for i in range(4):
-            pos, vel = i, 4 + i
-            Q[np.ix_([pos, vel], [pos, vel])] = block
-        return jnp.asarray(np.linalg.cholesky(Q), dtype)
+        """Q^½ (8, 8): white acceleration noise q per degree of freedom, whose (angle, rate)
+        block q[[Δt³/3, Δt²/2], [Δt²/2, Δt]] has the Cholesky factor
+        √(qΔt) [[Δt/√3, 0], [√3/2, ½]]."""
+        dt = jnp.asarray(self.dt, dtype)
+        scale = jnp.sqrt(jnp.asarray(self.process_noise, dtype) * dt)
+        eye = jnp.eye(4, dtype=dtype)
+        top = jnp.concatenate([dt / jnp.sqrt(3.0) * eye, jnp.zeros_like(eye)], axis=1)
+        bottom = jnp.concatenate([jnp.sqrt(3.0) / 2 * eye, 0.5 * eye], axis=1)
+        return scale * jnp.concatenate([top, bottom], axis=0)
 
-    def markers(self, x):
-        """World marker positions (4, 3): on rod 1 (off-axis), knee, on rod 2, ankle."""
-        _, th, _, _ = self._split(x)
-        R = self.rotor(x)
-        x_a = jnp.zeros(3, x.dtype)
-        x_b, x_c = two_rod_leg(x_a, R, th, self.d1, self.d2)
-        side = R.apply(Vector(jnp.asarray([0.0, 0.0, self.offset], x.dtype))).coeffs
+    def markers_at(self, R: Rotor, theta2):
+        """World marker positions (4, 3) for hip rotor R and knee angle θ₂: on rod 1
+        (off-axis), knee, on rod 2 (off-axis), ankle (hip at the origin)."""
+        x_a = jnp.zeros(3, R.dtype)
+        x_b, x_c = two_rod_leg(x_a, R, theta2, self.d1, self.d2)
+        side = R.apply(Vector(jnp.asarray([0.0, 0.0, self.offset], R.dtype))).coeffs
         return jnp.stack([0.5 * (x_a + x_b) + side, x_b, 0.5 * (x_b + x_c) + side, x_c])
 
     def observe(self, x):
-        return self.cameras.project(self.markers(x)).reshape(-1)
+        """Pixels (C·4·2,) of the markers of a nominal state."""
+        return self.cameras.project(self.markers_at(self.rotor(x), self._split(x)[1])).reshape(-1)
 
 
 def euler_zyx(R: Rotor):
@@ -217,9 +219,10 @@ def run_ekf(model: TwoRodLegTracking, x0, S0, ys, masks):
 
 
 def rotation_error(R_est: Rotor, R_true: Rotor):
-    """Angle (rad) of R_est R̃_true, in [0, π]."""
-    c = jnp.abs(jnp.sum(R_est.coeffs * R_true.coeffs, axis=-1))
-    return 2.0 * jnp.arccos(jnp.clip(c, 0.0, 1.0))
+    """Angle (rad) of R_est R̃_true, in [0, π]: 2 atan2(|⟨·⟩₂|, |⟨·⟩₀|) (accurate near 0)."""
+    rel = R_est * R_true.reverse()
+    return 2.0 * jnp.arctan2(jnp.linalg.norm(rel.coeffs[..., 1:], axis=-1),
+                             jnp.abs(rel.coeffs[..., 0]))
 
 
 class TrackingSequence(NamedTuple):
@@ -246,6 +249,11 @@ def gimbal_lock_sequence(model: TwoRodLegTracking, steps: int = 200, seed: int =
     Pixel noise ``model.pixel_noise``; each marker view is occluded with probability
     ``occlusion``, and markers 3–4 are hidden from cameras 0–1 for 15 frames after t_m.
     """
+    return _sequence(model, steps, seed, occlusion, miss, speed)
+
+
+@functools.partial(jax.jit, static_argnames=("steps",))
+def _sequence(model, steps, seed, occlusion, miss, speed):
     dt = model.dt
     t = jnp.arange(steps) * dt
     tm = 0.5 * steps * dt
@@ -261,10 +269,8 @@ def gimbal_lock_sequence(model: TwoRodLegTracking, steps: int = 200, seed: int =
     omega = jax.vmap(lambda r, rd: (-2.0 * (Rotor(rd) * Rotor(r).reverse())).coeffs[1:])(R, R_dot)
     theta2 = 0.8 + 0.4 * jnp.sin(1.4 * jnp.pi * t)
     theta2_dot = 0.4 * 1.4 * jnp.pi * jnp.cos(1.4 * jnp.pi * t)
-    rate = jnp.zeros(3)
-    clean = jax.vmap(lambda r, th: model.observe(
-        TwoRodLegTracking(model.cameras, model.dt, model.d1, model.d2, model.offset,
-                          parametrisation="rotor").from_rotor(Rotor(r), th, rate, 0.0)))(R, theta2)
+    clean = jax.vmap(lambda r, th: model.cameras.project(model.markers_at(Rotor(r), th))
+                     .reshape(-1))(R, theta2)
     key_noise, key_mask = jax.random.split(jax.random.PRNGKey(seed))
     pixels = clean + model.pixel_noise * jax.random.normal(key_noise, clean.shape)
     C = model.cameras.focal.shape[0]
@@ -274,3 +280,20 @@ def gimbal_lock_sequence(model: TwoRodLegTracking, steps: int = 200, seed: int =
     views = views & ~block
     mask = jnp.repeat(views, 2, axis=-1).reshape(steps, -1)
     return TrackingSequence(t, Rotor(R), theta2, omega, theta2_dot, pixels, mask)
+
+
+def track_sequence(model: TwoRodLegTracking, seq: TrackingSequence, S0=None):
+    """Run the filter on a synthetic sequence from the true initial state (rates in the
+    model's own coordinates: ω for "rotor", finite differences of the chart otherwise).
+    Returns (nominal states (T, dim), hip rotation errors (T,) in rad)."""
+    c0 = model.from_rotor(seq.rotor[0], seq.theta2[0], jnp.zeros(3), 0.0)
+    c1 = model.from_rotor(seq.rotor[1], seq.theta2[1], jnp.zeros(3), 0.0)
+    k = 4 if model.parametrisation == "rotor" else 3
+    rate = seq.omega[0] if model.parametrisation == "rotor" else (c1 - c0)[:k] / model.dt
+    x0 = model.from_rotor(seq.rotor[0], seq.theta2[0], rate, seq.theta2_dot[0])
+    S0 = jnp.diag(jnp.asarray([0.05] * 4 + [0.5] * 4)) if S0 is None else S0
+    xs, _ = _run_jit(model, x0, S0, seq.pixels, seq.mask)
+    return xs, rotation_error(jax.vmap(model.rotor)(xs), seq.rotor)
+
+
+_run_jit = jax.jit(run_ekf)

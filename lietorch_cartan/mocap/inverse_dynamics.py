@@ -172,7 +172,8 @@ def external_wrench(links, masses, gravity, point):
     Σ [τ + (y − point) × m(ÿ − g)]."""
     gravity = jnp.asarray(gravity)
     force = sum(m * (lk.com_acc - gravity) for lk, m in zip(links, masses))
-    moment = sum(lk.torque.coeffs + (Vector(lk.com - point) ^ Vector(m * (lk.com_acc - gravity))).coeffs
+    moment = sum(lk.torque.coeffs
+                 + (Vector(lk.com - point) ^ Vector(m * (lk.com_acc - gravity))).coeffs
                  for lk, m in zip(links, masses))
     return force, moment
 

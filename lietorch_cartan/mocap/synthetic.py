@@ -67,6 +67,8 @@ def leg_mjcf() -> str:
                        for i, p in enumerate(marker_offsets(length, radius, axis)))
 
     half = PLATFORM[2]
+    box = PLATFORM[1] / 3 * np.array([half[1]**2 + half[2]**2, half[0]**2 + half[2]**2,
+                                      half[0]**2 + half[1]**2])
     plat_sites = "".join(f'<site name="platform_m{i}" pos="{x} {y} {z}" size="0.005"/>'
                          for i, (x, y, z) in enumerate([(0.3, 0.3, 0.05), (-0.3, 0.2, 0.05),
                                                         (0.1, -0.3, 0.05)]))
@@ -76,7 +78,7 @@ def leg_mjcf() -> str:
     <body name="platform" pos="0 0 {HIP_HEIGHT}">
       <joint name="platform_y" type="slide" axis="0 1 0"/>
       <inertial pos="0 0 0.05" mass="{PLATFORM[1]}"
-        diaginertia="{PLATFORM[1] * (half[1]**2 + half[2]**2) / 3} {PLATFORM[1] * (half[0]**2 + half[2]**2) / 3} {PLATFORM[1] * (half[0]**2 + half[1]**2) / 3}"/>
+        diaginertia="{box[0]} {box[1]} {box[2]}"/>
       {plat_sites}
       <body name="thigh">
         <joint name="hip_x" type="hinge" axis="1 0 0"/>
@@ -147,7 +149,7 @@ class LegData:
     mass: np.ndarray  # (4,)
     inertia: np.ndarray  # (4, 3, 3) principal (body-frame) inertia about the CoM
     com_local: np.ndarray  # (4, 3) CoM relative to the joint, body frame (= principal frame)
-    marker_local: tuple[np.ndarray, ...]  # per body (3, 3): markers relative to the joint, body frame
+    marker_local: tuple[np.ndarray, ...]  # per body (3, 3): markers from the joint, body axes
     rotation: np.ndarray  # (T, 4, 4) body (principal-axes) orientations, quaternions wxyz
     gravity: np.ndarray  # (3,)
 

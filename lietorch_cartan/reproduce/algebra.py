@@ -105,9 +105,13 @@ def _functions() -> dict[str, tuple[int, Callable, bool]]:
         "SE3.jacobian_left_inverse": (6, SE3.jacobian_left_inverse, False),
         "SE2.exp": (3, lambda x: SE2.exp(x).as_matrix(), False),
         "SE2.log": (3, lambda m: SE2.from_matrix(m).log(), True),
-        "DualQuaternion.exp": (6, lambda x: jnp.concatenate(
-            [DualQuaternion.exp(x).real, DualQuaternion.exp(x).dual], -1), False),
+        "DualQuaternion.exp": (6, lambda x: _dq_params(DualQuaternion.exp(x)), False),
+        "DualQuaternion.log": (6, lambda a: DualQuaternion(a[..., :4], a[..., 4:]).log(), True),
     }
+
+
+def _dq_params(d):
+    return jnp.concatenate([d.real, d.dual], -1)
 
 
 def _element(name: str, xi):
@@ -115,6 +119,8 @@ def _element(name: str, xi):
         return SO3.exp(xi).wxyz
     if name.startswith("SE3"):
         return SE3.exp(xi).as_matrix()
+    if name.startswith("DualQuaternion"):
+        return _dq_params(DualQuaternion.exp(xi))
     return SE2.exp(xi).as_matrix()
 
 

@@ -59,8 +59,8 @@ def ik_study(n: int = 2000, seed: int = 0) -> str:
         truth, reach, err = score(psi, alpha, beta, ok)
         rows.append([name, f"{truth.any(1).mean():.2%}", f"{np.median(err.min(1)):.1e} (median)",
                      int((~reach.any(1)).sum()), int((~truth.any(1)).sum()), "2"])
-    return (f"Insect leg (l = {tuple(LENGTHS)}), {n} random configurations with ψ, α, β, φ, θ "
-            "uniform on (−π, π]; φ, θ given. A solution *reaches* the foot if its forward "
+    return (f"Insect leg (l = {tuple(float(x) for x in LENGTHS)}), {n} random configurations "
+            "with ψ, α, β, φ, θ uniform on (−π, π]; φ, θ given. A solution *reaches* the foot if its forward "
             "kinematics is within 1e-10 of x_P; *truth found* means the generating angles are "
             "among the candidates (mod 2π).\n\n"
             + _table(["method", "truth found", "max foot error", "fail to reach foot",
@@ -75,11 +75,13 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
     from scipy.spatial.transform import Rotation
 
     from lietorch_cartan.ga import Rotor, rotor_from_frames
+    from lietorch_cartan.mocap import rotation_error
 
     rng = np.random.default_rng(seed)
     axes = rng.normal(size=(n, 3))
     axes /= np.linalg.norm(axes, axis=-1, keepdims=True)
-    angle = np.concatenate([rng.uniform(0, np.pi, n // 2), np.pi - 10.0 ** rng.uniform(-16, -6, n - n // 2)])
+    angle = np.concatenate([rng.uniform(0, np.pi, n // 2),
+                            np.pi - 10.0 ** rng.uniform(-16, -6, n - n // 2)])
     r = Rotation.from_rotvec(angle[:, None] * axes)
     truth = Rotor.from_quaternion(r.as_quat(scalar_first=True))
     e = rng.normal(size=(n, 3, 3))
@@ -92,8 +94,7 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
         noisy = f + s * rng.normal(size=f.shape)
         row = [f"{s:g}"]
         for m, fn in solve.items():
-            c = np.abs(np.sum(np.asarray(fn(e, noisy)) * np.asarray(truth.coeffs), -1))
-            err = 2 * np.arccos(np.clip(c, 0, 1))
+            err = np.asarray(rotation_error(Rotor(fn(e, noisy)), truth))
             curves[m].append(np.median(err))
             row += [f"{np.median(err):.2e}", f"{err.max():.2e}"]
         rows.append(row)
@@ -108,7 +109,8 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
     plt.close(fig)
     return (f"Rotor from frames (eq. 20 with reciprocal frames), {n} random rotations, half of "
             "them within 1e-6 of π, on random non-orthogonal frames eₖ:\n\n"
-            + _table(["σ", "eq20 median", "eq20 max", "least squares median", "least squares max"], rows)
+            + _table(["σ", "eq20 median", "eq20 max", "least squares median",
+                      "least squares max"], rows)
             + "\n\n![rotor from frames vs noise](lasenby_frames_noise.png)")
 
 
@@ -188,31 +190,19 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
 def ekf_study(out_dir: pathlib.Path, steps: int = 200) -> str:
     import matplotlib.pyplot as plt
 
-    from lietorch_cartan.mocap import Cameras, TwoRodLegTracking, gimbal_lock_sequence, run_ekf
-    from lietorch_cartan.mocap.ekf import rotation_error
+    from lietorch_cartan.mocap import (Cameras, TwoRodLegTracking, gimbal_lock_sequence,
+                                       track_sequence)
 
     cams = Cameras.ring(3)
     models = {p: TwoRodLegTracking(cams, 0.01, pixel_noise=2.0, parametrisation=p)
               for p in ("rotor", "bivector", "euler")}
-    runs = {p: jax.jit(lambda x0, S0, y, m, model=model: run_ekf(model, x0, S0, y, m)[0])
-            for p, model in models.items()}
-
-    def track(p, seq):
-        model = models[p]
-        c0 = model.from_rotor(seq.rotor[0], seq.theta2[0], jnp.zeros(3), 0.0)
-        c1 = model.from_rotor(seq.rotor[1], seq.theta2[1], jnp.zeros(3), 0.0)
-        rate = seq.omega[0] if p == "rotor" else (c1 - c0)[:3] / 0.01
-        x0 = model.from_rotor(seq.rotor[0], seq.theta2[0], rate, seq.theta2_dot[0])
-        S0 = jnp.diag(jnp.asarray([0.05] * 4 + [0.5] * 4))
-        xs = runs[p](x0, S0, seq.pixels, seq.mask)
-        return np.asarray(rotation_error(jax.vmap(model.rotor)(xs), seq.rotor))
 
     rms = lambda e, s: float(np.sqrt(np.mean(e[s] ** 2)))
     lock, away = slice(steps // 2 - 10, steps // 2 + 30), slice(steps // 10, steps // 2 - 20)
     rows, shown = [], None
     for miss in (0.0, 0.03, 0.1, 0.3):
         seq = gimbal_lock_sequence(models["rotor"], steps, miss=miss)
-        errs = {p: track(p, seq) for p in models}
+        errs = {p: np.asarray(track_sequence(m, seq)[1]) for p, m in models.items()}
         rows.append([f"{miss:g}"] + [f"{rms(errs[p], lock):.4f} / {rms(errs[p], away):.4f}"
                                      for p in models])
         if miss == 0.1:

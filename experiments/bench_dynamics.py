@@ -1,0 +1,520 @@
+"""Batched dynamics throughput: lietorch_cartan's fast path against Pinocchio, MuJoCo, MJX.
+
+Usage:
+    python experiments/bench_dynamics.py [configs/bench_dynamics.yaml] [--out DIR]
+    python experiments/bench_dynamics.py configs/bench_dynamics_gpu.yaml      # on a GPU
+
+For every (robot, dtype, batch, function) each implementation is timed side by side in
+one process, in alternation (``rounds`` rounds; in each, every implementation loops its
+call for ``min_seconds`` with ``block_until_ready``), so that load on a shared machine hits
+all alike; the per-sample time is the minimum over rounds (the median is kept too). The
+first call is timed apart (compile + one run). Peers:
+
+* Pinocchio: ``rneaInParallel``/``abaInParallel`` (``pinocchio_threads`` threads, default
+  all cores; batch 1: ``rnea``/``aba``), ``crba``, ``computeRNEADerivatives`` and
+  ``computeABADerivatives`` in a Python loop (float64 only);
+* MuJoCo C: ``mj_inverse``, ``mj_forward`` (qacc), ``mj_fullM`` after ``mj_forward``, one
+  call per sample from Python (float64 only);
+* MJX on the JAX device: ``jit(vmap(mjx.inverse))``, the chain ``kinematics → com_pos →
+  com_vel → rne(flg_acc=True)``, ``mjx.forward`` and ``jit(vmap(jacfwd(chain)))`` for the
+  derivatives (batches up to ``mjx_max_batch``).
+
+Ours: ``lietorch_cartan.dynamics.batched`` / ``.derivatives`` on each backend of
+``backends``, batch-minor (n, batch) inputs as Pinocchio's ``*InParallel`` take them.
+Writes ``results.json`` and ``results.md`` (µs per sample, samples/s, ratio of our best
+time to each peer's, the issue's targets with met/missed) into ``out_dir``. The machine
+(CPU model, cores, load average before and after, JAX device) is recorded with them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import json
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+import jax
+import numpy as np
+import yaml
+
+jax.config.update("jax_enable_x64", True)  # float64 and float32 are both benchmarked
+
+from lietorch_cartan.dynamics import batched, derivatives  # noqa: E402
+from lietorch_cartan.models import load_example_robot  # noqa: E402
+
+FUNCTIONS = ("rnea", "mass_matrix", "forward_dynamics", "rnea_derivatives",
+             "forward_dynamics_derivatives")
+
+
+# -- timing -----------------------------------------------------------------------------------
+def _loop(call, min_seconds: float) -> float:
+    n, start = 0, time.perf_counter()
+    while True:
+        call()
+        n += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= min_seconds:
+            return elapsed / n
+
+
+def measure(impls: dict, rounds: int, min_seconds: float) -> dict:
+    """impls: name → call (blocking). Returns name → (first_call_s, [per-call s per round])."""
+    first = {}
+    for name, call in impls.items():
+        t = time.perf_counter()
+        call()
+        first[name] = time.perf_counter() - t
+    times = {name: [] for name in impls}
+    for _ in range(rounds):
+        for name, call in impls.items():
+            times[name].append(_loop(call, min_seconds))
+    return {name: (first[name], times[name]) for name in impls}
+
+
+# -- implementations ------------------------------------------------------------------------------
+def ours(fn: str, model, backend: str, args):
+    f = {"rnea": lambda q, v, a: batched.rnea(model, q, v, a, backend=backend),
+         "mass_matrix": lambda q, v, a: batched.mass_matrix(model, q, backend=backend),
+         "forward_dynamics": lambda q, v, t: batched.forward_dynamics(model, q, v, t, backend=backend),
+         "rnea_derivatives": lambda q, v, a: derivatives.rnea_derivatives(model, q, v, a, backend=backend),
+         "forward_dynamics_derivatives": lambda q, v, t: derivatives.forward_dynamics_derivatives(
+             model, q, v, t, backend=backend)}[fn]
+    jf = jax.jit(f)
+    dev = [jax.device_put(x) for x in args]
+    return lambda: jax.block_until_ready(jf(*dev))
+
+
+class Pinocchio:
+    name = "pinocchio"
+
+    def __init__(self, model, urdf: str, threads: int):
+        import pinocchio as pin
+
+        from lietorch_cartan.models import pinocchio_indices
+
+        self.pin = pin
+        self.pm = pin.buildModelFromUrdf(urdf)
+        self.data = self.pm.createData()
+        _, nq_j, self.iv = pinocchio_indices(model, self.pm)
+        if np.any(nq_j != 1):
+            raise ValueError("continuous joints: Pinocchio's (cos, sin) coordinates not mapped")
+        self.threads = threads
+        self.pool = pin.ModelPool(self.pm, threads)
+
+    def calls(self, fn, dtype, args):
+        if dtype != np.float64:
+            return None
+        pin, pm, d = self.pin, self.pm, self.data
+        q, v, a = (np.asfortranarray(self._perm(x)) for x in args)
+        B = q.shape[1]
+        out = np.zeros((pm.nv, B), order="F")
+        cols = [(q[:, k].copy(), v[:, k].copy(), a[:, k].copy()) for k in range(B)]
+        if fn == "rnea":
+            if B == 1:
+                return {self.name: lambda: pin.rnea(pm, d, *cols[0])}
+            return {f"{self.name}-{self.threads}t": lambda: pin.rneaInParallel(self.threads, self.pool, q, v, a, out)}
+        if fn == "forward_dynamics":
+            if B == 1:
+                return {self.name: lambda: pin.aba(pm, d, *cols[0])}
+            return {f"{self.name}-{self.threads}t": lambda: pin.abaInParallel(self.threads, self.pool, q, v, a, out)}
+        loop = {"mass_matrix": lambda c: pin.crba(pm, d, c[0]),
+                "rnea_derivatives": lambda c: pin.computeRNEADerivatives(pm, d, *c),
+                "forward_dynamics_derivatives": lambda c: pin.computeABADerivatives(pm, d, *c)}[fn]
+        return {self.name: lambda: [loop(c) for c in cols]}
+
+    def _perm(self, x):
+        out = np.zeros((self.pm.nv,) + x.shape[1:])
+        out[self.iv] = x
+        return out
+
+
+class MuJoCo:
+    name = "mujoco"
+
+    def __init__(self, model, urdf: str):
+        import mujoco
+
+        from lietorch_cartan.models import mujoco_dof_index, mujoco_from_urdf
+
+        self.mujoco = mujoco
+        self.m = mujoco_from_urdf(urdf)
+        self.d = mujoco.MjData(self.m)
+        self.idx = mujoco_dof_index(model, self.m)
+        if self.m.nq != self.m.nv:
+            raise ValueError("MuJoCo model with quaternion coordinates: not mapped")
+
+    def calls(self, fn, dtype, args):
+        if dtype != np.float64 or fn in ("rnea_derivatives", "forward_dynamics_derivatives"):
+            return None
+        mj, m, d = self.mujoco, self.m, self.d
+        cols = []
+        for k in range(args[0].shape[1]):
+            c = []
+            for x in args:
+                full = np.zeros(m.nv)
+                full[self.idx] = x[:, k]
+                c.append(full)
+            cols.append(c)
+        M = np.zeros((m.nv, m.nv))
+
+        def inverse(c):
+            d.qpos[:], d.qvel[:], d.qacc[:] = c
+            mj.mj_inverse(m, d)
+
+        def forward(c):
+            d.qpos[:], d.qvel[:], d.qfrc_applied[:] = c
+            mj.mj_forward(m, d)
+
+        def full_m(c):
+            d.qpos[:] = c[0]
+            mj.mj_forward(m, d)
+            mj.mj_fullM(m, d, M)
+
+        step = {"rnea": inverse, "forward_dynamics": forward, "mass_matrix": full_m}[fn]
+        return {self.name: lambda: [step(c) for c in cols]}
+
+
+class MJX:
+    name = "mjx"
+
+    def __init__(self, model, urdf: str, max_batch: int):
+        from mujoco import mjx
+
+        from lietorch_cartan.models import mujoco_dof_index, mujoco_from_urdf
+
+        self.mjx = mjx
+        m = mujoco_from_urdf(urdf)
+        self.idx = mujoco_dof_index(model, m)
+        self.model64 = mjx.put_model(m)
+        self.max_batch = max_batch
+        self.nv = m.nv
+
+    def calls(self, fn, dtype, args):
+        B = args[0].shape[1]
+        if B > self.max_batch or fn == "mass_matrix":
+            return None
+        mjx = self.mjx
+        cast = lambda tree: jax.tree_util.tree_map(  # noqa: E731
+            lambda x: x.astype(dtype) if hasattr(x, "dtype") and np.issubdtype(x.dtype, np.floating) else x, tree)
+        mx = cast(self.model64)
+        d0 = cast(mjx.make_data(mx))
+        full = []
+        for x in args:
+            f = np.zeros((B, self.nv), dtype)
+            f[:, self.idx] = x.T
+            full.append(jax.device_put(f))
+
+        def chain(q, v, a):
+            d = d0.replace(qpos=q, qvel=v, qacc=a)
+            d = mjx.com_vel(mx, mjx.com_pos(mx, mjx.kinematics(mx, d)))
+            return mjx.rne(mx, d, flg_acc=True).qfrc_bias
+
+        impls = {}
+        if fn == "rnea":
+            inv = jax.jit(jax.vmap(lambda q, v, a: mjx.inverse(mx, d0.replace(qpos=q, qvel=v, qacc=a)).qfrc_inverse))
+            ch = jax.jit(jax.vmap(chain))
+            impls["mjx-inverse"] = lambda: jax.block_until_ready(inv(*full))
+            impls["mjx-chain"] = lambda: jax.block_until_ready(ch(*full))
+        elif fn == "forward_dynamics":
+            fwd = jax.jit(jax.vmap(lambda q, v, t: mjx.forward(mx, d0.replace(qpos=q, qvel=v, qfrc_applied=t)).qacc))
+            impls["mjx-forward"] = lambda: jax.block_until_ready(fwd(*full))
+        elif fn == "rnea_derivatives":
+            jac = jax.jit(jax.vmap(jax.jacfwd(chain, argnums=(0, 1))))
+            impls["mjx-chain-jacfwd"] = lambda: jax.block_until_ready(jac(*full))
+        else:
+            return None
+        return impls
+
+
+# -- card / machine ---------------------------------------------------------------------------
+def machine() -> dict:
+    cpu = platform.processor()
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    dev = jax.devices()[0]
+    return {"cpu": cpu, "cores": os.cpu_count(), "jax": jax.__version__,
+            "device": f"{dev.platform}:{dev.device_kind}", "python": platform.python_version(),
+            "loadavg_start": os.getloadavg()}
+
+
+def card_limits(min_seconds: float) -> dict:
+    """Measured device ceilings: copy bandwidth (bytes read + written) and float32 FMA rate
+    of a fused elementwise chain (what an XLA/Pallas elementwise kernel can reach)."""
+    import jax.numpy as jnp
+
+    n = 1 << 28  # 1 GiB of float32
+    x = jnp.ones(n, jnp.float32) * 1.0001
+    copy = jax.jit(lambda x: x * 1.0001)
+    t = measure({"c": lambda: jax.block_until_ready(copy(x))}, 3, min_seconds)["c"][1]
+    bw = 2 * 4 * n / min(t)
+
+    def chain(x):
+        for _ in range(128):
+            x = x * 0.999 + 0.001
+        return x
+
+    y = x[: 1 << 26]
+    fma = jax.jit(chain)
+    t = measure({"f": lambda: jax.block_until_ready(fma(y))}, 3, min_seconds)["f"][1]
+    return {"copy_GBps": bw / 1e9, "fp32_GFLOPs_elementwise": 2 * 128 * y.size / min(t) / 1e9}
+
+
+def program_cost(fn: str, model, dtype) -> dict:
+    """Operations (after constant folding, sin/cos counted as their ~25 operations) and the
+    fewest bytes (inputs read once, outputs written once) per sample of our kernel."""
+    from lietorch_cartan.dynamics import derivatives as der
+    from lietorch_cartan.dynamics._fast.codegen import kernel_source
+    from lietorch_cartan.dynamics._fast.tree import tree_from_model
+
+    g = (0.0, 0.0, -9.81)
+    prog = {"rnea": batched.rnea_program(g), "mass_matrix": batched.MASS_MATRIX,
+            "forward_dynamics": batched.forward_dynamics_program(g),
+            "rnea_derivatives": der.rnea_jacobian_program(g),
+            "forward_dynamics_derivatives": der.forward_dynamics_jacobian_program(g)}[fn]
+    tree = tree_from_model(model)
+    src, count = kernel_source(prog, tree, dtype, "k")
+    trig = src.count("sin_v(t") + src.count("cos_v(t")
+    rows = sum(prog.in_rows(tree)) + sum(int(np.prod(s)) for s in prog.out_shapes(tree))
+    return {"ops": count + 25 * trig, "bytes": rows * np.dtype(dtype).itemsize}
+
+
+def compile_times(robot: str, batch: int) -> dict:
+    """First-call times of jit(vmap(reference rnea)) and of our batched rnea on an empty
+    kernel cache, each in a fresh process (so nothing is cached in memory either)."""
+    code = f"""
+import time, jax, numpy as np
+jax.config.update("jax_enable_x64", True)
+from lietorch_cartan.dynamics import rnea, batched
+from lietorch_cartan.models import load_example_robot
+m = load_example_robot({robot!r}); x = np.random.default_rng(0).normal(size=({batch}, m.nv))
+t = time.perf_counter(); jax.block_until_ready(jax.jit(jax.vmap(lambda a, b, c: rnea(m, a, b, c)))(x, x, x))
+ref = time.perf_counter() - t
+t = time.perf_counter(); jax.block_until_ready(jax.jit(lambda a, b, c: batched.rnea(m, a, b, c))(x.T, x.T, x.T))
+print(ref, time.perf_counter() - t)
+"""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, LIETORCH_CARTAN_CACHE=tmp)
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    if out.returncode != 0:
+        return {"error": out.stderr[-2000:]}
+    ref, fast = (float(x) for x in out.stdout.split()[-2:])
+    return {"robot": robot, "batch": batch, "reference_jit_vmap_rnea_s": ref,
+            "batched_rnea_cold_s": fast}
+
+
+# -- the run ------------------------------------------------------------------------------------
+def _skipped(cfg: dict, impl: str, robot: str, fn: str, dtype: str, B: int) -> bool:
+    """``skip``: fnmatch patterns over "impl/robot/function/dtype/batch"."""
+    tag = f"{impl}/{robot}/{fn}/{dtype}/{B}"
+    return any(fnmatch.fnmatch(tag, pat) for pat in cfg.get("skip", []))
+
+
+def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
+    threads = int(cfg.get("pinocchio_threads") or os.cpu_count())
+    rows = []
+    info = machine()
+    if jax.default_backend() == "gpu":
+        info["card_limits"] = card_limits(float(cfg.get("min_seconds", 0.1)))
+    for robot in cfg["robots"]:
+        model = load_example_robot(robot)
+        from lietorch_cartan.models import example_robot_urdf
+
+        urdf = str(example_robot_urdf(robot))
+        peers = []
+        for peer in cfg.get("peers", []):
+            try:
+                if peer == "pinocchio":
+                    peers.append(Pinocchio(model, urdf, threads))
+                elif peer == "mujoco":
+                    peers.append(MuJoCo(model, urdf))
+                elif peer == "mjx":
+                    peers.append(MJX(model, urdf, int(cfg.get("mjx_max_batch", 1 << 30))))
+            except ImportError as err:
+                print(f"[bench] peer {peer} unavailable: {err}", flush=True)
+        for dtype_name in cfg["dtypes"]:
+            dtype = np.dtype(dtype_name)
+            for B in sorted({b for fn in cfg["functions"]
+                             for b in cfg.get("batch_sizes_by_function", {}).get(fn, cfg["batch_sizes"])}):
+                rng = np.random.default_rng(int(cfg.get("seed", 0)))
+                q = rng.uniform(-np.pi, np.pi, (model.nv, B))
+                v, a = rng.normal(size=(2, model.nv, B))
+                tau = np.asarray(batched.rnea(model, q, v, a))
+                for fn in cfg["functions"]:
+                    if B not in cfg.get("batch_sizes_by_function", {}).get(fn, cfg["batch_sizes"]):
+                        continue
+                    args = (q, v, tau) if fn.startswith("forward") else (q, v, a)
+                    impls = {f"ours-{b}": ours(fn, model, b, [x.astype(dtype) for x in args])
+                             for b in cfg["backends"]}
+                    for p in peers:
+                        impls.update(p.calls(fn, dtype, args) or {})
+                    impls = {k: c for k, c in impls.items()
+                             if not _skipped(cfg, k, robot, fn, dtype_name, B)}
+                    res = measure(impls, int(cfg.get("rounds", 3)), float(cfg.get("min_seconds", 0.1)))
+                    for name, (first, ts) in res.items():
+                        best = min(ts)
+                        rows.append({"robot": robot, "function": fn, "dtype": dtype_name,
+                                     "batch": B, "impl": name, "us_per_sample": best / B * 1e6,
+                                     "us_per_sample_median": float(np.median(ts)) / B * 1e6,
+                                     "samples_per_s": B / best, "first_call_s": first,
+                                     "compile_s": max(first - float(np.median(ts)), 0.0)})
+                        print(f"[bench] {robot:6s} {fn:28s} {dtype_name} B={B:<8d} {name:22s} "
+                              f"{best / B * 1e6:12.4f} µs/sample  first call {first:7.2f} s",
+                              flush=True)
+                    if progress_file is not None:  # partial results survive a time limit
+                        progress_file.write_text(json.dumps({"machine": info, "rows": rows}, default=str))
+    costs = {}
+    for robot in cfg["robots"]:
+        model = load_example_robot(robot)
+        for fn in cfg["functions"]:
+            for dtype_name in cfg["dtypes"]:
+                costs[f"{robot}/{fn}/{dtype_name}"] = program_cost(fn, model, np.dtype(dtype_name))
+    comp = [compile_times(r, 64) for r in cfg.get("compile_robots", [])]
+    info["loadavg_end"] = os.getloadavg()
+    return {"machine": info, "config": cfg, "rows": rows, "costs": costs, "compile": comp}
+
+
+# -- report -----------------------------------------------------------------------------------
+def _best_ours(rows, key):
+    cands = [r for r in rows if (r["robot"], r["function"], r["dtype"], r["batch"]) == key
+             and r["impl"].startswith("ours")]
+    return min(cands, key=lambda r: r["us_per_sample"]) if cands else None
+
+
+def _peer(rows, key, prefix):
+    cands = [r for r in rows if (r["robot"], r["function"], r["dtype"], r["batch"]) == key
+             and r["impl"].startswith(prefix)]
+    return min(cands, key=lambda r: r["us_per_sample"]) if cands else None
+
+
+def targets(res: dict) -> list[dict]:
+    rows, out = res["rows"], []
+    gpu = res["machine"]["device"].startswith("gpu")
+
+    def add(what, value, goal, ok):
+        out.append({"target": what, "value": value, "goal": goal, "met": bool(ok)})
+
+    if not gpu:
+        for fn, peer, label in (("rnea", "pinocchio", "rneaInParallel"),
+                                ("forward_dynamics", "pinocchio", "abaInParallel"),
+                                ("rnea_derivatives", "pinocchio", "computeRNEADerivatives")):
+            key = ("panda", fn, "float64", 4096)
+            o, p = _best_ours(rows, key), _peer(rows, key, peer)
+            if o and p:
+                r = o["us_per_sample"] / p["us_per_sample"]
+                add(f"CPU Panda float64 B=4096 {fn}: ours/{label}", round(r, 4), "≤ 0.5", r <= 0.5)
+    else:
+        big = [r["batch"] for r in rows if r["robot"] == "panda" and r["batch"] >= 65536]
+        for B in sorted(set(big)):
+            for fn, goal in (("rnea", 1e9), ("forward_dynamics", 3e8), ("rnea_derivatives", 1e8),
+                             ("forward_dynamics_derivatives", 1e8)):
+                o = _best_ours(rows, ("panda", fn, "float32", B))
+                if o:
+                    add(f"GPU Panda float32 B={B} {fn} samples/s", f"{o['samples_per_s']:.3g}",
+                        f"≥ {goal:.0e}", o["samples_per_s"] >= goal)
+            o = _best_ours(rows, ("panda", "rnea", "float32", B))
+            p = _peer(rows, ("panda", "rnea", "float32", B), "mjx-inverse")
+            if o and p:
+                r = p["us_per_sample"] / o["us_per_sample"]
+                add(f"GPU Panda float32 B={B} rnea speed-up over mjx.inverse", f"{r:.0f}×", "≥ 100×", r >= 100)
+    for c in res.get("compile", []):
+        if "batched_rnea_cold_s" in c and c["robot"] == "talos":
+            add("CPU compile of batched rnea, Talos, empty kernel cache (s)",
+                round(c["batched_rnea_cold_s"], 2), "< 10", c["batched_rnea_cold_s"] < 10)
+            add("CPU compile of jit(vmap(reference rnea)), Talos (s)",
+                round(c["reference_jit_vmap_rnea_s"], 2), "< 10", c["reference_jit_vmap_rnea_s"] < 10)
+    return out
+
+
+def markdown(res: dict) -> str:
+    m = res["machine"]
+    rows = res["rows"]
+    impls = sorted({r["impl"] for r in rows}, key=lambda s: (not s.startswith("ours"), s))
+    keys = sorted({(r["robot"], r["function"], r["dtype"], r["batch"]) for r in rows},
+                  key=lambda k: (k[0], FUNCTIONS.index(k[1]), k[2], k[3]))
+    peers = sorted({i.split("-")[0] if i.startswith("pinocchio") else i for i in impls
+                    if not i.startswith("ours")})
+    lines = [f"# Batched dynamics benchmark\n",
+             f"Machine: {m['cpu']}, {m['cores']} cores; JAX {m['jax']} on `{m['device']}`; "
+             f"load average {m['loadavg_start'][0]:.1f} at the start, "
+             f"{m['loadavg_end'][0]:.1f} at the end.\n"]
+    if "card_limits" in m:
+        c = m["card_limits"]
+        lines.append(f"Card, measured in this run: copy {c['copy_GBps']:.0f} GB/s (read + write), "
+                     f"fused float32 FMA chain {c['fp32_GFLOPs_elementwise']:.0f} GFLOP/s.\n")
+    header = ["robot", "function", "dtype", "batch", *impls, *(f"ours/{p}" for p in peers)]
+    lines += ["µs per sample (minimum over rounds); ratio = our best / peer (< 1: ours faster).\n",
+              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for key in keys:
+        by = {r["impl"]: r for r in rows if (r["robot"], r["function"], r["dtype"], r["batch"]) == key}
+        cells = [f"{by[i]['us_per_sample']:.4g}" if i in by else "" for i in impls]
+        o = _best_ours(rows, key)
+        ratios = []
+        for p in peers:
+            pr = _peer(rows, key, p)
+            ratios.append(f"{o['us_per_sample'] / pr['us_per_sample']:.3g}" if o and pr else "")
+        lines.append("| " + " | ".join([*map(str, key), *cells, *ratios]) + " |")
+    if res.get("costs"):
+        lines += ["\nOur kernels per sample: operations after constant folding; fewest bytes "
+                  "moved (inputs read once, outputs written once).\n",
+                  "| robot/function/dtype | ops | bytes |", "|---|---|---|"]
+        lines += [f"| {k} | {v['ops']} | {v['bytes']} |" for k, v in res["costs"].items()]
+        if "card_limits" in m:
+            lines += ["\nDistance to the card's limits at the largest batch (our best backend): "
+                      "achieved / measured ceiling.\n",
+                      "| robot | function | dtype | batch | samples/s | GB/s (share of copy) | "
+                      "Gop/s (share of FMA chain) |", "|---|---|---|---|---|---|---|"]
+            c = m["card_limits"]
+            for key in keys:
+                if key[3] != max(k[3] for k in keys if k[:3] == key[:3]):
+                    continue
+                o = _best_ours(rows, key)
+                cost = res["costs"].get(f"{key[0]}/{key[1]}/{key[2]}")
+                if o and cost:
+                    gbs = o["samples_per_s"] * cost["bytes"] / 1e9
+                    gops = o["samples_per_s"] * cost["ops"] / 1e9
+                    lines.append(f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | "
+                                 f"{o['samples_per_s']:.3g} | {gbs:.0f} ({gbs / c['copy_GBps']:.0%}) | "
+                                 f"{gops:.0f} ({gops / c['fp32_GFLOPs_elementwise']:.0%}) |")
+    if res.get("compile"):
+        lines += ["\nFirst-call times (fresh process, empty kernel cache), batch 64:\n",
+                  "| robot | jit(vmap(reference rnea)) s | batched rnea (native: incl. C++ build) s |",
+                  "|---|---|---|"]
+        lines += [f"| {c.get('robot')} | {c.get('reference_jit_vmap_rnea_s', float('nan')):.2f} | "
+                  f"{c.get('batched_rnea_cold_s', float('nan')):.2f} |" for c in res["compile"]]
+    tg = targets(res)
+    if tg:
+        lines += ["\nTargets (issue 4):\n", "| target | value | goal | met |", "|---|---|---|---|"]
+        lines += [f"| {t['target']} | {t['value']} | {t['goal']} | {'yes' if t['met'] else 'no'} |"
+                  for t in tg]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("config", nargs="?", default="configs/bench_dynamics.yaml")
+    parser.add_argument("--out", default=None, help="output directory (default: the config's out_dir)")
+    args = parser.parse_args(argv)
+    cfg = yaml.safe_load(pathlib.Path(args.config).read_text())
+    out = pathlib.Path(args.out or cfg.get("out_dir", "results/bench_dynamics"))
+    out.mkdir(parents=True, exist_ok=True)
+    res = run(cfg, out / "partial.json")
+    res["targets"] = targets(res)
+    (out / "results.json").write_text(json.dumps(res, indent=1, default=str))
+    (out / "results.md").write_text(markdown(res))
+    print(markdown(res))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""The static description the batched recursions are unrolled over, read off a Model.
+
+Each moving body gets a *computation frame*: its joint frame rotated by a constant A_i with
+A_i e_z = axis_i, so that every rotational joint turns about z and every prismatic joint
+slides along z (S_i = e_z, angular or linear). Joint-space results (τ, M, q̈) do not
+depend on that choice; placements and inertias are re-expressed once, in float64 NumPy:
+
+    R'_i = A_pᵀ R_i A_i,   p'_i = A_pᵀ p_i,   c'_i = A_iᵀ c_i,   Ī'_i = A_iᵀ Ī_i A_i.
+
+For axis-aligned joints A_i is a signed permutation, so the zeros and ones of the URDF
+survive and `scalar.lin` folds them. Rotation entries within 1e-14 of 0 or ±1 are snapped
+(a URDF rpy of π/2 gives 6e-17): a change of the model far below float64 agreement tests.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from lietorch_cartan.dynamics._fast.scalar import Vec3
+
+ROTATIONAL = "rotational"  # revolute or continuous: about z
+PRISMATIC = "prismatic"  # along z
+
+_SNAP = 1e-14
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Body:
+    parent: int  # index of the parent body, -1 for the fixed base
+    kind: str  # ROTATIONAL or PRISMATIC
+    R: tuple[Vec3, Vec3, Vec3]  # rotation parent computation frame <- this one at q = 0
+    p: Vec3  # this frame's origin in the parent computation frame
+    m: float
+    h: Vec3  # mass × centre of mass
+    Io: tuple[float, ...]  # rotational inertia about the origin (xx, yy, zz, xy, xz, yz)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Tree:
+    """Bodies in topological order; body i has coordinate q_i, velocity qd_i."""
+
+    bodies: tuple[Body, ...]
+    names: tuple[str, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.bodies)
+
+    def ancestors(self, i: int) -> list[int]:
+        """Strict ancestors of body i, nearest first."""
+        out = []
+        k = self.bodies[i].parent
+        while k >= 0:
+            out.append(k)
+            k = self.bodies[k].parent
+        return out
+
+    def subtree(self, i: int) -> list[int]:
+        """Body i and its descendants (in order)."""
+        inside = {i}
+        for k in range(i + 1, self.n):
+            if self.bodies[k].parent in inside:
+                inside.add(k)
+        return sorted(inside)
+
+
+def frame_for_axis(axis) -> np.ndarray:
+    """A rotation A with A e_z = axis (a right-handed signed permutation for ±e_k)."""
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    e = np.eye(3)
+    for k in range(3):
+        for sign in (1.0, -1.0):
+            if np.allclose(a, sign * e[k], rtol=0.0, atol=_SNAP):
+                return np.stack((e[(k + 1) % 3], sign * e[(k + 2) % 3], sign * e[k]), axis=1)
+    # the rotation taking e_z to a about e_z × a (Rodrigues)
+    v = np.cross(e[2], a)
+    s, c = np.linalg.norm(v), float(a[2])
+    k_hat = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]]) / s
+    return np.eye(3) + s * k_hat + (1.0 - c) * (k_hat @ k_hat)
+
+
+def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _snap(x: float) -> float:
+    if abs(x) < _SNAP:
+        return 0.0
+    if abs(abs(x) - 1.0) < _SNAP:
+        return float(np.sign(x))
+    return float(x)
+
+
+def tree_from_model(model) -> Tree:
+    """The computation-frame tree of a ``lietorch_cartan.models.Model`` with concrete
+    parameters (TypeError naming the remedy if they are traced)."""
+    try:
+        rot, trans, mass, com, inertia = (
+            np.asarray(getattr(model, f), dtype=np.float64)
+            for f in ("joint_rotation", "joint_translation", "mass", "com", "inertia"))
+    except Exception as err:  # tracers
+        raise TypeError(
+            "the batched fast path specialises its kernels on the model's numbers, which "
+            "must be concrete; differentiate or vmap w.r.t. model parameters with "
+            "lietorch_cartan.dynamics.rnea/mass_matrix/forward_dynamics instead") from err
+    top = model.topology
+    frames = [frame_for_axis(ax) for ax in top.axes]
+    bodies = []
+    for i in range(top.nb):
+        A = frames[i]
+        parent = top.parents[i]
+        Ap = frames[parent] if parent >= 0 else np.eye(3)
+        R = Ap.T @ _quat_to_matrix(rot[i]) @ A
+        c = A.T @ com[i]
+        Ibar = A.T @ inertia[i] @ A
+        Io = Ibar + mass[i] * ((c @ c) * np.eye(3) - np.outer(c, c))
+        bodies.append(Body(
+            parent=parent,
+            kind=ROTATIONAL if top.joint_types[i] in ("revolute", "continuous") else PRISMATIC,
+            R=tuple(tuple(_snap(R[r, k]) for k in range(3)) for r in range(3)),  # type: ignore[arg-type]
+            p=tuple(float(x) for x in Ap.T @ trans[i]),  # type: ignore[arg-type]
+            m=float(mass[i]),
+            h=tuple(float(x) for x in mass[i] * c),  # type: ignore[arg-type]
+            Io=tuple(float(Io[r, k]) for r, k in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))),
+        ))
+    return Tree(bodies=tuple(bodies), names=tuple(top.joint_names))
+

@@ -1,0 +1,116 @@
+"""Batched rigid-body dynamics: one model, many states, batch-minor.
+
+The fast path of `lietorch_cartan.dynamics`: the same quantities as ``rnea``,
+``mass_matrix`` and ``forward_dynamics`` for states stacked batch-minor (q: (n, *batch),
+coordinate first, the layout of Pinocchio's ``rneaInParallel``), computed by recursions
+unrolled over the model's static topology with its numbers folded in (`_fast`):
+structure-of-arrays, scalar component formulas, revolute joints about z of a rotated
+frame, no 3×3 products of general form, sin/cos by polynomials that vectorise.
+
+Backends (``backend=``): ``"native"`` (CPU; generated C++ through XLA FFI, needs ``g++``),
+``"xla"`` (jax.numpy, any device), ``"pallas"`` (one GPU kernel), ``"auto"`` (native on
+CPU when a compiler is found, else xla). The kernels are specialised on the model's
+numbers: the model must be concrete (differentiate w.r.t. inertial parameters with the
+per-sample functions of `lietorch_cartan.dynamics`).
+
+`rnea` and `forward_dynamics` are differentiable in (q, qd, qdd/τ), forward and reverse
+mode, by the analytical derivative kernels of `derivatives` as custom JVP rules (first
+order only on the native and pallas backends); all functions jit and vmap (a vmapped axis
+joins the batch).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+
+from lietorch_cartan.dynamics import derivatives as _der
+from lietorch_cartan.dynamics._fast import algorithms as _alg
+from lietorch_cartan.dynamics._fast.engine import Engine, engine_for
+from lietorch_cartan.dynamics._fast.programs import Program
+from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY
+
+
+@functools.cache
+def rnea_program(gravity: tuple[float, float, float]) -> Program:
+    return Program(f"rnea_{_der._gname(gravity)}", (1, 1, 1), ((1,),),
+                   lambda tree, q, qd, qdd: [_alg.rnea(tree, q, qd, qdd, gravity)])
+
+
+@functools.cache
+def forward_dynamics_program(gravity: tuple[float, float, float]) -> Program:
+    return Program(f"aba_{_der._gname(gravity)}", (1, 1, 1), ((1,),),
+                   lambda tree, q, qd, tau: [_alg.aba(tree, q, qd, tau, gravity)])
+
+
+MASS_MATRIX = Program("crba", (1,), ((1, 1),), lambda tree, q: [
+    [x for r in _alg.full_symmetric(tree, _alg.crba(tree, q)) for x in r]])
+
+
+def _contract(J, x):
+    """J (n, n, *batch) applied to x (n, *batch)."""
+    return jnp.einsum("ij...,j...->i...", J, x)
+
+
+def _functions(eng: Engine):
+    """The differentiable batched functions of one engine (built once)."""
+    if eng.functions is not None:
+        return eng.functions
+    g = eng.gravity
+    rnea_p, aba_p = rnea_program(g), forward_dynamics_program(g)
+    rnea_jac, aba_jac = _der.rnea_jacobian_program(g), _der.forward_dynamics_jacobian_program(g)
+
+    @jax.custom_jvp
+    def rnea(q, qd, qdd):
+        return eng.run(rnea_p, q, qd, qdd)[0]
+
+    @rnea.defjvp
+    def _rnea_jvp(primals, tangents):
+        tau, Jq, Jv, M = eng.run(rnea_jac, *primals)
+        dq, dqd, dqdd = tangents
+        return tau, _contract(Jq, dq) + _contract(Jv, dqd) + _contract(M, dqdd)
+
+    @jax.custom_jvp
+    def forward_dynamics(q, qd, tau):
+        return eng.run(aba_p, q, qd, tau)[0]
+
+    @forward_dynamics.defjvp
+    def _fd_jvp(primals, tangents):
+        qdd, Jq, Jv, Minv = eng.run(aba_jac, *primals)
+        dq, dqd, dtau = tangents
+        return qdd, _contract(Jq, dq) + _contract(Jv, dqd) + _contract(Minv, dtau)
+
+    def mass_matrix(q):
+        return eng.run(MASS_MATRIX, q)[0]
+
+    if eng.backend != "xla":  # the kernel has no derivative: say so instead of failing deep in JAX
+        mass_matrix = jax.custom_jvp(mass_matrix)
+
+        @mass_matrix.defjvp
+        def _mm_jvp(primals, tangents):
+            raise TypeError(f"batched.mass_matrix is not differentiable on the {eng.backend!r} "
+                            "backend; use backend='xla' or lietorch_cartan.dynamics.mass_matrix")
+
+    eng.functions = {"rnea": rnea, "forward_dynamics": forward_dynamics, "mass_matrix": mass_matrix}
+    return eng.functions
+
+
+def rnea(model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, backend: str = "auto"):
+    """Joint forces τ (n, *batch) at the states (q, qd, qdd), each (n, *batch)
+    (Featherstone's RNEA, Table 5.1; equals `lietorch_cartan.dynamics.rnea` per sample)."""
+    eng = engine_for(model, gravity, backend)
+    return _functions(eng)["rnea"](*eng.check(q=q, qd=qd, qdd=qdd))
+
+
+def mass_matrix(model, q, *, backend: str = "auto"):
+    """M(q) (n, n, *batch) for q (n, *batch) (composite rigid bodies, Table 6.2)."""
+    eng = engine_for(model, DEFAULT_GRAVITY, backend)
+    return _functions(eng)["mass_matrix"](*eng.check(q=q))
+
+
+def forward_dynamics(model, q, qd, tau, gravity=DEFAULT_GRAVITY, *, backend: str = "auto"):
+    """Accelerations q̈ (n, *batch) under joint forces τ (articulated bodies, Table 7.1)."""
+    eng = engine_for(model, gravity, backend)
+    return _functions(eng)["forward_dynamics"](*eng.check(q=q, qd=qd, tau=tau))

@@ -1,0 +1,48 @@
+"""The curves notebook, benchmark script and reproduction section run end to end (small)."""
+
+import json
+import os
+import pathlib
+import runpy
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def test_notebook_runs(tmp_path, monkeypatch):
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv("CURVES_NOTEBOOK_SAMPLES", "21")
+    monkeypatch.setenv("CURVES_NOTEBOOK_OUT", str(tmp_path / "frames.png"))
+    ns = runpy.run_path(str(ROOT / "notebooks" / "curve_interpolation.py"))
+    assert bool(ns["s"].converged)
+    err = float(abs((ns["at_knots"] @ ns["keyframes"].inverse()).log()).max())
+    assert err < 1e-10
+    assert (tmp_path / "frames.png").stat().st_size > 1000
+
+
+def test_bench_curves_small(tmp_path):
+    cmd = [sys.executable, str(ROOT / "experiments" / "bench_curves.py"), "--batch", "8",
+           "--steps", "5", "--repeats", "1", "--variants", "scan", "--out", str(tmp_path)]
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    env = dict(os.environ, PYTHONPATH=path)
+    subprocess.run(cmd, check=True, cwd=ROOT, timeout=900, env=env)
+    report = json.loads((tmp_path / "bench_curves.json").read_text())
+    assert {r["dtype"] for r in report["results"]} == {"float32", "float64"}
+    f32 = next(r for r in report["results"] if r["dtype"] == "float32")
+    assert f32["max_translation_diff_vs_float64"] < 1e-4
+    assert "ns / curve·step" in (tmp_path / "bench_curves.md").read_text()
+
+
+@pytest.mark.slow
+def test_selig_reproduction(tmp_path):
+    from lietorch_cartan.reproduce import selig
+
+    md = selig.run(tmp_path, lambda msg: None)
+    for name in ("selig_fig1_cycloid.png", "selig_fig2_two_screws.png",
+                 "selig_fig3_frenet_serret.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+        assert name in md
+    assert "counter-example" in md and "fitted order" in md and "Hermite" in md
