@@ -9,8 +9,9 @@ nthread: null          # MuJoCo C threads (mujoco.rollout); null: all cores
 integrators: [semi_implicit_euler, rk4]
 
 # Per-robot comparison: every simulator on a small batch (errors vs time, summary table).
+# (MJX on CPU is slow: ~10-30 ms per Panda step, one rollout at a time.)
 compare:
-  batch: 16
+  batch: 4
   simulators: [toolkit_float64, toolkit_float32, mujoco_c, mujoco_c_ulp, mjx_float64, mjx_float32]
   robots:
     - {name: double_pendulum}
@@ -18,11 +19,13 @@ compare:
     - {name: ur5}
     - {name: planar_2link, gravity: [0.0, -9.81, 0.0]}   # Craig's arm, planar in xy
 
-# The full-size batched run: 1024 rollouts × 1000 steps in one call per side, timed.
+# The full-size batched run: 1024 rollouts × 1000 steps in one call per side, timed. MJX is
+# left out on CPU (1024 × 1000 Panda steps would take hours there; GPU config has it).
 batched:
   batch: 1024
   robots: [panda]
-  simulators: [toolkit_float64, mujoco_c, mjx_float64]
+  simulators: [toolkit_float64, mujoco_c]
+  dynamics_every: 0
 
 # Long horizon: where the unlimited Panda turns chaotic, the toolkit–MuJoCo gap follows the
 # one-ulp floor (MuJoCo against itself from a start moved by one ulp).

@@ -18,6 +18,7 @@ device (the toolkit and MJX), MuJoCo C on ``nthread`` CPU threads. Writes
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import pathlib
@@ -48,17 +49,19 @@ def _robots(entries) -> list[dict]:
 
 
 def run_compare(cfg, section: dict, steps: int, label: str) -> list[dict]:
+    """``groundtruth.compare`` for every robot × integrator × batch size of ``section``."""
     out = []
-    for robot in _robots(section["robots"]):
-        for integrator in section.get("integrators", cfg["integrators"]):
-            gt = _gt(cfg, robot, integrator)
-            q0, qd0, tau = G.random_inputs(gt, section["batch"], steps, seed=cfg["seed"])
-            _say(f"{label}: {gt.name} {integrator} B={section['batch']} T={steps}")
-            r = G.compare(gt, q0, qd0, tau, simulators=section["simulators"],
-                          dynamics_every=section.get("dynamics_every", cfg["dynamics_every"]),
-                          nthread=cfg.get("nthread"), progress=_say)
-            out.append(r)
-            _say(json.dumps({"final": r["final"], "times": r["times"]}))
+    batches = section["batch"] if isinstance(section["batch"], list) else [section["batch"]]
+    for robot, integrator, batch in itertools.product(
+            _robots(section["robots"]), section.get("integrators", cfg["integrators"]), batches):
+        gt = _gt(cfg, robot, integrator)
+        q0, qd0, tau = G.random_inputs(gt, batch, steps, seed=cfg["seed"])
+        _say(f"{label}: {gt.name} {integrator} B={batch} T={steps}")
+        r = G.compare(gt, q0, qd0, tau, simulators=section["simulators"],
+                      dynamics_every=section.get("dynamics_every", cfg["dynamics_every"]),
+                      nthread=cfg.get("nthread"), progress=_say)
+        out.append(r)
+        _say(json.dumps({"final": r["final"], "times": r["times"]}))
     return out
 
 
@@ -174,7 +177,7 @@ def run(cfg: dict, quick: bool = False) -> dict:
     if quick:  # a smoke run: tiny batches and horizons
         cfg = {**cfg, "steps": 50,
                "compare": {**cfg["compare"], "batch": 2, "robots": cfg["compare"]["robots"][:1]},
-               "batched": {**cfg["batched"], "batch": 4},
+               "batched": {**cfg["batched"], "batch": 4, "robots": cfg["batched"]["robots"][:1]},
                "long_horizon": {**cfg["long_horizon"], "batch": 2, "steps": 100},
                "energy": {**cfg["energy"], "horizon": 0.1},
                "gradients": {**cfg["gradients"], "steps": 10}}

@@ -1,6 +1,10 @@
 """The ground-truth harness: fair MuJoCo/MJX models, batched rollouts, comparisons, errors."""
 
 import dataclasses
+import os
+import pathlib
+import subprocess
+import sys
 
 import jax
 import jax.numpy as jnp
@@ -232,3 +236,26 @@ def test_mjx_derivatives_match_toolkit(comparison):
     _, d_tk = jax.jvp(f_tk, (q0, tau), (dq, dtau))
     np.testing.assert_allclose(np.asarray(d_mjx), np.asarray(d_tk), rtol=1e-10,
                                atol=1e-12 * np.max(np.abs(d_tk)))
+
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.slow
+def test_notebook_runs(tmp_path):
+    """notebooks/panda_rollout_vs_mjx.py runs as a script (short rollout) and asserts the
+    toolkit, MJX and MuJoCo C agree."""
+    env = {**os.environ, "NOTEBOOK_STEPS": "100", "NOTEBOOK_FIG": str(tmp_path / "nb.png"),
+           "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
+    subprocess.run([sys.executable, str(ROOT / "notebooks" / "panda_rollout_vs_mjx.py")],
+                   check=True, env=env, cwd=tmp_path, timeout=900)
+    assert (tmp_path / "nb.png").stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_reproduce_section(tmp_path):
+    from lietorch_cartan.reproduce import groundtruth as section
+
+    md = section.run(tmp_path, lambda _msg: None)
+    assert "groundtruth_errors.png" in md and (tmp_path / "groundtruth_errors.png").exists()
+    assert "| panda | rk4 |" in md and "fitted order" in md

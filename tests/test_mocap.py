@@ -162,8 +162,8 @@ def recover(data, markers, method, window=9, polyorder=3):
 def test_inverse_dynamics_noise_free_converges_like_h2():
     """Zero noise: the only error is the differentiation error, O(h²) for eq. 55."""
     errs = []
-    for rate in (100.0, 200.0, 400.0):
-        data = simulate_leg(2.0, rate)
+    for rate in (100.0, 200.0, 400.0):  # 201 samples each: one compilation
+        data = simulate_leg(200 / rate, rate)
         out = recover(data, data.markers, "central")
         errs.append(recovery_errors(data, out))
         com_acc = np.stack([np.asarray(link.com_acc) for link in out.links], 1)

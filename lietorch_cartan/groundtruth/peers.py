@@ -10,9 +10,11 @@ M q̈ + bias, the force that produces ``qdd``).
   ``rnea``;
 * MuJoCo C: ``mujoco.rollout`` (``mj_step`` on ``nthread`` threads), ``mj_forward``,
   ``mj_fullM``, ``mj_inverse``;
-* MJX: ``jax.jit(jax.vmap)`` of a ``lax.scan`` of ``mjx.step`` with ``qfrc_applied`` set
-  per step; ``mjx.forward``, ``mjx.full_m``, ``mjx.inverse``. ``dtype="float32"`` runs MJX
-  with x64 switched off (MJX's float32 mode); ``"float64"`` needs ``jax_enable_x64``.
+* MJX: a ``lax.scan`` of ``mjx.step`` with ``qfrc_applied`` set per step, jitted with the
+  MJX model as a constant, batched by ``jax.vmap`` (accelerators) or ``lax.map`` (CPU, see
+  ``mjx_rollouts``); ``mjx.forward``, ``mjx.full_m``, ``mjx.inverse``. ``dtype="float32"``
+  runs MJX with x64 switched off (MJX's float32 mode); ``"float64"`` needs
+  ``jax_enable_x64``.
 """
 
 from __future__ import annotations

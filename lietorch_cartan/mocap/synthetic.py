@@ -15,9 +15,14 @@ the recovery algorithm (``lietorch_cartan.mocap.inverse_dynamics``) only sees ma
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
+import jax
 import numpy as np
+
+from lietorch_cartan.ga.g3 import Rotor
+from lietorch_cartan.mocap.inverse_dynamics import MarkerChain, inverse_dynamics_from_markers
 
 #: (name, length, radius, mass, axis of the cylinder in the body frame)
 LINKS = (("thigh", 0.45, 0.07, 7.0, np.array([0.0, 0.0, -1.0])),
@@ -220,9 +225,6 @@ def leg_marker_chain(data: LegData):
     """The ``MarkerChain`` of the simulated leg, from its reference pose q = 0 (all body
     frames aligned with the world, principal axes = body axes): what a static calibration
     trial and the link geometry provide (assumptions 5–6 of §3)."""
-    from lietorch_cartan.ga.g3 import Rotor
-    from lietorch_cartan.mocap.inverse_dynamics import MarkerChain
-
     nb = len(data.marker_local)
     return MarkerChain(marker_offsets=tuple(np.asarray(m) for m in data.marker_local),
                        principal=Rotor.identity((nb,)), com_local=np.asarray(data.com_local),
@@ -251,14 +253,17 @@ def recovery_errors(data: LegData, result, trim: int = 5) -> dict[str, float]:
 
 def leg_recovery(data: LegData, method: str = "savgol", window_length: int = 9,
                  polyorder: int = 3):
-    """A jitted markers ↦ ``MarkerInverseDynamics`` for the simulated leg (its sampling
-    interval, marker chain and gravity)."""
-    import jax
-
-    from lietorch_cartan.mocap.inverse_dynamics import inverse_dynamics_from_markers
-
+    """markers ↦ ``MarkerInverseDynamics`` for the simulated leg (its sampling interval,
+    marker chain and gravity); jitted once per (marker shapes, method, window, polyorder),
+    the sampling interval is traced."""
     dt = float(data.t[1] - data.t[0])
     chain = leg_marker_chain(data)
     gravity = np.asarray(data.gravity)
-    return jax.jit(lambda markers: inverse_dynamics_from_markers(
-        tuple(markers), dt, chain, gravity, method, window_length, polyorder))
+    return lambda markers: _recover(tuple(markers), dt, chain, gravity, method, window_length,
+                                    polyorder)
+
+
+@functools.partial(jax.jit, static_argnames=("method", "window_length", "polyorder"))
+def _recover(markers, dt, chain, gravity, method, window_length, polyorder):
+    return inverse_dynamics_from_markers(markers, dt, chain, gravity, method, window_length,
+                                         polyorder)

@@ -146,6 +146,7 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
     data = simulate_leg(duration, 100.0)
     noise = [0.0, 0.001, 0.002, 0.005]
     filters = [("central", 3), ("savgol", 11), ("savgol", 21), ("savgol", 41)]
+    samples = len(data.t)
     rows, curves = [], {}
     for method, window in filters:
         fn = leg_recovery(data, method, window, 3)
@@ -158,8 +159,8 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
             curves[label].append(tau_err)
             rows.append([label, f"{1000 * sigma:g}", f"{tau_err:.2e}", f"{f_err:.2e}"])
     conv = []
-    for rate in (100.0, 200.0, 400.0):
-        d = simulate_leg(2.0, rate)
+    for rate in (100.0, 200.0, 400.0):  # same sample count: one compilation
+        d = simulate_leg((samples - 1) / rate, rate)
         out = leg_recovery(d, "central")(tuple(jnp.asarray(m) for m in d.markers))
         err = recovery_errors(d, out, 5)
         conv.append((rate, err["torque"], err["force"]))
