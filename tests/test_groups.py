@@ -219,6 +219,18 @@ def test_so3_against_scipy_rotation():
     np.testing.assert_allclose(A @ p, a.apply(p), atol=1e-14)
 
 
+def test_so3_exp_large_angles():
+    """The argument reduction of the sin/cos series (θ up to 1e3) against scipy."""
+    r = np.random.default_rng(3)
+    xi = r.normal(size=(64, 3))
+    xi *= np.geomspace(1.0, 1e3, 64)[:, None] / np.linalg.norm(xi, axis=-1, keepdims=True)
+    np.testing.assert_allclose(SO3.exp(xi).as_matrix(), Rotation.from_rotvec(xi).as_matrix(),
+                               atol=1e-12)
+    R32 = SO3.exp(jnp.asarray(xi, jnp.float32)).as_matrix()
+    want = Rotation.from_rotvec(np.asarray(jnp.asarray(xi, jnp.float32), np.float64)).as_matrix()
+    np.testing.assert_allclose(R32, want, atol=2e-4)  # float32 θ = 1e3 carries 6e-5 rounding
+
+
 def _swap(J):
     """(v, ω) ↔ (ω, v) block permutation of a 6×6 matrix."""
     P = np.block([[np.zeros((3, 3)), np.eye(3)], [np.eye(3), np.zeros((3, 3))]])
@@ -344,8 +356,11 @@ def _fd(f, xi, h=1e-6):
     return np.stack(cols, axis=-1)
 
 
-@pytest.mark.parametrize("G", GROUPS)
+@pytest.mark.parametrize("G", [SO3, SU2, SE3, SE2])
 def test_jacobians_vs_autodiff_and_fd(G):
+    """J_l, J_r, their inverses and d log against jacfwd/jacrev/finite differences of the
+    group's own exp/log/compose. (DualQuaternion's Jacobians are SE3's functions and its
+    exp/compose/log equal SE3's exactly: test_dual_quaternion_se3_conversion.)"""
     xi = tangents(G, n=10, theta_max=3.0, seed=9)
     zero = jnp.zeros_like(xi)
     left, right = _left_chart(G), _right_chart(G)

@@ -95,7 +95,6 @@ class Angle:
     """
 
     def __init__(self, t2, switch: float = SWITCH):
-        self.t2 = t2
         self.small = t2 < switch
         self.t2s = jnp.where(self.small, t2, 0.0)
         self.theta2 = jnp.where(self.small, 1.0, t2)
