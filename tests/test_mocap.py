@@ -165,10 +165,7 @@ def test_inverse_dynamics_noise_free_converges_like_h2():
     for rate in (100.0, 200.0, 400.0):  # 201 samples each: one compilation
         data = simulate_leg(200 / rate, rate)
         out = recover(data, data.markers, "central")
-        errs.append(recovery_errors(data, out))
-        com_acc = np.stack([np.asarray(link.com_acc) for link in out.links], 1)
-        scale = np.abs(data.com_acc).max()
-        errs[-1]["com_acc"] = np.abs(com_acc - data.com_acc)[5:-5].max() / scale
+        errs.append(recovery_errors(data, out, times=(0.05, 0.45)))  # common to all rates
     for key in ("force", "moment", "torque", "com_acc"):
         e = np.array([x[key] for x in errs])
         order = np.log2(e[:-1] / e[1:])

@@ -231,12 +231,16 @@ def leg_marker_chain(data: LegData):
                        mass=np.asarray(data.mass), inertia=np.asarray(data.inertia))
 
 
-def recovery_errors(data: LegData, result, trim: int = 5) -> dict[str, float]:
-    """Relative RMS errors (interior samples ``trim:-trim``) of a marker-based recovery
-    (``MarkerInverseDynamics``) against the simulation: ``force``/``moment`` of the chain's
-    joints, ``torque`` of the five hinges (axis · recovered joint moment), ``external`` the
-    force on the whole system (the world on the platform)."""
-    s = slice(trim, -trim)
+def recovery_errors(data: LegData, result, trim: int = 5, times=None) -> dict[str, float]:
+    """Relative RMS errors of a marker-based recovery (``MarkerInverseDynamics``) against
+    the simulation over the interior samples ``trim:-trim`` (or those with t in the closed
+    interval ``times``): ``force``/``moment`` of the chain's joints, ``torque`` of the five
+    hinges (axis · recovered joint moment), ``external`` the force on the whole system (the
+    world on the platform), ``com_acc`` the bodies' CoM accelerations."""
+    if times is None:
+        s = slice(trim, -trim)
+    else:
+        s = (data.t >= times[0]) & (data.t <= times[1])
 
     def rel(est, ref):  # time on axis 0
         est, ref = np.asarray(est)[s], np.asarray(ref)[s]
@@ -248,7 +252,9 @@ def recovery_errors(data: LegData, result, trim: int = 5) -> dict[str, float]:
     return dict(force=rel(np.swapaxes(np.asarray(result.forces), 0, 1), data.force[:, 1:]),
                 moment=rel(moments, data.moment[:, 1:]),
                 torque=rel(tau, data.joint_torque[:, 1:]),
-                external=rel(result.external_force, data.force[:, 0]))
+                external=rel(result.external_force, data.force[:, 0]),
+                com_acc=rel(np.stack([np.asarray(link.com_acc) for link in result.links], 1),
+                            data.com_acc))
 
 
 def leg_recovery(data: LegData, method: str = "savgol", window_length: int = 9,

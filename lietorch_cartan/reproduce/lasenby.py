@@ -162,7 +162,7 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
     for rate in (100.0, 200.0, 400.0):  # same sample count: one compilation
         d = simulate_leg((samples - 1) / rate, rate)
         out = leg_recovery(d, "central")(tuple(jnp.asarray(m) for m in d.markers))
-        err = recovery_errors(d, out, 5)
+        err = recovery_errors(d, out, times=(0.05, (samples - 1) / 400.0 - 0.05))
         conv.append((rate, err["torque"], err["force"]))
     fig, ax = plt.subplots(figsize=(5, 3.5))
     for label, ys in curves.items():
@@ -183,7 +183,8 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
             "five hinge torques (axis · recovered joint moment) and of the three joint forces.\n\n"
             + _table(["derivatives", "noise (mm)", "torque error", "force error"], rows)
             + "\n\n![error vs noise](lasenby_mocap_noise.png)\n\nZero noise, central "
-            "differences: the error is the differentiation error, O(h²) (fitted orders "
+            "differences, errors over the time span common to the three rates: the error is "
+            "the differentiation error, O(h²) (fitted orders "
             + ", ".join(f"{o:.2f}" for o in orders) + "):\n\n"
             + _table(["rate (Hz)", "torque error", "force error"], conv_rows))
 
