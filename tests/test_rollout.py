@@ -157,8 +157,9 @@ def test_simulate_is_the_limit_of_rk4():
     q0, qd0 = jnp.array([0.6, -0.4]), jnp.array([0.5, 0.0])
     tau_const = jnp.array([0.01, -0.02])
     n_knots, t1 = 20, 0.4
+    tsit5 = diffrax.Tsit5()  # 7 stages: half the compilation of the default Dopri8
     q_ref, qd_ref = simulate(model, q0, qd0, jnp.tile(tau_const, (n_knots, 1)), t1 / n_knots,
-                             rtol=1e-12, atol=1e-12)
+                             rtol=1e-12, atol=1e-12, solver=tsit5)
     assert q_ref.shape == (n_knots + 1, 2)
     errs = []
     for sub in (10, 20):  # dt = 2e-3, 1e-3
@@ -169,7 +170,8 @@ def test_simulate_is_the_limit_of_rk4():
     # gradients through the diffrax solve equal finite differences (forward mode: its
     # compilation is ~3× cheaper than reverse mode's checkpointed adjoint)
     f = lambda x: simulate(model, x, qd0, jnp.tile(tau_const, (4, 1)), 0.05,  # noqa: E731
-                           rtol=1e-12, atol=1e-12, adjoint=diffrax.ForwardMode())[0][-1]
+                           rtol=1e-12, atol=1e-12, solver=tsit5,
+                           adjoint=diffrax.ForwardMode())[0][-1]
     g = np.asarray(jax.jacfwd(f)(q0))
     np.testing.assert_allclose(g, _fd(lambda x: np.asarray(f(jnp.asarray(x))), np.asarray(q0)),
                                rtol=1e-5, atol=1e-8)

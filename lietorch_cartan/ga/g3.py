@@ -41,6 +41,7 @@ from ._cayley import CliffordTables, bilinear, build_tables, embed, register
 BLADES = ((), (0,), (1,), (2,), (1, 2), (2, 0), (0, 1), (0, 1, 2))
 TABLES: CliffordTables = register("g3", build_tables((1, 1, 1), BLADES))
 
+
 class G3(eqx.Module):
     """Shared base: ``coeffs`` (..., k) on the blades ``_idx`` of the 8-blade basis."""
 
