@@ -101,10 +101,14 @@ def plot_energy(energy: dict, path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker  # noqa: F401  (matplotlib.ticker below)
 
     fig, ax = plt.subplots(figsize=(4.5, 3.4))
     for name, e in energy.items():
         ax.loglog(e["dts"], e["drift"], "o-", label=f"{name} (slope {e['slope']:.2f})")
+    dts = next(iter(energy.values()))["dts"]
+    ax.set_xticks(dts, [f"{dt:g}" for dt in dts], minor=False)
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("dt [s]")
     ax.set_ylabel("max |E(t) − E(0)| / |E(0)|")
     ax.grid(True, which="both", alpha=0.3)

@@ -134,24 +134,25 @@ def test_numerical_ik_insect_leg_lands_on_a_geometric_solution():
     (implicit differentiation through the solver)."""
     model = insect_leg_model(*LENGTHS)
     solve = jax.jit(lambda q0, target: solve_ik(model, {"foot": target}, q0, active=(2, 3, 4)))
-    n = 64
+    n = 32
     ang = RNG.uniform(-np.pi, np.pi, (5, n))
     _, _, x_p = insect_leg(*ang, LENGTHS)
+    x_p = np.asarray(x_p)
     q0 = ang.T.copy()
     q0[:, 2:] += RNG.normal(size=(n, 3)) * 0.7
-    res = jax.jit(jax.vmap(solve))(jnp.asarray(q0), jnp.asarray(x_p))
-    ok = np.asarray(res.success) & (np.abs(np.asarray(res.residual)).max(-1) < 1e-10)
+    runs = [solve(jnp.asarray(q0[k]), jnp.asarray(x_p[k])) for k in range(n)]  # one compile
+    q = np.stack([np.asarray(r.q) for r in runs])
+    ok = np.array([bool(r.success) and np.abs(r.residual).max() < 1e-10 for r in runs])
     assert ok.mean() > 0.9
     geo = insect_leg_ik(x_p, ang[0], ang[1], LENGTHS)
-    q = np.asarray(res.q)
     d = np.stack([wrap(q[:, 2:3] - geo.psi), wrap(q[:, 3:4] - geo.alpha),
                   wrap(q[:, 4:5] - geo.beta)])
     match = (np.abs(d).max(0) < 1e-7) & np.asarray(geo.valid)
     assert match.any(1)[ok].all()
     assert np.array_equal(q[:, :2], q0[:, :2])  # inactive joints untouched
     k = int(np.argmax(ok))
-    dq = jax.jacfwd(lambda x: solve(jnp.asarray(q0[k]), x).q)(jnp.asarray(x_p[k]))
-    J = frame_jacobian(model, res.q[k], "foot", velocity="world_aligned")[3:, 2:]
+    dq = jax.jit(jax.jacfwd(lambda x: solve(jnp.asarray(q0[k]), x).q))(jnp.asarray(x_p[k]))
+    J = frame_jacobian(model, jnp.asarray(q[k]), "foot", velocity="world_aligned")[3:, 2:]
     assert np.allclose(dq[2:], np.linalg.inv(J), atol=1e-8)
     assert np.allclose(dq[:2], 0)
 

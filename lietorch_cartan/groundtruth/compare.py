@@ -203,8 +203,9 @@ def plot_errors(results: Sequence[dict], path, quantity: str = "q_err") -> None:
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.4), squeeze=False)
     for ax, r in zip(axes[0], results):
         t = np.asarray(r["t"])
-        for sim, err in r[quantity].items():
-            ax.semilogy(t[1:], np.maximum(np.asarray(err)[1:], 1e-17), label=sim)
+        for k, (sim, err) in enumerate(r[quantity].items()):  # exact zeros drawn at 1e-17
+            ax.semilogy(t[1:], np.maximum(np.asarray(err)[1:], 1e-17), label=sim,
+                        linestyle=("-", "--", ":", "-.")[k % 4])
         m = r["meta"]
         ax.set_title(f"{m['robot']} ({m['integrator']}, B={m['batch']})", fontsize=9)
         ax.set_xlabel("t [s]")

@@ -99,8 +99,8 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
             row += [f"{np.median(err):.2e}", f"{err.max():.2e}"]
         rows.append(row)
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for m, ys in curves.items():
-        ax.loglog(np.maximum(sigmas, 1e-9), np.maximum(ys, 1e-17), "o-", label=m)
+    for m, ys in curves.items():  # σ = 0 (exact data) is in the table, not on the log axes
+        ax.loglog(sigmas[1:], ys[1:], "o-", label=m)
     ax.set_xlabel("noise σ on fₖ (frames of random, non-orthogonal vectors)")
     ax.set_ylabel("median rotation error (rad)")
     ax.legend()
