@@ -4,15 +4,15 @@
 (``"toolkit_float64"``, ``"toolkit_float32"``, ``"mujoco_c"``, ``"mjx_float64"``,
 ``"mjx_float32"``, and ``"mujoco_c_ulp"``: MuJoCo C from q0 moved by one ulp, the rounding
 floor: how far float64 rounding alone drives two trajectories of these dynamics apart),
-times each (first call: compile + run; second call: run), and reports
-against the reference ``"mujoco_c"`` (MuJoCo C, float64):
+times each (first call: compile + run; second call: run), and reports against the
+reference ``"mujoco_c"`` (MuJoCo C, float64):
 
 * per step k (T+1,): max over the batch and the joints of |q − q_ref| and |q̇ − q̇_ref|;
-* every ``dynamics_every`` steps (0 or None: never), at the reference's states (so that the dynamics, not the
-  drift of the trajectories apart, is compared): forward accelerations q̈ (at the applied
-  torques), mass matrices and inverse dynamics (at random q̈ of scale ``accel_scale``,
-  normal with ``seed``), max abs error and
-  max relative error (per sample ‖x − x_ref‖∞ / ‖x_ref‖∞) over the batch.
+* every ``dynamics_every`` steps (0 or None: never), at the reference's states (so that
+  the dynamics, not the drift of the trajectories apart, is compared): forward
+  accelerations q̈ (at the applied torques), mass matrices and inverse dynamics (at random
+  q̈ of scale ``accel_scale``, normal with ``seed``): max abs error and max relative error
+  (per sample ‖x − x_ref‖∞ / ‖x_ref‖∞) over the batch.
 """
 
 from __future__ import annotations

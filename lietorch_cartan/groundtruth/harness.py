@@ -39,8 +39,9 @@ import numpy as np
 from lietorch_cartan.dynamics.rollout import INTEGRATORS
 from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY
 from lietorch_cartan.models import builtin, robots
+from lietorch_cartan.models.mjcf import from_mujoco, to_mjcf
 from lietorch_cartan.models.model import Model
-from lietorch_cartan.models.urdf import _parse_root, from_urdf
+from lietorch_cartan.models.urdf import from_urdf
 
 #: toolkit integrator name → MuJoCo integrator
 MJ_INTEGRATORS = {"semi_implicit_euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -84,15 +85,16 @@ def _collision_pairs(m: mujoco.MjModel) -> list[tuple[str, str]]:
     excluded = {tuple(sorted(divmod(int(s), 1 << 16))) for s in m.exclude_signature}
     filter_parent = not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
     pairs = []
+    body, ctype, caff = m.geom_bodyid, m.geom_contype, m.geom_conaffinity
     for i in range(m.ngeom):
         for j in range(i + 1, m.ngeom):
-            bi, bj = weld[m.geom_bodyid[i]], weld[m.geom_bodyid[j]]
-            if bi == bj or tuple(sorted((int(m.geom_bodyid[i]), int(m.geom_bodyid[j])))) in excluded:
+            bi, bj = weld[body[i]], weld[body[j]]
+            if bi == bj or tuple(sorted((int(body[i]), int(body[j])))) in excluded:
                 continue
             if (filter_parent and bi and bj
                     and (weld[m.body_parentid[bi]] == bj or weld[m.body_parentid[bj]] == bi)):
                 continue
-            if (m.geom_contype[i] & m.geom_conaffinity[j]) or (m.geom_contype[j] & m.geom_conaffinity[i]):
+            if (ctype[i] & caff[j]) or (ctype[j] & caff[i]):
                 pairs.append((_name(m, mujoco.mjtObj.mjOBJ_GEOM, i),
                               _name(m, mujoco.mjtObj.mjOBJ_GEOM, j)))
     return pairs
@@ -203,7 +205,7 @@ def craig_arm(radius: float = 1e-3) -> Model:
 
 
 def _urdf_mimic_joints(source) -> tuple[str, ...]:
-    root = _parse_root(source)
+    root = ET.fromstring(robots.urdf_without_geometry(source))
     return tuple(j.get("name") for j in root.iter("joint") if j.find("mimic") is not None)
 
 
@@ -244,18 +246,6 @@ def _default_name(source) -> str:
     return "robot"
 
 
-def _from_mujoco(mj_model):
-    from lietorch_cartan.models import from_mujoco  # lands with the MJCF loader
-
-    return from_mujoco(mj_model)
-
-
-def _to_mjcf(model):
-    from lietorch_cartan.models import to_mjcf  # lands with the MJCF writer
-
-    return to_mjcf(model)
-
-
 def ground_truth(source, dt: float = 0.002, integrator: str = "semi_implicit_euler",
                  gravity=DEFAULT_GRAVITY, *, contacts: str = "error", name: str | None = None
                  ) -> GroundTruth:
@@ -265,7 +255,7 @@ def ground_truth(source, dt: float = 0.002, integrator: str = "semi_implicit_eul
     kind, payload = _classify(source)
     mimic: tuple[str, ...] = ()
     if kind == "toolkit":
-        mj_raw = mujoco.MjModel.from_xml_string(_to_mjcf(payload))
+        mj_raw = mujoco.MjModel.from_xml_string(to_mjcf(payload))
     elif kind == "urdf":
         mimic = _urdf_mimic_joints(payload)
         mj_raw = robots.mujoco_from_urdf(payload)
@@ -281,7 +271,7 @@ def ground_truth(source, dt: float = 0.002, integrator: str = "semi_implicit_eul
     elif kind == "urdf":
         model = from_urdf(payload)
     else:
-        model = _from_mujoco(mj_raw)
+        model = from_mujoco(mj_raw)
     mj_model, off = fair_mujoco_model(mj_raw, dt, integrator, gravity)
     if mimic:
         off.append(f"URDF <mimic> of joints {list(mimic)} (independent joints, as in from_urdf)")
@@ -291,7 +281,8 @@ def ground_truth(source, dt: float = 0.002, integrator: str = "semi_implicit_eul
     if model.nv != mj_model.nv or sorted(dof_index.tolist()) != list(range(mj_model.nv)):
         raise ValueError(f"joints of the toolkit model {model.joint_names} do not map one to one "
                          f"onto MuJoCo's {mj_model.nv} degrees of freedom")
-    return GroundTruth(name=_default_name(source) if name is None else str(name), model=model, mj_model=mj_model, dof_index=dof_index,
+    return GroundTruth(name=_default_name(source) if name is None else str(name), model=model,
+                       mj_model=mj_model, dof_index=dof_index,
                        dt=float(dt), integrator=integrator,
                        gravity=tuple(float(x) for x in np.asarray(gravity, dtype=float)),
                        switched_off=tuple(off))
