@@ -14,6 +14,7 @@ peers: [mjx]
 mjx_max_batch: 65536      # MJX data for 1M samples does not fit
 rounds: 3
 min_seconds: 0.05
+pipeline_depth: 16        # calls in flight per wait (see the script)
 seed: 0
 skip:
   - "*/talos/*derivatives*/*"      # 70k–100k-operation programs: minutes of GPU compile

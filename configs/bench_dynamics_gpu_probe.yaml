@@ -1,17 +1,17 @@
-# The GPU targets only (Panda, float32, batches ≥ 65,536): what one short device call affords.
+# The GPU targets of issue 4 (Panda, batches ≥ 65,536): what one short device call affords.
+# float32 for the targets, float64 rnea / forward_dynamics for the exactness users.
 #   python experiments/bench_dynamics.py configs/bench_dynamics_gpu_probe.yaml
 robots: [panda]
 batch_sizes: [65536, 1048576]
-batch_sizes_by_function:
-  rnea_derivatives: [65536]
-  forward_dynamics_derivatives: [65536]
-dtypes: [float32]
+dtypes: [float32, float64]
 functions: [rnea, forward_dynamics, rnea_derivatives, forward_dynamics_derivatives]
 backends: [pallas, xla]
 peers: [mjx]
-mjx_max_batch: 65536
+mjx_max_batch: 65536      # MJX's Data for 1M Panda samples does not fit an 80 GB card
 rounds: 3
 min_seconds: 0.05
+pipeline_depth: 16        # calls in flight per wait: device throughput, ours and MJX alike
 seed: 0
-skip: ["mjx-chain*/*", "mjx-forward/*", "ours-xla/*/*derivatives*/*", "ours-xla/*/forward*/*"]
+skip: ["mjx-chain*/*", "mjx-forward/*", "ours-xla/*/*derivatives*/*", "ours-xla/*/forward*/*",
+       "*/*/*derivatives*/float64/*", "mjx-*/*/*/float64/*"]
 out_dir: results/bench_dynamics_gpu

@@ -8,7 +8,10 @@ For every (robot, dtype, batch, function) each implementation is timed side by s
 one process, in alternation (``rounds`` rounds; in each, every implementation loops its
 call for ``min_seconds`` with ``block_until_ready``), so that load on a shared machine hits
 all alike; the per-sample time is the minimum over rounds (the median is kept too). The
-first call is timed apart (compile + one run). Peers:
+first call is timed apart (compile + one run). With ``pipeline_depth: k`` (GPU configs) the
+calls are dispatched k at a time and waited for together, for every implementation alike:
+the host's dispatch latency (tens of µs per call) then overlaps device work, so the time
+measures the device's throughput rather than one round trip. Peers:
 
 * Pinocchio: ``rneaInParallel``/``abaInParallel`` (``pinocchio_threads`` threads, default
   all cores; batch 1: ``rnea``/``aba``), ``crba``, ``computeRNEADerivatives`` and
@@ -53,27 +56,28 @@ FUNCTIONS = ("rnea", "mass_matrix", "forward_dynamics", "rnea_derivatives",
 
 
 # -- timing -----------------------------------------------------------------------------------
-def _loop(call, min_seconds: float) -> float:
+def _loop(call, min_seconds: float, depth: int = 1) -> float:
     n, start = 0, time.perf_counter()
     while True:
-        call()
-        n += 1
+        jax.block_until_ready([call() for _ in range(depth)])
+        n += depth
         elapsed = time.perf_counter() - start
         if elapsed >= min_seconds:
             return elapsed / n
 
 
-def measure(impls: dict, rounds: int, min_seconds: float) -> dict:
-    """impls: name → call (blocking). Returns name → (first_call_s, [per-call s per round])."""
+def measure(impls: dict, rounds: int, min_seconds: float, depth: int = 1) -> dict:
+    """impls: name → call (returns its outputs, possibly still computing on the device).
+    Returns name → (first_call_s, [per-call s per round]); ``depth``: calls per wait."""
     first = {}
     for name, call in impls.items():
         t = time.perf_counter()
-        call()
+        jax.block_until_ready(call())
         first[name] = time.perf_counter() - t
     times = {name: [] for name in impls}
     for _ in range(rounds):
         for name, call in impls.items():
-            times[name].append(_loop(call, min_seconds))
+            times[name].append(_loop(call, min_seconds, depth))
     return {name: (first[name], times[name]) for name in impls}
 
 
@@ -87,7 +91,7 @@ def ours(fn: str, model, backend: str, args):
              model, q, v, t, backend=backend)}[fn]
     jf = jax.jit(f)
     dev = [jax.device_put(x) for x in args]
-    return lambda: jax.block_until_ready(jf(*dev))
+    return lambda: jf(*dev)
 
 
 class Pinocchio:
@@ -219,14 +223,14 @@ class MJX:
         if fn == "rnea":
             inv = jax.jit(jax.vmap(lambda q, v, a: mjx.inverse(mx, d0.replace(qpos=q, qvel=v, qacc=a)).qfrc_inverse))
             ch = jax.jit(jax.vmap(chain))
-            impls["mjx-inverse"] = lambda: jax.block_until_ready(inv(*full))
-            impls["mjx-chain"] = lambda: jax.block_until_ready(ch(*full))
+            impls["mjx-inverse"] = lambda: inv(*full)
+            impls["mjx-chain"] = lambda: ch(*full)
         elif fn == "forward_dynamics":
             fwd = jax.jit(jax.vmap(lambda q, v, t: mjx.forward(mx, d0.replace(qpos=q, qvel=v, qfrc_applied=t)).qacc))
-            impls["mjx-forward"] = lambda: jax.block_until_ready(fwd(*full))
+            impls["mjx-forward"] = lambda: fwd(*full)
         elif fn == "rnea_derivatives":
             jac = jax.jit(jax.vmap(jax.jacfwd(chain, argnums=(0, 1))))
-            impls["mjx-chain-jacfwd"] = lambda: jax.block_until_ready(jac(*full))
+            impls["mjx-chain-jacfwd"] = lambda: jac(*full)
         else:
             return None
         return impls
@@ -256,7 +260,7 @@ def card_limits(min_seconds: float) -> dict:
     n = 1 << 28  # 1 GiB of float32
     x = jnp.ones(n, jnp.float32) * 1.0001
     copy = jax.jit(lambda x: x * 1.0001)
-    t = measure({"c": lambda: jax.block_until_ready(copy(x))}, 3, min_seconds)["c"][1]
+    t = measure({"c": lambda: copy(x)}, 3, min_seconds)["c"][1]
     bw = 2 * 4 * n / min(t)
 
     def chain(x):
@@ -266,7 +270,7 @@ def card_limits(min_seconds: float) -> dict:
 
     y = x[: 1 << 26]
     fma = jax.jit(chain)
-    t = measure({"f": lambda: jax.block_until_ready(fma(y))}, 3, min_seconds)["f"][1]
+    t = measure({"f": lambda: fma(y)}, 3, min_seconds)["f"][1]
     return {"copy_GBps": bw / 1e9, "fp32_GFLOPs_elementwise": 2 * 128 * y.size / min(t) / 1e9}
 
 
@@ -360,7 +364,8 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                         impls.update(p.calls(fn, dtype, args) or {})
                     impls = {k: c for k, c in impls.items()
                              if not _skipped(cfg, k, robot, fn, dtype_name, B)}
-                    res = measure(impls, int(cfg.get("rounds", 3)), float(cfg.get("min_seconds", 0.1)))
+                    res = measure(impls, int(cfg.get("rounds", 3)), float(cfg.get("min_seconds", 0.1)),
+                                  int(cfg.get("pipeline_depth", 1)))
                     for name, (first, ts) in res.items():
                         best = min(ts)
                         rows.append({"robot": robot, "function": fn, "dtype": dtype_name,

@@ -81,8 +81,10 @@ def data_parallel(fn: Callable[..., Any], mesh: Mesh, in_axes: Any = 0) -> Calla
         specs = tuple(
             jax.tree_util.tree_map(lambda _: PartitionSpec(BATCH_AXIS) if ax is not None else PartitionSpec(), a)
             for a, ax in zip(args, axes))
+        # check_vma=False: per-shard code never communicates, and the varying-axis type
+        # check rejects loops (lax.scan, while) whose carries start from constants.
         local = jax.shard_map(jax.vmap(fn, in_axes=axes), mesh=mesh, in_specs=specs,
-                              out_specs=PartitionSpec(BATCH_AXIS))
+                              out_specs=PartitionSpec(BATCH_AXIS), check_vma=False)
         return local(*args)
 
     return jax.jit(run)

@@ -50,7 +50,39 @@ CHECKS = textwrap.dedent(
     """
 )
 
-EXTRA_CHECKS = {"generic": ""}
+EXTRA_CHECKS = {
+    "generic": "",
+    # the recursive inverse dynamics of a 6-dof spatial chain, 64 states over 8 devices
+    "rnea": textwrap.dedent(
+        r"""
+        from lietorch_cartan.dynamics import rnea
+        from lietorch_cartan.models import spatial_chain
+        model = spatial_chain(6)
+        q, qd, qdd = jax.random.normal(jax.random.key(2), (3, 64, model.nv))
+        f = lambda q, qd, qdd: rnea(model, q, qd, qdd)
+        tau = parallel.data_parallel(f, mesh)(*parallel.shard_batch((q, qd, qdd), mesh))
+        assert len(tau.sharding.device_set) == 8, tau.sharding
+        ref = np.asarray(jax.vmap(f)(q, qd, qdd))
+        np.testing.assert_allclose(parallel.gather(tau), ref, rtol=1e-13, atol=1e-13)
+        assert np.abs(ref).max() > 1.0
+        """),
+    # 16 SE(3) curves of stationary acceleration (RKMK4 through diffrax) over 8 devices
+    "curves": textwrap.dedent(
+        r"""
+        from lietorch_cartan.curves import integrate_stationary_acceleration
+        from lietorch_cartan.groups import SE3
+        G0 = SE3.sample_uniform(jax.random.key(3), (16,), jnp.float64)
+        V0, dV0, ddV0 = 0.5 * jax.random.normal(jax.random.key(4), (3, 16, 6))
+        ts = jnp.linspace(0.0, 1.0, 5)
+        def curve(G0, V0, dV0, ddV0):
+            return integrate_stationary_acceleration(G0, V0, dV0, ddV0, ts, dt=1.0 / 64).G.translation
+        out = parallel.data_parallel(curve, mesh)(*parallel.shard_batch((G0, V0, dV0, ddV0), mesh))
+        assert out.shape == (16, 5, 3) and len(out.sharding.device_set) == 8, out.sharding
+        ref = np.asarray(jax.vmap(curve)(G0, V0, dV0, ddV0))
+        np.testing.assert_allclose(parallel.gather(out), ref, rtol=1e-12, atol=1e-12)
+        assert np.abs(ref[:, -1] - ref[:, 0]).max() > 0.1
+        """),
+}
 
 
 def _run(extra: str) -> None:
