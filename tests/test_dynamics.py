@@ -19,6 +19,7 @@ from lietorch_cartan.dynamics import (bias_forces, coriolis_matrix, forward_dyna
 from lietorch_cartan.models import (from_urdf, mujoco_dynamics, pinocchio_configuration,
                                     pinocchio_dynamics, pinocchio_indices, planar_2link,
                                     random_tree, to_mjcf, to_urdf)
+from lietorch_cartan.reproduce.colon import craig_torques
 
 ROBOTS = ["panda", "ur5", "kinova", "double_pendulum", "talos"]
 RTOL = 1e-9
@@ -43,17 +44,7 @@ def batched(fn, model, *args):
 
 # ---- Craig's 2-link arm (Colón §6) -----------------------------------------------------------
 
-def craig_torques(m1, m2, l1, l2, q, qd, qdd, g):
-    """The digest's closed form, gravity g along −y."""
-    c1, c2, s2 = jnp.cos(q[0]), jnp.cos(q[1]), jnp.sin(q[1])
-    c12 = jnp.cos(q[0] + q[1])
-    t2 = (m2 * l1 * l2 * c2 * qdd[0] + m2 * l1 * l2 * s2 * qd[0] ** 2
-          + m2 * l2**2 * (qdd[0] + qdd[1]) + m2 * l2 * g * c12)
-    t1 = (m2 * l2**2 * (qdd[0] + qdd[1]) + m2 * l1 * l2 * c2 * (2 * qdd[0] + qdd[1])
-          + (m1 + m2) * l1**2 * qdd[0] - m2 * l1 * l2 * s2 * qd[1] ** 2
-          - 2 * m2 * l1 * l2 * s2 * qd[0] * qd[1] + m2 * l2 * g * c12 + (m1 + m2) * l1 * g * c1)
-    return jnp.stack([t1, t2])
-
+# (Craig's closed form, craig_torques, is the report section's: the digest, gravity along −y.)
 
 @pytest.mark.parametrize("representation", ["so3", "su2"])
 def test_craig_closed_form(representation):

@@ -195,15 +195,16 @@ def test_compare_mjx_float64_and_float32(comparison, tmp_path):
     gt, r = comparison
     fin, dyn = r["final"], r["dynamics"]
     eps32 = float(np.finfo(np.float32).eps)
-    assert fin["toolkit_float64"]["q_max"] <= 1e-12
-    assert fin["mjx_float64"]["q_max"] <= 1e-12
-    assert fin["mujoco_c_ulp"]["q_max"] <= 1e-12
-    for sim in ("toolkit_float64", "mjx_float64"):
+    for sim in ("toolkit_float64", "toolkit_fast_float64", "mjx_float64", "mujoco_c_ulp"):
+        assert fin[sim]["q_max"] <= 1e-12, (sim, fin[sim])
+    for sim in ("toolkit_float64", "toolkit_fast_float64", "mjx_float64"):
         for name in QUANTITIES:
             assert dyn[name][sim]["rel"] <= 1e-12, (sim, name, dyn[name][sim])
     q32, t32 = fin["mjx_float32"]["q_max"], fin["toolkit_float32"]["q_max"]
     assert eps32 <= q32 <= 1e4 * eps32 and eps32 <= t32 <= 1e4 * eps32, (q32, t32)
     assert 0.1 <= q32 / t32 <= 10.0, (q32, t32)
+    f32 = fin["toolkit_fast_float32"]["q_max"]
+    assert eps32 <= f32 <= 1e4 * eps32 and 0.1 <= f32 / t32 <= 10.0, (f32, t32)
     assert dyn["qacc"]["mjx_float32"]["rel"] <= 1e3 * eps32
     assert len(r["q_err"]["mjx_float64"]) == 101
     assert set(r["times"]) == set(G.SIMULATORS)

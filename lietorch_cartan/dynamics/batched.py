@@ -31,6 +31,7 @@ from lietorch_cartan.dynamics._fast import algorithms as _alg
 from lietorch_cartan.dynamics._fast.engine import Engine, engine_for
 from lietorch_cartan.dynamics._fast.programs import Program
 from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY
+from lietorch_cartan.dynamics.rollout import INTEGRATORS, scan_steps
 
 
 @functools.cache
@@ -114,3 +115,25 @@ def forward_dynamics(model, q, qd, tau, gravity=DEFAULT_GRAVITY, *, backend: str
     """Accelerations q̈ (n, *batch) under joint forces τ (articulated bodies, Table 7.1)."""
     eng = engine_for(model, gravity, backend)
     return _functions(eng)["forward_dynamics"](*eng.check(q=q, qd=qd, tau=tau))
+
+
+def rollout(model, q0, qd0, tau, dt, integrator: str = "semi_implicit_euler",
+            gravity=DEFAULT_GRAVITY, *, backend: str = "auto"):
+    """Fixed-step rollouts of a batch, batch-minor: q0, qd0 (n, *batch), ``tau``
+    (T, n, *batch) held over each step; returns (q, qd), each (T+1, n, *batch).
+
+    The integrators of `lietorch_cartan.dynamics.rollout.rollout` (MuJoCo's Euler and RK4,
+    operation for operation) on this module's ``forward_dynamics`` kernels: the same
+    trajectories to rounding, at the fast path's speed. Differentiable in (q0, qd0, tau)
+    like ``forward_dynamics``; jit it with the model closed over.
+    """
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+    eng = engine_for(model, gravity, backend)
+    q0, qd0 = eng.check(q0=q0, qd0=qd0)
+    tau = jnp.asarray(tau)
+    if tau.ndim != q0.ndim + 1 or tau.shape[1:] != q0.shape:
+        raise ValueError(f"tau must have shape (T, {eng.n}, *batch) = (T, *{q0.shape}) "
+                         f"(one torque per step, batch-minor), got {tau.shape}")
+    fd = _functions(eng)["forward_dynamics"]
+    return scan_steps(integrator, fd, q0, qd0, tau.astype(q0.dtype), jnp.asarray(dt, q0.dtype))

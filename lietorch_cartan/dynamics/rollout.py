@@ -65,19 +65,20 @@ def _check_inputs(model: Model, q0, qd0, tau, integrator: str | None = None):
     return q0.astype(dtype), qd0.astype(dtype), tau.astype(dtype), dtype
 
 
-def euler_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
-    """One semi-implicit Euler step (MuJoCo's ``mj_Euler`` without damping): (q, qd) → next."""
-    qdd = forward_dynamics(model, q, qd, tau, gravity, method=method)
+def _euler(fd, q, qd, tau, dt):
+    """Semi-implicit Euler with the accelerations ``fd(q, qd, tau)``: (q, qd) → next."""
+    qdd = fd(q, qd, tau)
     qd_next = qd + qdd * dt
     return q + dt * qd_next, qd_next
 
 
-def rk4_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
-    """One classical RK4 step in MuJoCo's ``mj_RungeKutta`` order of operations.
+def _rk4(fd, q, qd, tau, dt):
+    """Classical RK4 with the accelerations ``fd(q, qd, tau)``, in MuJoCo's order.
 
     The four stages run as one ``lax.scan`` (one forward-dynamics graph to compile instead
     of four); the first stage uses A₁ = 0 on a zero acceleration, which reproduces
-    (q, q̇) exactly, and the sums start from zero (0 + x·B₁ = x·B₁ exactly).
+    (q, q̇) exactly, and the sums start from zero (0 + x·B₁ = x·B₁ exactly). Elementwise in
+    the state, so any layout works (per sample (nv,), batch-minor (nv, B)).
     """
     ab = jnp.asarray([(0.0, _RK4_B[0])] + list(zip(_RK4_A, _RK4_B[1:])), q.dtype)
 
@@ -85,7 +86,7 @@ def rk4_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str 
         qd_i, qdd_i, qd_sum, qdd_sum = carry
         a, b = ab_i[0], ab_i[1]
         q_i, qd_i = q + dt * (qd_i * a), qd + (qdd_i * a) * dt
-        qdd_i = forward_dynamics(model, q_i, qd_i, tau, gravity, method=method)
+        qdd_i = fd(q_i, qd_i, tau)
         return (qd_i, qdd_i, qd_sum + qd_i * b, qdd_sum + qdd_i * b), None
 
     zero = jnp.zeros_like(qd)
@@ -93,7 +94,35 @@ def rk4_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str 
     return q + dt * qd_sum, qd + qdd_sum * dt
 
 
-_STEPS = {"semi_implicit_euler": euler_step, "rk4": rk4_step}
+#: integrator name → step(fd, q, qd, tau, dt) → (q, qd) of the next step
+STEPS = {"semi_implicit_euler": _euler, "rk4": _rk4}
+
+
+def _model_fd(model: Model, gravity, method: str):
+    return lambda q, qd, tau: forward_dynamics(model, q, qd, tau, gravity, method=method)
+
+
+def euler_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
+    """One semi-implicit Euler step (MuJoCo's ``mj_Euler`` without damping): (q, qd) → next."""
+    return _euler(_model_fd(model, gravity, method), q, qd, tau, dt)
+
+
+def rk4_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
+    """One classical RK4 step in MuJoCo's ``mj_RungeKutta`` order of operations."""
+    return _rk4(_model_fd(model, gravity, method), q, qd, tau, dt)
+
+
+def scan_steps(integrator: str, fd, q0, qd0, tau, dt):
+    """(q, qd), each (T+1, *q0.shape): the ``integrator``'s step with the accelerations
+    ``fd(q, qd, tau_k)`` applied once per row of ``tau`` (T, *q0.shape), row 0 the start."""
+    step = STEPS[integrator]
+
+    def body(state, tau_k):
+        nxt = step(fd, *state, tau_k, dt)
+        return nxt, nxt
+
+    _, (q, qd) = jax.lax.scan(body, (q0, qd0), tau)
+    return jnp.concatenate([q0[None], q]), jnp.concatenate([qd0[None], qd])
 
 
 @functools.partial(jax.jit, static_argnames=("integrator", "method"))
@@ -112,14 +141,7 @@ def rollout(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],
     q0, qd0, tau, dtype = _check_inputs(model, q0, qd0, tau, integrator)
     dt = jnp.asarray(dt, dtype)
     g = gravity_vector(gravity, dtype)
-    step = _STEPS[integrator]
-
-    def body(state, tau_k):
-        nxt = step(model, *state, tau_k, dt, g, method)
-        return nxt, nxt
-
-    _, (q, qd) = jax.lax.scan(body, (q0, qd0), tau)
-    return jnp.concatenate([q0[None], q]), jnp.concatenate([qd0[None], qd])
+    return scan_steps(integrator, _model_fd(model, g, method), q0, qd0, tau, dt)
 
 
 def simulate(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],

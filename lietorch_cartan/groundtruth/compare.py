@@ -1,7 +1,8 @@
 """Side-by-side rollouts and per-step errors: the toolkit against MuJoCo C and MJX.
 
 ``compare(gt, q0, qd0, tau)`` rolls the same batch out with every requested simulator
-(``"toolkit_float64"``, ``"toolkit_float32"``, ``"mujoco_c"``, ``"mjx_float64"``,
+(``"toolkit_float64"``, ``"toolkit_float32"``, the fast path's ``"toolkit_fast_float64"``
+and ``"toolkit_fast_float32"``, ``"mujoco_c"``, ``"mjx_float64"``,
 ``"mjx_float32"``, and ``"mujoco_c_ulp"``: MuJoCo C from q0 moved by one ulp, the rounding
 floor: how far float64 rounding alone drives two trajectories of these dynamics apart),
 times each (first call: compile + run; second call: run), and reports against the
@@ -28,8 +29,8 @@ from lietorch_cartan.dynamics.crba import gravity_torques, mass_matrix
 from lietorch_cartan.groundtruth import peers
 from lietorch_cartan.groundtruth.harness import GroundTruth
 
-SIMULATORS = ("toolkit_float64", "toolkit_float32", "mujoco_c", "mujoco_c_ulp", "mjx_float64",
-              "mjx_float32")
+SIMULATORS = ("toolkit_float64", "toolkit_float32", "toolkit_fast_float64", "toolkit_fast_float32",
+              "mujoco_c", "mujoco_c_ulp", "mjx_float64", "mjx_float32")
 REFERENCE = "mujoco_c"
 QUANTITIES = ("qacc", "mass_matrix", "inverse")
 
@@ -99,6 +100,10 @@ def _run(gt: GroundTruth, sim: str, q0, qd0, tau, nthread):
     if sim == "mujoco_c_ulp":
         return timed(peers.mujoco_rollouts, gt, np.nextafter(q0, np.inf), qd0, tau, nthread,
                      repeat=False)
+    if sim.startswith("toolkit_fast_"):
+        dtype = sim.rsplit("_", 1)[1]
+        return timed(lambda: tuple(np.asarray(x) for x in
+                                   peers.toolkit_fast_rollouts(gt, q0, qd0, tau, dtype)))
     if sim.startswith("toolkit_"):
         dtype = sim.split("_")[1]
         return timed(lambda: tuple(np.asarray(x) for x in
@@ -111,6 +116,9 @@ def _run(gt: GroundTruth, sim: str, q0, qd0, tau, nthread):
 
 
 def _dynamics(gt: GroundTruth, sim: str, states):
+    if sim.startswith("toolkit_fast_"):
+        return tuple(np.asarray(x) for x in peers.toolkit_fast_dynamics(
+            gt, *states, dtype=sim.rsplit("_", 1)[1]))
     if sim.startswith("toolkit_"):
         return tuple(np.asarray(x) for x in peers.toolkit_dynamics(gt, *states,
                                                                    dtype=sim.split("_")[1]))
