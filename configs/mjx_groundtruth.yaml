@@ -12,19 +12,22 @@ integrators: [semi_implicit_euler, rk4]
 # (MJX on CPU is slow: ~10-30 ms per Panda step, one rollout at a time.)
 compare:
   batch: 4
-  simulators: [toolkit_float64, toolkit_float32, mujoco_c, mujoco_c_ulp, mjx_float64, mjx_float32]
+  simulators: [toolkit_float64, toolkit_float32, toolkit_fast_float64, toolkit_fast_float32,
+               mujoco_c, mujoco_c_ulp, mjx_float64, mjx_float32]
   robots:
     - {name: double_pendulum}
     - {name: panda}
     - {name: ur5}
     - {name: planar_2link, gravity: [0.0, -9.81, 0.0]}   # Craig's arm, planar in xy
 
-# The full-size batched run: 1024 rollouts × 1000 steps in one call per side, timed. MJX is
-# left out on CPU (1024 × 1000 Panda steps would take hours there; GPU config has it).
+# The full-size batched run: 1024 rollouts × 1000 steps in one call per side, timed: the
+# per-sample rollout (vmap), the fast path (dynamics.batched.rollout) and MuJoCo C, with
+# the one-ulp floor (random starts include chaotic ones). MJX is left out on CPU (1024 ×
+# 1000 Panda steps would take hours there; the GPU config has it).
 batched:
   batch: 1024
   robots: [panda]
-  simulators: [toolkit_float64, mujoco_c]
+  simulators: [toolkit_float64, toolkit_fast_float64, toolkit_fast_float32, mujoco_c, mujoco_c_ulp]
   dynamics_every: 0
 
 # Long horizon: where the unlimited Panda turns chaotic, the toolkit–MuJoCo gap follows the

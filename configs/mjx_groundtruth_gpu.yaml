@@ -11,6 +11,7 @@ nthread: null
 integrators: [semi_implicit_euler]
 
 batched:
-  batch: [1024, 16384]
+  batch: [1024]
   robots: [panda]
-  simulators: [toolkit_float64, toolkit_float32, mujoco_c, mjx_float64, mjx_float32]
+  simulators: [toolkit_fast_float64, toolkit_fast_float32, mujoco_c, mujoco_c_ulp,
+               mjx_float64, mjx_float32]

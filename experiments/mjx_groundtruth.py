@@ -151,9 +151,10 @@ def markdown(res: dict) -> str:
     parts = [f"# MJX / MuJoCo ground truth\n\nDevice: {res['device']}; jax {res['jax']}, "
              f"mujoco {res['mujoco']}. dt = {res['config']['dt']} s. Errors are max over the "
              "batch and the joints; `mujoco_c_ulp` is MuJoCo C started one ulp away: the "
-             "floor float64 rounding alone reaches on these dynamics. Relative errors of q̈, "
-             "M, inverse dynamics (ID) are at MuJoCo's states every "
-             f"{res['config']['dynamics_every']} steps.\n"]
+             "floor float64 rounding alone reaches on these dynamics."
+             + (" Relative errors of q̈, M, inverse dynamics (ID) are at MuJoCo's states every "
+                f"{res['config']['dynamics_every']} steps." if res['config']['dynamics_every']
+                else "") + "\n"]
     if res.get("compare"):
         parts += ["## Per robot: every simulator\n", G.summary_table(res["compare"]),
                   "\n![q errors](errors_q.png)\n\n![q̇ errors](errors_qd.png)\n"]
@@ -178,13 +179,14 @@ def markdown(res: dict) -> str:
 
 
 def run(cfg: dict, quick: bool = False) -> dict:
-    if quick:  # a smoke run: tiny batches and horizons
+    if quick:  # a smoke run: tiny batches and horizons (of the sections the config has)
+        small = {"compare": lambda c: {**c, "batch": 2, "robots": c["robots"][:1]},
+                 "batched": lambda c: {**c, "batch": 4, "robots": c["robots"][:1]},
+                 "long_horizon": lambda c: {**c, "batch": 2, "steps": 100},
+                 "energy": lambda c: {**c, "horizon": 0.1},
+                 "gradients": lambda c: {**c, "steps": 10}}
         cfg = {**cfg, "steps": 50,
-               "compare": {**cfg["compare"], "batch": 2, "robots": cfg["compare"]["robots"][:1]},
-               "batched": {**cfg["batched"], "batch": 4, "robots": cfg["batched"]["robots"][:1]},
-               "long_horizon": {**cfg["long_horizon"], "batch": 2, "steps": 100},
-               "energy": {**cfg["energy"], "horizon": 0.1},
-               "gradients": {**cfg["gradients"], "steps": 10}}
+               **{k: shrink(cfg[k]) for k, shrink in small.items() if cfg.get(k)}}
     import mujoco
 
     res = {"device": _device(), "jax": jax.__version__, "mujoco": mujoco.__version__,

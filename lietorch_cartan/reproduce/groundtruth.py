@@ -15,7 +15,7 @@ TITLE = "Ground truth: rollouts against MuJoCo C (mj_step) and MJX"
 CASES = (
     ("double_pendulum", "semi_implicit_euler", 8,
      ("toolkit_float64", "mujoco_c", "mujoco_c_ulp", "mjx_float64")),
-    ("panda", "rk4", 4, ("toolkit_float64", "mujoco_c", "mujoco_c_ulp")),
+    ("panda", "rk4", 4, ("toolkit_float64", "toolkit_fast_float64", "mujoco_c", "mujoco_c_ulp")),
 )
 DT, STEPS = 1e-3, 1000
 
@@ -41,7 +41,8 @@ of operations) with every non-rigid-body term switched off on MuJoCo's side (con
 limits, damping, springs, armature, friction loss). Torques are random (gravity
 compensation at the start plus white noise). `mujoco_c_ulp` is MuJoCo against itself from
 a start moved by one ulp: the gap float64 rounding alone opens on these dynamics; the
-toolkit's gap is of the same size.
+toolkit's gap is of the same size. `toolkit_fast_float64` is the fast path,
+`dynamics.batched.rollout` (the same integrators on the batched kernels).
 
 {G.summary_table(results)}
 ![per-step errors](groundtruth_errors.png)
