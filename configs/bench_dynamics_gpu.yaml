@@ -22,4 +22,5 @@ skip:
   - "*/ur5/*/float64/*"
   - "*/talos/*/float64/*"
   - "*/*/*derivatives*/float64/*"
+  - "ours-pallas/*/*derivatives*/*"  # Pallas/Triton compiles the derivative kernels for minutes
 out_dir: results/bench_dynamics_gpu

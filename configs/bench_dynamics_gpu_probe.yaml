@@ -12,6 +12,8 @@ rounds: 3
 min_seconds: 0.05
 pipeline_depth: 16        # calls in flight per wait: device throughput, ours and MJX alike
 seed: 0
-skip: ["mjx-chain*/*", "mjx-forward/*", "ours-xla/*/*derivatives*/*", "ours-xla/*/forward*/*",
+# derivatives on the xla backend: Pallas (Triton) takes minutes to compile the 17k-operation
+# derivative kernels, XLA 40-70 s (H100, 2026-12-13)
+skip: ["mjx-chain*/*", "mjx-forward/*", "ours-pallas/*/*derivatives*/*", "ours-xla/*/forward_dynamics/*",
        "*/*/*derivatives*/float64/*", "mjx-*/*/*/float64/*"]
 out_dir: results/bench_dynamics_gpu
