@@ -6,6 +6,8 @@ coordinate first, the layout of Pinocchio's ``rneaInParallel``), computed by rec
 unrolled over the model's static topology with its numbers folded in (`_fast`):
 structure-of-arrays, scalar component formulas, revolute joints about z of a rotated
 frame, no 3×3 products of general form, sin/cos by polynomials that vectorise.
+``rollout`` runs `lietorch_cartan.dynamics.rollout`'s integrators (MuJoCo's Euler and
+RK4) on these kernels.
 
 Backends (``backend=``): ``"native"`` (CPU; generated C++ through XLA FFI, needs ``g++``),
 ``"xla"`` (jax.numpy, any device), ``"pallas"`` (one GPU kernel), ``"auto"`` (native on
