@@ -17,8 +17,14 @@ from lietorch_cartan.dynamics._fast import native
 from lietorch_cartan.dynamics._fast.trig import sincos
 from lietorch_cartan.models import pinocchio_indices, random_tree
 
-BACKENDS = [pytest.param("native", marks=pytest.mark.skipif(not native.available(),
-                                                            reason="no C++ compiler")), "xla"]
+NATIVE = pytest.mark.skipif(not native.available(), reason="no C++ compiler")
+BACKENDS = [pytest.param("native", marks=NATIVE), "xla"]
+
+
+def robot_backends(names, xla_names):
+    """(name, backend) cases: every robot on the native backend, ``xla_names`` on xla."""
+    return ([pytest.param(n, "native", marks=NATIVE) for n in names]
+            + [(n, "xla") for n in xla_names])
 TOL = 1e-12
 
 
@@ -46,11 +52,9 @@ def reference(fn, model, *xs):
     return np.asarray(_REFERENCE[key][1](*xs))
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("name", ["panda", "ur5", "talos"])
+# Talos not on xla: XLA:CPU compiles its fenced 32-body recursions for minutes.
+@pytest.mark.parametrize("name, backend", robot_backends(["panda", "ur5", "talos"], ["panda", "ur5"]))
 def test_matches_reference_dynamics(robot_zoo, name, backend):
-    if backend == "xla" and name == "talos":
-        pytest.skip("XLA:CPU compiles the fenced 32-body recursions in minutes; covered natively")
     model = robot_zoo(name).model
     q, qd, qdd = states(model.nv, 24)
     tau = batched.rnea(model, q, qd, qdd, backend=backend)
@@ -106,11 +110,9 @@ def upper_to_full(A):
     return np.moveaxis(np.triu(A) + np.swapaxes(np.triu(A, 1), 1, 2), 0, -1)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("name", ["panda", "ur5"])
+# The Panda not on xla: XLA:CPU compiles its derivative programs slowly; the UR5 covers xla.
+@pytest.mark.parametrize("name, backend", robot_backends(["panda", "ur5"], ["ur5"]))
 def test_derivatives_match_pinocchio(robot_zoo, name, backend):
-    if backend == "xla" and name == "panda":
-        pytest.skip("XLA:CPU compiles the Panda derivative programs slowly; the UR5 covers xla")
     case = robot_zoo(name)
     model, pm = case.model, case.pin_model
     _, nq_j, idx_v = pinocchio_indices(model, pm)
