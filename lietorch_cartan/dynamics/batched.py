@@ -65,25 +65,22 @@ def _functions(eng: Engine):
     rnea_p, aba_p = rnea_program(g), forward_dynamics_program(g)
     rnea_jac, aba_jac = _der.rnea_jacobian_program(g), _der.forward_dynamics_jacobian_program(g)
 
-    @jax.custom_jvp
-    def rnea(q, qd, qdd):
-        return eng.run(rnea_p, q, qd, qdd)[0]
+    def with_jacobians(program, jacobians):
+        """f(q, qd, x) = program's output, differentiated by the ``jacobians`` kernel
+        (value, ∂/∂q, ∂/∂qd, ∂/∂x): rnea's ∂/∂qdd is M, forward dynamics' ∂/∂τ is M⁻¹."""
+        @jax.custom_jvp
+        def f(q, qd, x):
+            return eng.run(program, q, qd, x)[0]
 
-    @rnea.defjvp
-    def _rnea_jvp(primals, tangents):
-        tau, Jq, Jv, M = eng.run(rnea_jac, *primals)
-        dq, dqd, dqdd = tangents
-        return tau, _contract(Jq, dq) + _contract(Jv, dqd) + _contract(M, dqdd)
+        @f.defjvp
+        def _jvp(primals, tangents):
+            y, *J = eng.run(jacobians, *primals)
+            return y, sum(_contract(Ji, ti) for Ji, ti in zip(J, tangents))
 
-    @jax.custom_jvp
-    def forward_dynamics(q, qd, tau):
-        return eng.run(aba_p, q, qd, tau)[0]
+        return f
 
-    @forward_dynamics.defjvp
-    def _fd_jvp(primals, tangents):
-        qdd, Jq, Jv, Minv = eng.run(aba_jac, *primals)
-        dq, dqd, dtau = tangents
-        return qdd, _contract(Jq, dq) + _contract(Jv, dqd) + _contract(Minv, dtau)
+    rnea = with_jacobians(rnea_p, rnea_jac)
+    forward_dynamics = with_jacobians(aba_p, aba_jac)
 
     def mass_matrix(q):
         return eng.run(MASS_MATRIX, q)[0]

@@ -39,6 +39,16 @@ def default_dtype(dtype=None):
     return jax.dtypes.canonicalize_dtype(jnp.float64 if dtype is None else dtype)
 
 
+def _check_trailing(x, trailing: tuple[int, ...], name: str):
+    """``x`` if its last ``len(trailing)`` axes are ``trailing``, else ValueError naming it."""
+    n = len(trailing)
+    if x.ndim < n or tuple(x.shape[x.ndim - n:]) != tuple(trailing):
+        raise ValueError(
+            f"{name}: expected trailing shape {tuple(trailing)}, got array of shape {x.shape}"
+        )
+    return x
+
+
 def as_real(x, trailing: tuple[int, ...], name: str):
     """``x`` as a real floating array with the given trailing shape, else a clear error.
 
@@ -50,12 +60,7 @@ def as_real(x, trailing: tuple[int, ...], name: str):
         raise TypeError(f"{name}: expected a real array, got dtype {x.dtype}")
     if not jnp.issubdtype(x.dtype, jnp.floating):
         x = x.astype(default_dtype())
-    n = len(trailing)
-    if x.ndim < n or tuple(x.shape[x.ndim - n:]) != tuple(trailing):
-        raise ValueError(
-            f"{name}: expected trailing shape {tuple(trailing)}, got array of shape {x.shape}"
-        )
-    return x
+    return _check_trailing(x, trailing, name)
 
 
 def complex_dtype(real_dtype):
@@ -70,12 +75,7 @@ def as_complex(x, trailing: tuple[int, ...], name: str):
         if not jnp.issubdtype(x.dtype, jnp.floating):
             x = x.astype(default_dtype())
         x = x.astype(complex_dtype(x.dtype))
-    n = len(trailing)
-    if x.ndim < n or tuple(x.shape[x.ndim - n:]) != tuple(trailing):
-        raise ValueError(
-            f"{name}: expected trailing shape {tuple(trailing)}, got array of shape {x.shape}"
-        )
-    return x
+    return _check_trailing(x, trailing, name)
 
 
 def unpack(x):

@@ -27,15 +27,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lietorch_cartan.models.model import Model, Topology
-from lietorch_cartan.models.urdf import combine_inertials
+from lietorch_cartan.models.urdf import combine_inertials, model_from_placements
 
 
 def _rot(wxyz) -> np.ndarray:
     return Rotation.from_quat(np.asarray(wxyz, np.float64), scalar_first=True).as_matrix()
-
-
-def _quat(R) -> np.ndarray:
-    return Rotation.from_matrix(R).as_quat(scalar_first=True)
 
 
 def from_mujoco(mj_model, dtype=None) -> Model:
@@ -102,16 +98,7 @@ def from_mujoco(mj_model, dtype=None) -> Model:
                    frame_names=tuple(f[0] for f in frames),
                    frame_bodies=tuple(int(f[1]) for f in frames),
                    root_name=mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_BODY, 0) or "world")
-    nf = len(frames)
-    return Model(top,
-                 joint_rotation=np.asarray([_quat(R) for R, _ in placements]).reshape(nb, 4),
-                 joint_translation=np.asarray([p for _, p in placements]).reshape(nb, 3),
-                 mass=np.asarray([m for m, _, _ in merged]).reshape(nb),
-                 com=np.asarray([c for _, c, _ in merged]).reshape(nb, 3),
-                 inertia=np.asarray([i for _, _, i in merged]).reshape(nb, 3, 3),
-                 frame_rotation=np.asarray([_quat(f[2]) for f in frames]).reshape(nf, 4),
-                 frame_translation=np.asarray([f[3] for f in frames]).reshape(nf, 3),
-                 dtype=dtype)
+    return model_from_placements(top, placements, merged, [f[2:] for f in frames], dtype)
 
 
 def from_mjcf(source, dtype=None) -> Model:

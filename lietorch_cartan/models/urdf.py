@@ -96,6 +96,27 @@ def _inertial(link, name: str):
     return mass, p, R @ inertia @ R.T
 
 
+def model_from_placements(top: Topology, placements, inertials, frame_placements,
+                          dtype=None) -> Model:
+    """The Model of ``top`` from per-body joint placements [(R (3, 3), p (3,))], inertials
+    [(mass, com (3,), inertia (3, 3))] and per-frame placements [(R, p)] (the parsers' lists)."""
+    nb, nf = len(placements), len(frame_placements)
+
+    def quats(pairs, n):
+        return np.asarray([Rotation.from_matrix(R).as_quat(scalar_first=True)
+                           for R, _ in pairs]).reshape(n, 4)
+
+    return Model(top,
+                 joint_rotation=quats(placements, nb),
+                 joint_translation=np.asarray([p for _, p in placements]).reshape(nb, 3),
+                 mass=np.asarray([m for m, _, _ in inertials]).reshape(nb),
+                 com=np.asarray([c for _, c, _ in inertials]).reshape(nb, 3),
+                 inertia=np.asarray([i for _, _, i in inertials]).reshape(nb, 3, 3),
+                 frame_rotation=quats(frame_placements, nf),
+                 frame_translation=np.asarray([p for _, p in frame_placements]).reshape(nf, 3),
+                 dtype=dtype)
+
+
 def combine_inertials(parts):
     """Merge rigidly attached (mass, com, inertia about com) triples given in one frame into
     one (exact: parallel-axis theorem). Zero total mass: com 0 and the summed inertias."""
@@ -214,17 +235,7 @@ def from_urdf(source, *, allow_massless_links: bool = False, dtype=None) -> Mode
                    joint_names=tuple(jnames), body_names=tuple(bnames),
                    frame_names=tuple(n for n, _ in frames),
                    frame_bodies=tuple(int(fb[0]) for _, fb in frames), root_name=root)
-    quat = lambda R: Rotation.from_matrix(R).as_quat(scalar_first=True)  # noqa: E731
-    nf = len(frames)
-    return Model(top,
-                 joint_rotation=np.asarray([quat(R) for R, _ in placements]).reshape(nb, 4),
-                 joint_translation=np.asarray([p for _, p in placements]).reshape(nb, 3),
-                 mass=np.asarray([m for m, _, _ in merged]).reshape(nb),
-                 com=np.asarray([c for _, c, _ in merged]).reshape(nb, 3),
-                 inertia=np.asarray([i for _, _, i in merged]).reshape(nb, 3, 3),
-                 frame_rotation=np.asarray([quat(fb[1]) for _, fb in frames]).reshape(nf, 4),
-                 frame_translation=np.asarray([fb[2] for _, fb in frames]).reshape(nf, 3),
-                 dtype=dtype)
+    return model_from_placements(top, placements, merged, [fb[1:] for _, fb in frames], dtype)
 
 
 def _fmt(x) -> str:
