@@ -244,3 +244,11 @@ def test_bad_inputs_raise():
         rollout(model, jnp.zeros(2), jnp.zeros(2), jnp.zeros((3, 3)), 0.01)
     with pytest.raises(ValueError, match="q0 must have shape"):
         rollout(model, jnp.zeros(3), jnp.zeros(2), jnp.zeros((3, 2)), 0.01)
+
+
+def test_public_names():
+    """The issue's entry points hang off the dynamics package."""
+    from lietorch_cartan import dynamics
+
+    assert dynamics.rollout is rollout and dynamics.simulate is simulate
+    assert dynamics.batched.rollout is batched.rollout
