@@ -20,7 +20,15 @@ measures the device's throughput rather than one round trip. Peers:
   call per sample from Python (float64 only);
 * MJX on the JAX device: ``jit(vmap(mjx.inverse))``, the chain ``kinematics → com_pos →
   com_vel → rne(flg_acc=True)``, ``mjx.forward`` and ``jit(vmap(jacfwd(chain)))`` for the
-  derivatives (batches up to ``mjx_max_batch``).
+  derivatives (batches up to ``mjx_max_batch``; a batch that does not fit is reported);
+* ``autodiff``: JAX's forward-mode AD of the per-sample reference functions,
+  ``jit(vmap(jacfwd(rnea)))`` and of ``forward_dynamics``, for the derivative rows: what the
+  analytical derivative kernels replace.
+
+``dispatch_floor: true`` adds a row ``jax-dispatch-floor``: a jitted trivial elementwise map
+of the same inputs, the per-call cost below which no JAX function of them can go (not a
+peer). ``device_time: true`` (GPU) records, for every row, the time the card is busy per
+call from a profiler trace, beside the wall time.
 
 Ours: ``lietorch_cartan.dynamics.batched`` / ``.derivatives`` on each backend of
 ``backends``, batch-minor (n, batch) inputs as Pinocchio's ``*InParallel`` take them.
@@ -51,6 +59,7 @@ jax.config.update("jax_enable_x64", True)  # float64 and float32 are both benchm
 from lietorch_cartan.dynamics import batched, derivatives  # noqa: E402
 from lietorch_cartan.models import load_example_robot  # noqa: E402
 
+FLOOR = "jax-dispatch-floor"  # not a peer: the cost of any jitted call with these arguments
 FUNCTIONS = ("rnea", "mass_matrix", "forward_dynamics", "rnea_derivatives",
              "forward_dynamics_derivatives")
 
@@ -68,17 +77,54 @@ def _loop(call, min_seconds: float, depth: int = 1) -> float:
 
 def measure(impls: dict, rounds: int, min_seconds: float, depth: int = 1) -> dict:
     """impls: name → call (returns its outputs, possibly still computing on the device).
-    Returns name → (first_call_s, [per-call s per round]); ``depth``: calls per wait."""
+    Returns name → (first_call_s, [per-call s per round]); ``depth``: calls per wait. An
+    implementation whose first call fails (e.g. out of device memory) is reported and left out."""
     first = {}
-    for name, call in impls.items():
+    for name, call in list(impls.items()):
         t = time.perf_counter()
-        jax.block_until_ready(call())
+        try:
+            jax.block_until_ready(call())
+        except Exception as err:  # noqa: BLE001 -- a peer's failure must not end the run
+            print(f"[bench] {name} failed: {type(err).__name__}: {str(err)[:300]}", flush=True)
+            impls.pop(name)
+            continue
         first[name] = time.perf_counter() - t
     times = {name: [] for name in impls}
     for _ in range(rounds):
         for name, call in impls.items():
             times[name].append(_loop(call, min_seconds, depth))
     return {name: (first[name], times[name]) for name in impls}
+
+
+def device_seconds_per_call(call, calls: int) -> float:
+    """Time the device is busy per call (union of the kernel and copy intervals the profiler
+    records on the GPU's planes), over ``calls`` calls dispatched back to back: what the card
+    spends, without the host's dispatch time."""
+    from jax.profiler import ProfileData
+
+    jax.block_until_ready(call())
+    with tempfile.TemporaryDirectory() as tmp:
+        with jax.profiler.trace(tmp):
+            jax.block_until_ready([call() for _ in range(calls)])
+        files = list(pathlib.Path(tmp).rglob("*.xplane.pb"))
+        if not files:
+            return float("nan")
+        spans = [(ev.start_ns, ev.start_ns + ev.duration_ns)
+                       for f in files for plane in ProfileData.from_file(str(f)).planes
+                       if plane.name.startswith("/device:GPU")
+                       for line in plane.lines if line.name.startswith("Stream")
+                       for ev in line.events]
+    return union_length(spans) * 1e-9 / calls
+
+
+def union_length(spans) -> float:
+    """Total length covered by intervals (start, end) (streams may overlap)."""
+    busy, end = 0.0, float("-inf")
+    for a, b in sorted(spans):
+        if b > end:
+            busy += b - max(a, end)
+            end = b
+    return busy
 
 
 # -- implementations ------------------------------------------------------------------------------
@@ -92,6 +138,35 @@ def ours(fn: str, model, backend: str, args):
     jf = jax.jit(f)
     dev = [jax.device_put(x) for x in args]
     return lambda: jf(*dev)
+
+
+def dispatch_floor(args):
+    """A jitted elementwise map of the same inputs to one (n, batch) output: the time any
+    JAX function with these arguments costs per call (host dispatch + one trivial kernel)."""
+    jf = jax.jit(lambda q, v, a: q * 1.0001 + v - a)
+    dev = [jax.device_put(x) for x in args]
+    return lambda: jf(*dev)
+
+
+class AutoDiff:
+    """The derivatives by JAX's forward-mode AD of the per-sample reference functions
+    (``jit(vmap(jacfwd(rnea | forward_dynamics)))``, batch-major): what the analytical
+    derivative kernels replace."""
+
+    name = "jax-jacfwd"
+
+    def __init__(self, model):
+        from lietorch_cartan.dynamics import forward_dynamics, rnea
+
+        self.fns = {"rnea_derivatives": lambda q, v, a: rnea(model, q, v, a),
+                    "forward_dynamics_derivatives": lambda q, v, t: forward_dynamics(model, q, v, t)}
+
+    def calls(self, fn, dtype, args):
+        if fn not in self.fns:
+            return None
+        jac = jax.jit(jax.vmap(jax.jacfwd(self.fns[fn], argnums=(0, 1))))
+        dev = [jax.device_put(np.ascontiguousarray(x.T.astype(dtype))) for x in args]
+        return {self.name: lambda: jac(*dev)}
 
 
 class Pinocchio:
@@ -344,6 +419,8 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                     peers.append(MuJoCo(model, urdf))
                 elif peer == "mjx":
                     peers.append(MJX(model, urdf, int(cfg.get("mjx_max_batch", 1 << 30))))
+                elif peer == "autodiff":
+                    peers.append(AutoDiff(model))
             except ImportError as err:
                 print(f"[bench] peer {peer} unavailable: {err}", flush=True)
         for dtype_name in cfg["dtypes"]:
@@ -360,6 +437,8 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                     args = (q, v, tau) if fn.startswith("forward") else (q, v, a)
                     impls = {f"ours-{b}": ours(fn, model, b, [x.astype(dtype) for x in args])
                              for b in cfg["backends"]}
+                    if cfg.get("dispatch_floor"):
+                        impls[FLOOR] = dispatch_floor([x.astype(dtype) for x in args])
                     for p in peers:
                         impls.update(p.calls(fn, dtype, args) or {})
                     impls = {k: c for k, c in impls.items()
@@ -368,14 +447,20 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                                   int(cfg.get("pipeline_depth", 1)))
                     for name, (first, ts) in res.items():
                         best = min(ts)
-                        rows.append({"robot": robot, "function": fn, "dtype": dtype_name,
-                                     "batch": B, "impl": name, "us_per_sample": best / B * 1e6,
-                                     "us_per_sample_median": float(np.median(ts)) / B * 1e6,
-                                     "samples_per_s": B / best, "first_call_s": first,
-                                     "compile_s": max(first - float(np.median(ts)), 0.0)})
+                        row = {"robot": robot, "function": fn, "dtype": dtype_name,
+                               "batch": B, "impl": name, "us_per_sample": best / B * 1e6,
+                               "us_per_sample_median": float(np.median(ts)) / B * 1e6,
+                               "samples_per_s": B / best, "first_call_s": first,
+                               "compile_s": max(first - float(np.median(ts)), 0.0)}
+                        if cfg.get("device_time") and jax.default_backend() == "gpu":
+                            row["device_us_per_call"] = device_seconds_per_call(
+                                impls[name], int(cfg.get("pipeline_depth", 1)) * 4) * 1e6
+                        rows.append(row)
+                        dev_t = (f"  device {row['device_us_per_call']:9.2f} µs/call"
+                                 if "device_us_per_call" in row else "")
                         print(f"[bench] {robot:6s} {fn:28s} {dtype_name} B={B:<8d} {name:22s} "
-                              f"{best / B * 1e6:12.4f} µs/sample  first call {first:7.2f} s",
-                              flush=True)
+                              f"{best / B * 1e6:12.4f} µs/sample  {best * 1e6:10.1f} µs/call{dev_t}  "
+                              f"first call {first:7.2f} s", flush=True)
                     if progress_file is not None:  # partial results survive a time limit
                         progress_file.write_text(json.dumps({"machine": info, "rows": rows}, default=str))
     costs = {}
@@ -432,6 +517,18 @@ def targets(res: dict) -> list[dict]:
             if o and p:
                 r = p["us_per_sample"] / o["us_per_sample"]
                 add(f"GPU Panda float32 B={B} rnea speed-up over mjx.inverse", f"{r:.0f}×", "≥ 100×", r >= 100)
+                if "device_us_per_call" in o and "device_us_per_call" in p:
+                    r = p["device_us_per_call"] / o["device_us_per_call"]
+                    add(f"GPU Panda float32 B={B} rnea speed-up over mjx.inverse, device time only",
+                        f"{r:.0f}×", "(≥ 100×: wall time above is the target)", r >= 100)
+    for fn in ("rnea_derivatives", "forward_dynamics_derivatives"):  # analytical vs AD
+        for key in sorted({(r["robot"], r["function"], r["dtype"], r["batch"]) for r in rows
+                           if r["function"] == fn and r["impl"] == AutoDiff.name}):
+            o, p = _best_ours(rows, key), _peer(rows, key, AutoDiff.name)
+            if o and p:
+                r = o["us_per_sample"] / p["us_per_sample"]
+                add(f"{'/'.join(map(str, key))}: analytical kernels / AD (jacfwd)", f"{r:.3g}",
+                    "< 1 (custom rule beats AD)", r < 1)
     for c in res.get("compile", []):
         if "batched_rnea_cold_s" in c and c["robot"] == "talos":
             add("CPU compile of batched rnea, Talos, empty kernel cache (s)",
@@ -448,7 +545,7 @@ def markdown(res: dict) -> str:
     keys = sorted({(r["robot"], r["function"], r["dtype"], r["batch"]) for r in rows},
                   key=lambda k: (k[0], FUNCTIONS.index(k[1]), k[2], k[3]))
     peers = sorted({i.split("-")[0] if i.startswith("pinocchio") else i for i in impls
-                    if not i.startswith("ours")})
+                    if not i.startswith("ours") and i != FLOOR})
     lines = [f"# Batched dynamics benchmark\n",
              f"Machine: {m['cpu']}, {m['cores']} cores; JAX {m['jax']} on `{m['device']}`; "
              f"load average {m['loadavg_start'][0]:.1f} at the start, "
@@ -469,6 +566,15 @@ def markdown(res: dict) -> str:
             pr = _peer(rows, key, p)
             ratios.append(f"{o['us_per_sample'] / pr['us_per_sample']:.3g}" if o and pr else "")
         lines.append("| " + " | ".join([*map(str, key), *cells, *ratios]) + " |")
+    timed = [r for r in rows if "device_us_per_call" in r]
+    if timed:
+        lines += ["\nPer call: wall time (host dispatch included, calls pipelined) and the time the "
+                  "device is busy (profiler: union of kernel and copy intervals).\n",
+                  "| robot | function | dtype | batch | impl | wall µs/call | device µs/call |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['robot']} | {r['function']} | {r['dtype']} | {r['batch']} | {r['impl']} | "
+                  f"{r['us_per_sample'] * r['batch']:.1f} | {r['device_us_per_call']:.1f} |"
+                  for r in timed]
     if res.get("costs"):
         lines += ["\nOur kernels per sample: operations after constant folding; fewest bytes "
                   "moved (inputs read once, outputs written once).\n",

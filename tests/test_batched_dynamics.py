@@ -229,10 +229,15 @@ def test_benchmark_harness_smoke(tmp_path):
     spec.loader.exec_module(bench)
     cfg = {"robots": ["ur5"], "batch_sizes": [3], "dtypes": ["float64"],
            "functions": ["rnea", "rnea_derivatives"], "backends": ["native"],
-           "peers": ["pinocchio", "mujoco"], "rounds": 1, "min_seconds": 0.001}
+           "peers": ["pinocchio", "mujoco", "autodiff"], "rounds": 1, "min_seconds": 0.001,
+           "dispatch_floor": True}
     res = bench.run(cfg)
     impls = {(r["function"], r["impl"]) for r in res["rows"]}
     assert {("rnea", "ours-native"), ("rnea", f"pinocchio-{os.cpu_count()}t"), ("rnea", "mujoco"),
-            ("rnea_derivatives", "pinocchio")} <= impls
+            ("rnea_derivatives", "pinocchio"), ("rnea_derivatives", "jax-jacfwd"),
+            ("rnea", bench.FLOOR)} <= impls
     md = bench.markdown(res)
     assert "ours/mujoco" in md and "ur5 | rnea | float64 | 3" in md
+    assert "ours/jax-jacfwd" in md and f"ours/{bench.FLOOR}" not in md  # the floor is no peer
+    assert any("analytical kernels / AD" in t["target"] for t in bench.targets(res))
+    assert bench.union_length([(0, 2), (1, 3), (5, 6), (5.5, 5.7)]) == 4.0
