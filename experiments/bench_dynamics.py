@@ -21,9 +21,9 @@ measures the device's throughput rather than one round trip. Peers:
 * MJX on the JAX device: ``jit(vmap(mjx.inverse))``, the chain ``kinematics → com_pos →
   com_vel → rne(flg_acc=True)``, ``mjx.forward`` and ``jit(vmap(jacfwd(chain)))`` for the
   derivatives (batches up to ``mjx_max_batch``; a batch that does not fit is reported);
-* ``autodiff``: JAX's forward-mode AD of the per-sample reference functions,
-  ``jit(vmap(jacfwd(rnea)))`` and of ``forward_dynamics``, for the derivative rows: what the
-  analytical derivative kernels replace.
+* ``autodiff``: JAX's forward-mode AD, ``jit(vmap(jacfwd(f)))``, of the per-sample reference
+  ``rnea`` / ``forward_dynamics`` and of the unrolled program of our xla backend without its
+  custom rule, for the derivative rows: what the analytical derivative kernels replace.
 
 ``dispatch_floor: true`` adds a row ``jax-dispatch-floor``: a jitted trivial elementwise map
 of the same inputs, the per-call cost below which no JAX function of them can go (not a
@@ -149,24 +149,39 @@ def dispatch_floor(args):
 
 
 class AutoDiff:
-    """The derivatives by JAX's forward-mode AD of the per-sample reference functions
-    (``jit(vmap(jacfwd(rnea | forward_dynamics)))``, batch-major): what the analytical
-    derivative kernels replace."""
+    """The derivatives by JAX's forward-mode AD, batch-major ``jit(vmap(jacfwd(f)))``, of
+    ``jax-jacfwd``: the per-sample reference functions; ``jax-jacfwd-unrolled``: the same
+    unrolled scalar program our xla backend runs, without its custom JVP rule. What the
+    analytical derivative kernels replace."""
 
     name = "jax-jacfwd"
 
     def __init__(self, model):
         from lietorch_cartan.dynamics import forward_dynamics, rnea
+        from lietorch_cartan.dynamics._fast.engine import engine_for
+        from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY
 
-        self.fns = {"rnea_derivatives": lambda q, v, a: rnea(model, q, v, a),
-                    "forward_dynamics_derivatives": lambda q, v, t: forward_dynamics(model, q, v, t)}
+        eng = engine_for(model, DEFAULT_GRAVITY, "xla")
+
+        def unrolled(program):
+            return lambda *xs: eng.run(program, *(x[:, None] for x in xs))[0][:, 0]
+
+        self.fns = {
+            "rnea_derivatives": {self.name: lambda q, v, a: rnea(model, q, v, a),
+                                 f"{self.name}-unrolled": unrolled(batched.rnea_program(eng.gravity))},
+            "forward_dynamics_derivatives": {
+                self.name: lambda q, v, t: forward_dynamics(model, q, v, t),
+                f"{self.name}-unrolled": unrolled(batched.forward_dynamics_program(eng.gravity))}}
 
     def calls(self, fn, dtype, args):
         if fn not in self.fns:
             return None
-        jac = jax.jit(jax.vmap(jax.jacfwd(self.fns[fn], argnums=(0, 1))))
         dev = [jax.device_put(np.ascontiguousarray(x.T.astype(dtype))) for x in args]
-        return {self.name: lambda: jac(*dev)}
+        out = {}
+        for name, f in self.fns[fn].items():
+            jac = jax.jit(jax.vmap(jax.jacfwd(f, argnums=(0, 1))))
+            out[name] = lambda jac=jac: jac(*dev)
+        return out
 
 
 class Pinocchio:
@@ -521,9 +536,13 @@ def targets(res: dict) -> list[dict]:
                     r = p["device_us_per_call"] / o["device_us_per_call"]
                     add(f"GPU Panda float32 B={B} rnea speed-up over mjx.inverse, device time only",
                         f"{r:.0f}×", "(≥ 100×: wall time above is the target)", r >= 100)
-    for fn in ("rnea_derivatives", "forward_dynamics_derivatives"):  # analytical vs AD
-        for key in sorted({(r["robot"], r["function"], r["dtype"], r["batch"]) for r in rows
-                           if r["function"] == fn and r["impl"] == AutoDiff.name}):
+    ad = {}  # analytical vs AD, at the largest batch each (robot, function, dtype) has
+    for r in rows:
+        if r["impl"] == AutoDiff.name:
+            k = (r["robot"], r["function"], r["dtype"])
+            ad[k] = max(ad.get(k, 0), r["batch"])
+    for fn in ("rnea_derivatives", "forward_dynamics_derivatives"):
+        for key in sorted((*k, B) for k, B in ad.items() if k[1] == fn):
             o, p = _best_ours(rows, key), _peer(rows, key, AutoDiff.name)
             if o and p:
                 r = o["us_per_sample"] / p["us_per_sample"]

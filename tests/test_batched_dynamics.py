@@ -154,6 +154,18 @@ def test_custom_jvp_forward_and_reverse_against_jacfwd_of_reference(robot_zoo):
         assert rel(b, r) < 1e-10
 
 
+def test_xla_mass_matrix_autodiff_under_jit_and_vmap(robot_zoo):
+    """The xla backend's mass matrix is differentiated by JAX itself: jit(vmap(jacfwd)) equals
+    jacfwd of the reference (regression: the XLA:CPU fences once broke jacfwd under jit)."""
+    model = robot_zoo("ur5").model
+    q = states(model.nv, 3, seed=4)[0].T
+    fast = jax.jit(jax.vmap(jax.jacfwd(
+        lambda x: batched.mass_matrix(model, x[:, None], backend="xla")[:, :, 0])))(q)
+    ref = jax.vmap(jax.jacfwd(lambda x: mass_matrix(model, x)))(q)
+    assert fast.shape == (3, model.nv, model.nv, model.nv)
+    assert rel(fast, ref) < TOL
+
+
 def test_vmap_joins_the_batch(robot_zoo):
     model = robot_zoo("ur5").model
     q, qd, qdd = states(model.nv, 12, seed=3)

@@ -164,6 +164,7 @@ def fence(tree):
         return tree
     import jax
     import jax.numpy as jnp
+    import numpy as np
 
     leaves, treedef = jax.tree_util.tree_flatten(tree)
     idx = [k for k, x in enumerate(leaves) if not is_const(x)]
@@ -171,7 +172,9 @@ def fence(tree):
         return tree
     x = jnp.stack([leaves[k] for k in idx])[:, None]
     rest = (1,) * (x.ndim - 2)
-    y = jax.lax.reduce_window(x, jnp.zeros((), x.dtype), jax.lax.add, (1, 2) + rest,
+    # a concrete (numpy) zero: JAX then takes its sum window rule, whose JVP stays linear
+    # under jit + vmap (a traced init falls back to the generic rule, which breaks jacfwd)
+    y = jax.lax.reduce_window(x, np.zeros((), x.dtype), jax.lax.add, (1, 2) + rest,
                               (1,) * x.ndim, ((0, 0), (1, 0)) + ((0, 0),) * len(rest))[:, 0]
     for j, k in enumerate(idx):
         leaves[k] = y[j]
