@@ -20,5 +20,6 @@ seed: 0
 # derivatives on the xla backend: Pallas (Triton) takes minutes to compile the 17k-operation
 # derivative kernels, XLA 40-70 s (H100, 2026-12-13)
 skip: ["mjx-chain*/*", "mjx-forward/*", "ours-pallas/*/*derivatives*/*", "ours-xla/*/forward_dynamics/*",
-       "*/*/*derivatives*/float64/*", "mjx-*/*/*/float64/*", "jax-dispatch-floor/*/*/float64/*"]
+       "*/*/*derivatives*/float64/*", "mjx-*/*/*/float64/*", "jax-dispatch-floor/*/*/float64/*",
+       "*/*/*/float64/1048576"]
 out_dir: results/bench_dynamics_gpu
