@@ -110,10 +110,10 @@ def device_seconds_per_call(call, calls: int) -> float:
         if not files:
             return float("nan")
         spans = [(ev.start_ns, ev.start_ns + ev.duration_ns)
-                       for f in files for plane in ProfileData.from_file(str(f)).planes
-                       if plane.name.startswith("/device:GPU")
-                       for line in plane.lines if line.name.startswith("Stream")
-                       for ev in line.events]
+                 for f in files for plane in ProfileData.from_file(str(f)).planes
+                 if plane.name.startswith("/device:GPU")
+                 for line in plane.lines if line.name.startswith("Stream")
+                 for ev in line.events]
     return union_length(spans) * 1e-9 / calls
 
 
@@ -342,16 +342,21 @@ def machine() -> dict:
             "loadavg_start": os.getloadavg()}
 
 
-def card_limits(min_seconds: float) -> dict:
-    """Measured device ceilings: copy bandwidth (bytes read + written) and float32 FMA rate
-    of a fused elementwise chain (what an XLA/Pallas elementwise kernel can reach)."""
+def card_limits(min_seconds: float, device_time: bool = False) -> dict:
+    """Measured device ceilings: copy bandwidth (bytes read + written) and float32 rate of a
+    fused elementwise multiply-add chain (2 flops each; one dependent chain per element, so
+    below the card's specified peak). ``device_time``: over the device-busy time, as the rows."""
     import jax.numpy as jnp
+
+    def seconds(call):
+        if device_time:
+            return device_seconds_per_call(call, 8)
+        return min(measure({"c": call}, 3, min_seconds)["c"][1])
 
     n = 1 << 28  # 1 GiB of float32
     x = jnp.ones(n, jnp.float32) * 1.0001
     copy = jax.jit(lambda x: x * 1.0001)
-    t = measure({"c": lambda: copy(x)}, 3, min_seconds)["c"][1]
-    bw = 2 * 4 * n / min(t)
+    bw = 2 * 4 * n / seconds(lambda: copy(x))
 
     def chain(x):
         for _ in range(128):
@@ -360,8 +365,8 @@ def card_limits(min_seconds: float) -> dict:
 
     y = x[: 1 << 26]
     fma = jax.jit(chain)
-    t = measure({"f": lambda: fma(y)}, 3, min_seconds)["f"][1]
-    return {"copy_GBps": bw / 1e9, "fp32_GFLOPs_elementwise": 2 * 128 * y.size / min(t) / 1e9}
+    return {"copy_GBps": bw / 1e9, "fp32_GFLOPs_elementwise": 2 * 128 * y.size / seconds(lambda: fma(y)) / 1e9,
+            "over": "device time" if device_time else "wall time"}
 
 
 def program_cost(fn: str, model, dtype) -> dict:
@@ -419,7 +424,7 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
     rows = []
     info = machine()
     if jax.default_backend() == "gpu":
-        info["card_limits"] = card_limits(float(cfg.get("min_seconds", 0.1)))
+        info["card_limits"] = card_limits(float(cfg.get("min_seconds", 0.1)), bool(cfg.get("device_time")))
     for robot in cfg["robots"]:
         model = load_example_robot(robot)
         from lietorch_cartan.models import example_robot_urdf
@@ -571,8 +576,9 @@ def markdown(res: dict) -> str:
              f"{m['loadavg_end'][0]:.1f} at the end.\n"]
     if "card_limits" in m:
         c = m["card_limits"]
-        lines.append(f"Card, measured in this run: copy {c['copy_GBps']:.0f} GB/s (read + write), "
-                     f"fused float32 FMA chain {c['fp32_GFLOPs_elementwise']:.0f} GFLOP/s.\n")
+        lines.append(f"Card, measured in this run ({c.get('over', 'wall time')}): copy "
+                     f"{c['copy_GBps']:.0f} GB/s (read + write), fused float32 FMA chain "
+                     f"{c['fp32_GFLOPs_elementwise']:.0f} GFLOP/s.\n")
     header = ["robot", "function", "dtype", "batch", *impls, *(f"ours/{p}" for p in peers)]
     lines += ["µs per sample (minimum over rounds); ratio = our best / peer (< 1: ours faster).\n",
               "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -601,7 +607,9 @@ def markdown(res: dict) -> str:
         lines += [f"| {k} | {v['ops']} | {v['bytes']} |" for k, v in res["costs"].items()]
         if "card_limits" in m:
             lines += ["\nDistance to the card's limits at the largest batch (our best backend): "
-                      "achieved / measured ceiling.\n",
+                      "achieved / measured ceiling, over wall time or, where recorded, device-busy "
+                      "time (rows and ceilings alike). The FMA chain is a dependent chain per "
+                      "element, below the card's specified peak: a share of it can pass 100%.\n",
                       "| robot | function | dtype | batch | samples/s | GB/s (share of copy) | "
                       "Gop/s (share of FMA chain) |", "|---|---|---|---|---|---|---|"]
             c = m["card_limits"]
@@ -611,8 +619,10 @@ def markdown(res: dict) -> str:
                 o = _best_ours(rows, key)
                 cost = res["costs"].get(f"{key[0]}/{key[1]}/{key[2]}")
                 if o and cost:
-                    gbs = o["samples_per_s"] * cost["bytes"] / 1e9
-                    gops = o["samples_per_s"] * cost["ops"] / 1e9
+                    rate = (key[3] / (o["device_us_per_call"] * 1e-6) if "device_us_per_call" in o
+                            else o["samples_per_s"])
+                    gbs = rate * cost["bytes"] / 1e9
+                    gops = rate * cost["ops"] / 1e9
                     lines.append(f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | "
                                  f"{o['samples_per_s']:.3g} | {gbs:.0f} ({gbs / c['copy_GBps']:.0%}) | "
                                  f"{gops:.0f} ({gops / c['fp32_GFLOPs_elementwise']:.0%}) |")
