@@ -128,6 +128,13 @@ def union_length(spans) -> float:
 
 
 # -- implementations ------------------------------------------------------------------------------
+def _bind(f, args):
+    """A call of ``jit(f)`` on ``args``, put on the device once."""
+    jf = jax.jit(f)
+    dev = [jax.device_put(x) for x in args]
+    return lambda: jf(*dev)
+
+
 def ours(fn: str, model, backend: str, args):
     f = {"rnea": lambda q, v, a: batched.rnea(model, q, v, a, backend=backend),
          "mass_matrix": lambda q, v, a: batched.mass_matrix(model, q, backend=backend),
@@ -135,17 +142,13 @@ def ours(fn: str, model, backend: str, args):
          "rnea_derivatives": lambda q, v, a: derivatives.rnea_derivatives(model, q, v, a, backend=backend),
          "forward_dynamics_derivatives": lambda q, v, t: derivatives.forward_dynamics_derivatives(
              model, q, v, t, backend=backend)}[fn]
-    jf = jax.jit(f)
-    dev = [jax.device_put(x) for x in args]
-    return lambda: jf(*dev)
+    return _bind(f, args)
 
 
 def dispatch_floor(args):
     """A jitted elementwise map of the same inputs to one (n, batch) output: the time any
     JAX function with these arguments costs per call (host dispatch + one trivial kernel)."""
-    jf = jax.jit(lambda q, v, a: q * 1.0001 + v - a)
-    dev = [jax.device_put(x) for x in args]
-    return lambda: jf(*dev)
+    return _bind(lambda q, v, a: q * 1.0001 + v - a, args)
 
 
 class AutoDiff:
@@ -176,12 +179,9 @@ class AutoDiff:
     def calls(self, fn, dtype, args):
         if fn not in self.fns:
             return None
-        dev = [jax.device_put(np.ascontiguousarray(x.T.astype(dtype))) for x in args]
-        out = {}
-        for name, f in self.fns[fn].items():
-            jac = jax.jit(jax.vmap(jax.jacfwd(f, argnums=(0, 1))))
-            out[name] = lambda jac=jac: jac(*dev)
-        return out
+        batch_major = [np.ascontiguousarray(x.T.astype(dtype)) for x in args]
+        return {name: _bind(jax.vmap(jax.jacfwd(f, argnums=(0, 1))), batch_major)
+                for name, f in self.fns[fn].items()}
 
 
 class Pinocchio:
@@ -421,6 +421,7 @@ def _skipped(cfg: dict, impl: str, robot: str, fn: str, dtype: str, B: int) -> b
 
 def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
     threads = int(cfg.get("pinocchio_threads") or os.cpu_count())
+    depth = int(cfg.get("pipeline_depth", 1))  # calls per wait
     rows = []
     info = machine()
     if jax.default_backend() == "gpu":
@@ -455,16 +456,17 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                     if B not in cfg.get("batch_sizes_by_function", {}).get(fn, cfg["batch_sizes"]):
                         continue
                     args = (q, v, tau) if fn.startswith("forward") else (q, v, a)
-                    impls = {f"ours-{b}": ours(fn, model, b, [x.astype(dtype) for x in args])
-                             for b in cfg["backends"]}
+                    cast = [x.astype(dtype) for x in args]
+                    impls = {f"ours-{b}": ours(fn, model, b, cast) for b in cfg["backends"]
+                             if not _skipped(cfg, f"ours-{b}", robot, fn, dtype_name, B)}
                     if cfg.get("dispatch_floor"):
-                        impls[FLOOR] = dispatch_floor([x.astype(dtype) for x in args])
+                        impls[FLOOR] = dispatch_floor(cast)
                     for p in peers:
                         impls.update(p.calls(fn, dtype, args) or {})
                     impls = {k: c for k, c in impls.items()
                              if not _skipped(cfg, k, robot, fn, dtype_name, B)}
                     res = measure(impls, int(cfg.get("rounds", 3)), float(cfg.get("min_seconds", 0.1)),
-                                  int(cfg.get("pipeline_depth", 1)))
+                                  depth)
                     for name, (first, ts) in res.items():
                         best = min(ts)
                         row = {"robot": robot, "function": fn, "dtype": dtype_name,
@@ -473,8 +475,7 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                                "samples_per_s": B / best, "first_call_s": first,
                                "compile_s": max(first - float(np.median(ts)), 0.0)}
                         if cfg.get("device_time") and jax.default_backend() == "gpu":
-                            row["device_us_per_call"] = device_seconds_per_call(
-                                impls[name], int(cfg.get("pipeline_depth", 1)) * 4) * 1e6
+                            row["device_us_per_call"] = device_seconds_per_call(impls[name], 4 * depth) * 1e6
                         rows.append(row)
                         dev_t = (f"  device {row['device_us_per_call']:9.2f} µs/call"
                                  if "device_us_per_call" in row else "")

@@ -25,6 +25,8 @@ def robot_backends(names, xla_names):
     """(name, backend) cases: every robot on the native backend, ``xla_names`` on xla."""
     return ([pytest.param(n, "native", marks=NATIVE) for n in names]
             + [(n, "xla") for n in xla_names])
+
+
 TOL = 1e-12
 
 

@@ -12,5 +12,6 @@ from lietorch_cartan.dynamics.rollout import INTEGRATORS, rollout, simulate
 from lietorch_cartan.dynamics import batched, derivatives
 
 __all__ = ["DEFAULT_GRAVITY", "INTEGRATORS", "batched", "bias_forces",
-           "composite_inertial_parameters", "coriolis_matrix", "derivatives", "forward_dynamics", "gravity_torques", "kinetic_energy",
-           "mass_matrix", "potential_energy", "rnea", "rollout", "simulate", "spatial_inertia"]
+           "composite_inertial_parameters", "coriolis_matrix", "derivatives", "forward_dynamics",
+           "gravity_torques", "kinetic_energy", "mass_matrix", "potential_energy", "rnea",
+           "rollout", "simulate", "spatial_inertia"]
