@@ -96,10 +96,10 @@ def measure(impls: dict, rounds: int, min_seconds: float, depth: int = 1) -> dic
     return {name: (first[name], times[name]) for name in impls}
 
 
-def device_seconds_per_call(call, calls: int) -> float:
-    """Time the device is busy per call (union of the kernel and copy intervals the profiler
-    records on the GPU's planes), over ``calls`` calls dispatched back to back: what the card
-    spends, without the host's dispatch time."""
+def device_profile(call, calls: int) -> tuple[float, float]:
+    """(seconds the device is busy per call, kernels and copies per call), over ``calls``
+    calls dispatched back to back: the union of the kernel and copy intervals the profiler
+    records on the GPU's stream lines — what the card spends, without the host's dispatch time."""
     from jax.profiler import ProfileData
 
     jax.block_until_ready(call())
@@ -108,13 +108,13 @@ def device_seconds_per_call(call, calls: int) -> float:
             jax.block_until_ready([call() for _ in range(calls)])
         files = list(pathlib.Path(tmp).rglob("*.xplane.pb"))
         if not files:
-            return float("nan")
+            return float("nan"), float("nan")
         spans = [(ev.start_ns, ev.start_ns + ev.duration_ns)
                  for f in files for plane in ProfileData.from_file(str(f)).planes
                  if plane.name.startswith("/device:GPU")
                  for line in plane.lines if line.name.startswith("Stream")
                  for ev in line.events]
-    return union_length(spans) * 1e-9 / calls
+    return union_length(spans) * 1e-9 / calls, len(spans) / calls
 
 
 def union_length(spans) -> float:
@@ -339,7 +339,7 @@ def machine() -> dict:
     dev = jax.devices()[0]
     return {"cpu": cpu, "cores": os.cpu_count(), "jax": jax.__version__,
             "device": f"{dev.platform}:{dev.device_kind}", "python": platform.python_version(),
-            "loadavg_start": os.getloadavg()}
+            "xla_flags": os.environ.get("XLA_FLAGS", ""), "loadavg_start": os.getloadavg()}
 
 
 def card_limits(min_seconds: float, device_time: bool = False) -> dict:
@@ -350,7 +350,7 @@ def card_limits(min_seconds: float, device_time: bool = False) -> dict:
 
     def seconds(call):
         if device_time:
-            return device_seconds_per_call(call, 8)
+            return device_profile(call, 8)[0]
         return min(measure({"c": call}, 3, min_seconds)["c"][1])
 
     n = 1 << 28  # 1 GiB of float32
@@ -475,9 +475,11 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                                "samples_per_s": B / best, "first_call_s": first,
                                "compile_s": max(first - float(np.median(ts)), 0.0)}
                         if cfg.get("device_time") and jax.default_backend() == "gpu":
-                            row["device_us_per_call"] = device_seconds_per_call(impls[name], 4 * depth) * 1e6
+                            busy, kernels = device_profile(impls[name], 4 * depth)
+                            row["device_us_per_call"], row["device_ops_per_call"] = busy * 1e6, kernels
                         rows.append(row)
                         dev_t = (f"  device {row['device_us_per_call']:9.2f} µs/call"
+                                 f" {row['device_ops_per_call']:6.0f} ops/call"
                                  if "device_us_per_call" in row else "")
                         print(f"[bench] {robot:6s} {fn:28s} {dtype_name} B={B:<8d} {name:22s} "
                               f"{best / B * 1e6:12.4f} µs/sample  {best * 1e6:10.1f} µs/call{dev_t}  "
@@ -575,6 +577,8 @@ def markdown(res: dict) -> str:
              f"Machine: {m['cpu']}, {m['cores']} cores; JAX {m['jax']} on `{m['device']}`; "
              f"load average {m['loadavg_start'][0]:.1f} at the start, "
              f"{m['loadavg_end'][0]:.1f} at the end.\n"]
+    if m.get("xla_flags"):
+        lines.append(f"XLA flags: `{m['xla_flags']}`.\n")
     if "card_limits" in m:
         c = m["card_limits"]
         lines.append(f"Card, measured in this run ({c.get('over', 'wall time')}): copy "
@@ -595,12 +599,13 @@ def markdown(res: dict) -> str:
     timed = [r for r in rows if "device_us_per_call" in r]
     if timed:
         lines += ["\nPer call: wall time (host dispatch included, calls pipelined) and the time the "
-                  "device is busy (profiler: union of kernel and copy intervals).\n",
-                  "| robot | function | dtype | batch | impl | wall µs/call | device µs/call |",
-                  "|---|---|---|---|---|---|---|"]
+                  "device is busy (profiler: union of kernel and copy intervals), and the kernels "
+                  "and copies the device runs per call.\n",
+                  "| robot | function | dtype | batch | impl | wall µs/call | device µs/call | device ops/call |",
+                  "|---|---|---|---|---|---|---|---|"]
         lines += [f"| {r['robot']} | {r['function']} | {r['dtype']} | {r['batch']} | {r['impl']} | "
-                  f"{r['us_per_sample'] * r['batch']:.1f} | {r['device_us_per_call']:.1f} |"
-                  for r in timed]
+                  f"{r['us_per_sample'] * r['batch']:.1f} | {r['device_us_per_call']:.1f} | "
+                  f"{r.get('device_ops_per_call', float('nan')):.0f} |" for r in timed]
     if res.get("costs"):
         lines += ["\nOur kernels per sample: operations after constant folding; fewest bytes "
                   "moved (inputs read once, outputs written once).\n",
@@ -645,8 +650,21 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("config", nargs="?", default="configs/bench_dynamics.yaml")
     parser.add_argument("--out", default=None, help="output directory (default: the config's out_dir)")
+    parser.add_argument("--xla-flags", default=None,
+                        help="XLA flags for this run, after the config's `xla_flags` (e.g. GPU command buffers)")
+    parser.add_argument("--skip", action="append", default=[], metavar="PATTERN",
+                        help="also skip impl/robot/function/dtype/batch rows matching PATTERN (repeatable)")
     args = parser.parse_args(argv)
     cfg = yaml.safe_load(pathlib.Path(args.config).read_text())
+    cfg["skip"] = [*cfg.get("skip", []), *args.skip]
+    extra = [f for f in (cfg.get("xla_flags"), args.xla_flags) if f]
+    if extra:
+        from jax._src import xla_bridge
+
+        if xla_bridge.backends_are_initialized():
+            raise RuntimeError("XLA flags must be set before JAX starts its backends")
+        # read when the backends start, at the first device query
+        os.environ["XLA_FLAGS"] = " ".join([os.environ.get("XLA_FLAGS", ""), *extra]).strip()
     out = pathlib.Path(args.out or cfg.get("out_dir", "results/bench_dynamics"))
     out.mkdir(parents=True, exist_ok=True)
     res = run(cfg, out / "partial.json")

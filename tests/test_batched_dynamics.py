@@ -4,6 +4,7 @@ Errors are relative to the largest reference entry over the batch: max|ours − 
 """
 
 import functools
+import json
 import os
 
 import jax
@@ -255,3 +256,12 @@ def test_benchmark_harness_smoke(tmp_path):
     assert "ours/jax-jacfwd" in md and f"ours/{bench.FLOOR}" not in md  # the floor is no peer
     assert any("analytical kernels / AD" in t["target"] for t in bench.targets(res))
     assert bench.union_length([(0, 2), (1, 3), (5, 6), (5.5, 5.7)]) == 4.0
+
+    # the command line: --skip drops rows; XLA flags cannot change once the backends run
+    cfg_file = tmp_path / "tiny.yaml"
+    cfg_file.write_text(json.dumps({**cfg, "peers": []}))
+    assert bench.main([str(cfg_file), "--out", str(tmp_path / "out"), "--skip", "*/rnea_derivatives/*"]) == 0
+    rows = json.loads((tmp_path / "out" / "results.json").read_text())["rows"]
+    assert {r["function"] for r in rows} == {"rnea"}
+    with pytest.raises(RuntimeError, match="before JAX starts"):
+        bench.main([str(cfg_file), "--out", str(tmp_path / "out2"), "--xla-flags=--xla_cpu_enable_fast_math=false"])

@@ -1,0 +1,22 @@
+# The derivative rows of issue 4's GPU targets (Panda, float32, batches ≥ 65,536) on the xla
+# backend, with the device's kernel count per call: the host's launch cost is what limited
+# them at 65,536 (2026-12-13). Run once as is and once per XLA flag variant, e.g.
+#   python experiments/bench_dynamics.py configs/bench_dynamics_gpu_derivatives.yaml
+#   python experiments/bench_dynamics.py configs/bench_dynamics_gpu_derivatives.yaml \
+#       --xla-flags=--xla_gpu_enable_command_buffer= --skip "*/1048576" --out results/nocb
+robots: [panda]
+batch_sizes: [65536, 1048576]
+batch_sizes_by_function:  # each is one 1-2 minute XLA compile on the card
+  rnea_derivatives: [65536]
+  forward_dynamics_derivatives: [65536, 1048576]
+dtypes: [float32]
+functions: [rnea_derivatives, forward_dynamics_derivatives]
+backends: [xla]
+peers: []                 # the MJX rows are in bench_dynamics_gpu_probe.yaml
+rounds: 3
+min_seconds: 0.05
+pipeline_depth: 16
+dispatch_floor: true
+device_time: true
+seed: 0
+out_dir: results/bench_dynamics_gpu_derivatives
