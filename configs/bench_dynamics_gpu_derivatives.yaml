@@ -5,10 +5,9 @@
 #   python experiments/bench_dynamics.py configs/bench_dynamics_gpu_derivatives.yaml \
 #       --xla-flags=--xla_gpu_enable_command_buffer= --skip "*/1048576" --out results/nocb
 robots: [panda]
-batch_sizes: [65536, 1048576]
-batch_sizes_by_function:  # each is one 1-2 minute XLA compile on the card
-  rnea_derivatives: [65536]
-  forward_dynamics_derivatives: [65536, 1048576]
+# each batch size is one 1-2.5 minute XLA compile on the card; at 1,048,576 the forward-dynamics
+# derivatives ran out of the H100's memory with 16 calls in flight (2026-12-13)
+batch_sizes: [65536, 262144]
 dtypes: [float32]
 functions: [rnea_derivatives, forward_dynamics_derivatives]
 backends: [xla]

@@ -135,14 +135,33 @@ def _bind(f, args):
     return lambda: jf(*dev)
 
 
+def ours_function(fn: str, model, backend: str):
+    """Our ``fn`` of three (n, batch) arrays: (q, qd, qdd), or (q, qd, τ) for forward dynamics."""
+    return {"rnea": lambda q, v, a: batched.rnea(model, q, v, a, backend=backend),
+            "mass_matrix": lambda q, v, a: batched.mass_matrix(model, q, backend=backend),
+            "forward_dynamics": lambda q, v, t: batched.forward_dynamics(model, q, v, t, backend=backend),
+            "rnea_derivatives": lambda q, v, a: derivatives.rnea_derivatives(model, q, v, a, backend=backend),
+            "forward_dynamics_derivatives": lambda q, v, t: derivatives.forward_dynamics_derivatives(
+                model, q, v, t, backend=backend)}[fn]
+
+
 def ours(fn: str, model, backend: str, args):
-    f = {"rnea": lambda q, v, a: batched.rnea(model, q, v, a, backend=backend),
-         "mass_matrix": lambda q, v, a: batched.mass_matrix(model, q, backend=backend),
-         "forward_dynamics": lambda q, v, t: batched.forward_dynamics(model, q, v, t, backend=backend),
-         "rnea_derivatives": lambda q, v, a: derivatives.rnea_derivatives(model, q, v, a, backend=backend),
-         "forward_dynamics_derivatives": lambda q, v, t: derivatives.forward_dynamics_derivatives(
-             model, q, v, t, backend=backend)}[fn]
-    return _bind(f, args)
+    return _bind(ours_function(fn, model, backend), args)
+
+
+def sample_inputs(model, batch: int, seed: int = 0):
+    """(q, qd, qdd, τ = rnea(q, qd, qdd)), float64 (n, batch): q uniform in [-π, π), qd and
+    qdd standard normal."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi, np.pi, (model.nv, batch))
+    v, a = rng.normal(size=(2, model.nv, batch))
+    return q, v, a, np.asarray(batched.rnea(model, q, v, a))
+
+
+def arguments(fn: str, inputs):
+    """The three arguments of ``fn`` among ``sample_inputs``."""
+    q, v, a, tau = inputs
+    return (q, v, tau) if fn.startswith("forward") else (q, v, a)
 
 
 def dispatch_floor(args):
@@ -448,14 +467,11 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
             dtype = np.dtype(dtype_name)
             for B in sorted({b for fn in cfg["functions"]
                              for b in cfg.get("batch_sizes_by_function", {}).get(fn, cfg["batch_sizes"])}):
-                rng = np.random.default_rng(int(cfg.get("seed", 0)))
-                q = rng.uniform(-np.pi, np.pi, (model.nv, B))
-                v, a = rng.normal(size=(2, model.nv, B))
-                tau = np.asarray(batched.rnea(model, q, v, a))
+                inputs = sample_inputs(model, B, int(cfg.get("seed", 0)))
                 for fn in cfg["functions"]:
                     if B not in cfg.get("batch_sizes_by_function", {}).get(fn, cfg["batch_sizes"]):
                         continue
-                    args = (q, v, tau) if fn.startswith("forward") else (q, v, a)
+                    args = arguments(fn, inputs)
                     cast = [x.astype(dtype) for x in args]
                     impls = {f"ours-{b}": ours(fn, model, b, cast) for b in cfg["backends"]
                              if not _skipped(cfg, f"ours-{b}", robot, fn, dtype_name, B)}

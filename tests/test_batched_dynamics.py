@@ -265,3 +265,23 @@ def test_benchmark_harness_smoke(tmp_path):
     assert {r["function"] for r in rows} == {"rnea"}
     with pytest.raises(RuntimeError, match="before JAX starts"):
         bench.main([str(cfg_file), "--out", str(tmp_path / "out2"), "--xla-flags=--xla_cpu_enable_fast_math=false"])
+
+
+def test_profile_call_smoke(tmp_path):
+    """experiments/profile_call.py on the CPU: timings, buffer sizes and host events recorded."""
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).parents[1] / "experiments" / "profile_call.py"
+    spec = importlib.util.spec_from_file_location("profile_call", path)
+    prof = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(prof)
+    assert prof.main(["--robot", "ur5", "--function", "rnea", "--backend", "xla", "--batch", "8",
+                      "--dtype", "float64", "--depth", "1", "--calls", "2", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "profile.json").read_text())
+    assert report["ours"]["wall_us_per_call"] > 0 and report["buffers_MB"]["output"] > 0
+    assert report["host"] and all(r["us_per_call"] >= 0 for r in report["host"])
+    # events of a thread pool's threads are one group, per call
+    events = [("/host:CPU", "pool/1", "k", 3000.0, {}), ("/host:CPU", "pool/-2", "k", 1000.0, {})]
+    assert prof.by_name(events, calls=2, top=5) == [
+        {"line": "pool", "name": "k", "per_call": 1.0, "us_per_call": 2.0, "stats": {}}]
