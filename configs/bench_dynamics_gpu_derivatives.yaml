@@ -1,9 +1,10 @@
 # The derivative rows of issue 4's GPU targets (Panda, float32, batches ≥ 65,536) on the xla
-# backend, with the device's kernel count per call: the host's launch cost is what limited
-# them at 65,536 (2026-12-13). Run once as is and once per XLA flag variant, e.g.
+# backend, with the kernels the device runs per call. At 65,536 the host limits them: XLA
+# rewrites its CUDA graph's kernel arguments at every call (experiments/profile_call.py;
+# H100, 2026-12-13); command buffers off does not help (measured), e.g.
 #   python experiments/bench_dynamics.py configs/bench_dynamics_gpu_derivatives.yaml
 #   python experiments/bench_dynamics.py configs/bench_dynamics_gpu_derivatives.yaml \
-#       --xla-flags=--xla_gpu_enable_command_buffer= --skip "*/1048576" --out results/nocb
+#       --xla-flags=--xla_gpu_enable_command_buffer= --skip "*/262144" --out results/nocb
 robots: [panda]
 # each batch size is one 1-2.5 minute XLA compile on the card; at 1,048,576 the forward-dynamics
 # derivatives ran out of the H100's memory with 16 calls in flight (2026-12-13)

@@ -28,7 +28,8 @@ measures the device's throughput rather than one round trip. Peers:
 ``dispatch_floor: true`` adds a row ``jax-dispatch-floor``: a jitted trivial elementwise map
 of the same inputs, the per-call cost below which no JAX function of them can go (not a
 peer). ``device_time: true`` (GPU) records, for every row, the time the card is busy per
-call from a profiler trace, beside the wall time.
+call and the kernels and copies it runs per call, from a profiler trace, beside the wall time.
+``--xla-flags`` (or ``xla_flags:``) sets XLA flags for the run; ``--skip`` adds skip patterns.
 
 Ours: ``lietorch_cartan.dynamics.batched`` / ``.derivatives`` on each backend of
 ``backends``, batch-minor (n, batch) inputs as Pinocchio's ``*InParallel`` take them.
