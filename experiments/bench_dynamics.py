@@ -97,25 +97,39 @@ def measure(impls: dict, rounds: int, min_seconds: float, depth: int = 1) -> dic
     return {name: (first[name], times[name]) for name in impls}
 
 
-def device_profile(call, calls: int) -> tuple[float, float]:
-    """(seconds the device is busy per call, kernels and copies per call), over ``calls``
-    calls dispatched back to back: the union of the kernel and copy intervals the profiler
-    records on the GPU's stream lines — what the card spends, without the host's dispatch time."""
+def trace_events(call, calls: int) -> list[tuple]:
+    """[(plane, line, name, start_ns, duration_ns, stats)] of every event of a profiler trace
+    of ``calls`` calls dispatched back to back (after one untraced call); [] without a trace."""
     from jax.profiler import ProfileData
 
     jax.block_until_ready(call())
     with tempfile.TemporaryDirectory() as tmp:
         with jax.profiler.trace(tmp):
             jax.block_until_ready([call() for _ in range(calls)])
-        files = list(pathlib.Path(tmp).rglob("*.xplane.pb"))
-        if not files:
-            return float("nan"), float("nan")
-        spans = [(ev.start_ns, ev.start_ns + ev.duration_ns)
-                 for f in files for plane in ProfileData.from_file(str(f)).planes
-                 if plane.name.startswith("/device:GPU")
-                 for line in plane.lines if line.name.startswith("Stream")
-                 for ev in line.events]
+        return [(plane.name, line.name, ev.name, ev.start_ns, ev.duration_ns, dict(ev.stats))
+                for f in pathlib.Path(tmp).rglob("*.xplane.pb")
+                for plane in ProfileData.from_file(str(f)).planes
+                for line in plane.lines for ev in line.events]
+
+
+def device_busy(events, calls: int) -> tuple[float, float]:
+    """(seconds the device is busy per call, kernels and copies per call) of ``trace_events``
+    over ``calls`` calls: the union of the intervals on the GPU's stream lines — what the card
+    spends, without the host's dispatch time (NaN without a trace)."""
+    if not events:
+        return float("nan"), float("nan")
+    spans = [(start, start + ns) for _, _, _, start, ns, _ in on_device_streams(events)]
     return union_length(spans) * 1e-9 / calls, len(spans) / calls
+
+
+def on_device_streams(events) -> list[tuple]:
+    """The kernels and copies among ``trace_events``: events on the GPU planes' stream lines."""
+    return [e for e in events if e[0].startswith("/device:GPU") and e[1].startswith("Stream")]
+
+
+def device_profile(call, calls: int) -> tuple[float, float]:
+    """``device_busy`` of a trace of ``calls`` calls of ``call``."""
+    return device_busy(trace_events(call, calls), calls)
 
 
 def union_length(spans) -> float:
@@ -165,10 +179,15 @@ def arguments(fn: str, inputs):
     return (q, v, tau) if fn.startswith("forward") else (q, v, a)
 
 
+def floor_map(q, v, a):
+    """A trivial elementwise map of three (n, batch) arrays to one."""
+    return q * 1.0001 + v - a
+
+
 def dispatch_floor(args):
-    """A jitted elementwise map of the same inputs to one (n, batch) output: the time any
-    JAX function with these arguments costs per call (host dispatch + one trivial kernel)."""
-    return _bind(lambda q, v, a: q * 1.0001 + v - a, args)
+    """``floor_map`` jitted on the same inputs: the time any JAX function with these arguments
+    costs per call (host dispatch + one trivial kernel)."""
+    return _bind(floor_map, args)
 
 
 class AutoDiff:

@@ -25,7 +25,6 @@ import json
 import pathlib
 import re
 import sys
-import tempfile
 
 CU_CTX_LMEM_RESIZE_TO_MAX = 0x10
 
@@ -46,26 +45,11 @@ def retain_primary_context(flags: int, ordinal: int = 0) -> None:
     check("cuDevicePrimaryCtxRetain", ctypes.byref(context), device)
 
 
-def trace_events(call, calls: int):
-    """[(plane, line, name, duration_ns, stats)] of a trace of ``calls`` calls back to back."""
-    import jax
-    from jax.profiler import ProfileData
-
-    jax.block_until_ready(call())
-    with tempfile.TemporaryDirectory() as tmp:
-        with jax.profiler.trace(tmp):
-            jax.block_until_ready([call() for _ in range(calls)])
-        return [(plane.name, line.name, ev.name, ev.duration_ns, dict(ev.stats))
-                for f in pathlib.Path(tmp).rglob("*.xplane.pb")
-                for plane in ProfileData.from_file(str(f)).planes
-                for line in plane.lines if line.name != "python"  # the Python tracer's stack
-                for ev in line.events]
-
-
 def by_name(events, calls: int, top: int):
-    """Events grouped by (line, name): count and µs per call, largest first; one event's stats."""
+    """``trace_events`` grouped by (line, name): count and µs per call, largest first; one
+    event's stats."""
     groups = collections.defaultdict(lambda: [0, 0.0, None])
-    for _, line, name, ns, stats in events:
+    for _, line, name, _, ns, stats in events:
         g = groups[(re.sub(r"/-?\d+$", "", line), name)]  # one group over a pool's threads
         g[0] += 1
         g[1] += ns
@@ -103,22 +87,23 @@ def main(argv=None) -> int:
             bench.arguments(args.function, bench.sample_inputs(model, args.batch))]
     dev = [jax.device_put(x) for x in cast]
     compiled = jax.jit(bench.ours_function(args.function, model, args.backend)).lower(*dev).compile()
-    floor = jax.jit(lambda q, v, a: q * 1.0001 + v - a).lower(*dev).compile()
+    floor = jax.jit(bench.floor_map).lower(*dev).compile()
     mem = compiled.memory_analysis()
     report = {"device": jax.devices()[0].device_kind, "jax": jax.__version__, "args": vars(args),
               "buffers_MB": {k: getattr(mem, f"{k}_size_in_bytes") / 1e6
                              for k in ("argument", "output", "temp", "generated_code")} if mem else None}
+    traces = {}
     for name, c in (("ours", compiled), ("floor", floor)):
         call = lambda c=c: c(*dev)  # noqa: E731
         timed = bench.measure({name: call}, 3, 0.05, args.depth)[name][1]
-        busy, ops = bench.device_profile(call, args.calls)
+        traces[name] = bench.trace_events(call, args.calls)
+        busy, ops = bench.device_busy(traces[name], args.calls)
         report[name] = {"wall_us_per_call": min(timed) * 1e6, "device_us_per_call": busy * 1e6,
                         "device_ops_per_call": ops}
         print(f"[profile] {name:5s} wall {min(timed) * 1e6:9.1f} µs/call  device {busy * 1e6:9.1f} µs/call"
               f"  {ops:5.0f} device ops/call", flush=True)
-    events = trace_events(lambda: compiled(*dev), args.calls)
-    gpu = [e for e in events if e[0].startswith("/device:GPU") and e[1].startswith("Stream")]
-    host = [e for e in events if e[0].startswith("/host")]
+    gpu = bench.on_device_streams(traces["ours"])
+    host = [e for e in traces["ours"] if e[0].startswith("/host") and e[1] != "python"]  # not the Python tracer
     report["kernels"] = by_name(gpu, args.calls, args.top)
     report["host"] = by_name(host, args.calls, args.top)
     print(f"[profile] buffers (MB): {report['buffers_MB']}")

@@ -233,15 +233,21 @@ def test_pallas_kernel_in_interpreter(robot_zoo):
     assert rel(batched.rnea(model, q, qd, qdd, backend="pallas"), ref) < TOL
 
 
-def test_benchmark_harness_smoke(tmp_path):
-    """experiments/bench_dynamics.py end to end on a tiny configuration."""
+def load_experiment(name: str):
+    """The module of the script ``experiments/<name>.py``."""
     import importlib.util
     import pathlib
 
-    path = pathlib.Path(__file__).parents[1] / "experiments" / "bench_dynamics.py"
-    spec = importlib.util.spec_from_file_location("bench_dynamics", path)
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    path = pathlib.Path(__file__).parents[1] / "experiments" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_benchmark_harness_smoke(tmp_path):
+    """experiments/bench_dynamics.py end to end on a tiny configuration."""
+    bench = load_experiment("bench_dynamics")
     cfg = {"robots": ["ur5"], "batch_sizes": [3], "dtypes": ["float64"],
            "functions": ["rnea", "rnea_derivatives"], "backends": ["native"],
            "peers": ["pinocchio", "mujoco", "autodiff"], "rounds": 1, "min_seconds": 0.001,
@@ -269,19 +275,13 @@ def test_benchmark_harness_smoke(tmp_path):
 
 def test_profile_call_smoke(tmp_path):
     """experiments/profile_call.py on the CPU: timings, buffer sizes and host events recorded."""
-    import importlib.util
-    import pathlib
-
-    path = pathlib.Path(__file__).parents[1] / "experiments" / "profile_call.py"
-    spec = importlib.util.spec_from_file_location("profile_call", path)
-    prof = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(prof)
+    prof = load_experiment("profile_call")
     assert prof.main(["--robot", "ur5", "--function", "rnea", "--backend", "xla", "--batch", "8",
                       "--dtype", "float64", "--depth", "1", "--calls", "2", "--out", str(tmp_path)]) == 0
     report = json.loads((tmp_path / "profile.json").read_text())
     assert report["ours"]["wall_us_per_call"] > 0 and report["buffers_MB"]["output"] > 0
     assert report["host"] and all(r["us_per_call"] >= 0 for r in report["host"])
     # events of a thread pool's threads are one group, per call
-    events = [("/host:CPU", "pool/1", "k", 3000.0, {}), ("/host:CPU", "pool/-2", "k", 1000.0, {})]
+    events = [("/host:CPU", "pool/1", "k", 0, 3000.0, {}), ("/host:CPU", "pool/-2", "k", 5, 1000.0, {})]
     assert prof.by_name(events, calls=2, top=5) == [
         {"line": "pool", "name": "k", "per_call": 1.0, "us_per_call": 2.0, "stats": {}}]
