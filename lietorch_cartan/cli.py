@@ -1,4 +1,4 @@
-"""Command line: ``lietorch-cartan reproduce --out DIR``."""
+"""Command line: ``lietorch-cartan reproduce --out DIR`` (exit status 1 when a claim fails)."""
 
 from __future__ import annotations
 
@@ -21,9 +21,14 @@ def main(argv: list[str] | None = None) -> int:
         jax.config.update("jax_enable_x64", True)  # the reproductions are float64 studies
         from lietorch_cartan.reproduce import reproduce
 
-        report = reproduce(args.out, args.section)
-        print(f"wrote {report}")
-        return 0
+        report, ledger = reproduce(args.out, args.section)
+        failed = ledger.failed
+        print(f"wrote {report}: {len(ledger.claims) - len(failed)} of {len(ledger.claims)} "
+              f"claims PASS")
+        for c in failed:
+            print(f"FAIL {c.paper} {c.label}: {c.statement} (error {c.error:.2e}, "
+                  f"tolerance {c.tolerance:.1e})", file=sys.stderr)
+        return 1 if failed else 0
     return 2
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import algebra
 from ..groups import SE2, SE3, SO3, SU2, DualQuaternion
+from .claims import EPS32, check, erratum
 
 TITLE = "Lie algebra identities (groups and algebra core)"
 
@@ -162,20 +163,52 @@ def float32_accuracy(n_theta: int = 64, n_axes: int = 4, seed: int = 3,
     return out
 
 
+def killing_claims() -> None:
+    """Colón §2 (K = −2δ on su(2)), so(3), se(2), and Selig eq. 21's normalisation."""
+    rows = killing_table()
+    for name, label, res in rows:
+        paper, where = ("Colón", "§2, K(σ̄ᵢ, σ̄ⱼ)") if name == "su2" else ("toolkit", name)
+        check(paper, where, f"Killing form tr(ad x ad y) of {name} = {label}",
+              "algebra.killing_form", "closed form", res, 1e-12)
+    # Selig eq. 21 calls Q_∞ = [[−2I, 0], [0, 0]] the Killing form; tr(ad x ad y) on se(3) is
+    # twice that. −2I is the trace form tr(S₁S₂) of the 4×4 representation (= K of so(3)).
+    K = algebra.killing_form("se3")
+    Qinf = np.asarray(algebra.bi_invariant_metric(1.0, 0.0))
+    B = np.asarray(algebra.basis_matrices("se3"))
+    trace_form = np.einsum("iab,jba->ij", B, B)
+    erratum("Selig", "eq. 21 (normalisation)",
+            "Q_∞ = [[−2I, 0], [0, 0]] is the Killing form of se(3)",
+            "K_se3 = tr(ad x ad y) = [[−4I, 0], [0, 0]] = 2Q_∞; Q_∞ = tr(S₁S₂), the 4×4 "
+            "trace form (the Killing form of so(3) on ω)",
+            "max |K_se3 − Q| with Q = Q_∞ (printed) / 2Q_∞ (corrected), and max |Q_∞ − tr(S₁S₂)|",
+            "algebra.killing_form, algebra.bi_invariant_metric",
+            np.abs(K - Qinf).max(), max(np.abs(K - 2 * Qinf).max(),
+                                        np.abs(trace_form - Qinf).max()), 1e-12)
+
+
 def run(out_dir: pathlib.Path, progress) -> str:
     lines = ["### Killing forms from structure constants", "",
              "| algebra | expected | max residual |", "|---|---|---|"]
     lines += [f"| {a} | {e} | {r:.1e} |" for a, e, r in killing_table()]
+    killing_claims()
     progress("killing forms")
 
+    inv = ad_invariance()
     lines += ["", "### Ad-invariance of Q_p (Selig eq. 22), 256 random G ∈ SE(3)", "",
               "| α | β | max ‖Ad(G)ᵀ Q_p Ad(G) − Q_p‖ |", "|---|---|---|"]
-    lines += [f"| {a:g} | {b:g} | {r:.1e} |" for a, b, r in ad_invariance()]
+    lines += [f"| {a:g} | {b:g} | {r:.1e} |" for a, b, r in inv]
+    # |t| ≤ 3√3: Ad entries ≤ ~6, products of three ≤ ~100 ⇒ 1e-11 ≈ 450 ε₆₄·100
+    check("Selig", "eq. 22", "Ad(G)ᵀ Q_p Ad(G) = Q_p for all G ∈ SE(3), four (α, β)",
+          "algebra.bi_invariant_metric, SE3.adjoint", "invariant",
+          max(r for *_, r in inv), 1e-11)
     progress("Q_p invariance")
 
+    hom = su2_homomorphism()
     lines += ["", "### SU(2) → SO(3) homomorphism (normalised Pauli basis), 256 samples", "",
               "| identity | max residual |", "|---|---|"]
-    lines += [f"| {k} | {v:.1e} |" for k, v in su2_homomorphism().items()]
+    lines += [f"| {k} | {v:.1e} |" for k, v in hom.items()]
+    for k, v in hom.items():  # entries O(1) (|ξ| ~ 2): 1e-13 ≈ 450 ε₆₄
+        check("Colón", "§2, SU(2) → SO(3)", k + " = 0", "groups.SU2", "invariant", v, 1e-13)
     progress("SU2 → SO3")
 
     orders = (1, 2, 4, 8, 12, 16, 24)
@@ -184,6 +217,11 @@ def run(out_dir: pathlib.Path, progress) -> str:
               "| series | " + " | ".join(f"order {k}" for k in orders) + " |",
               "|---|" + "---|" * len(orders)]
     lines += [f"| {k} | " + " | ".join(f"{e:.1e}" for e in v) + " |" for k, v in conv.items()]
+    for k, v in conv.items():
+        # order-24 remainder of Σ adⁱ/(i+1)! with ‖ad‖ ≲ 2 is ≤ 2²⁵/26! ≈ 1e-19, and dexp⁻¹'s
+        # Bernoulli series converges for ‖ad‖ < 2π at rate (2/2π)²⁴ ≈ 1e-12: 1e-9 covers both
+        check("Selig", "eqs. 15–16", f"{k}: the series converges to the closed form",
+              "algebra.dexp / dexp_inv", "closed form", v[-1], 1e-9)
     progress("dexp series")
 
     acc = float32_accuracy()
@@ -191,5 +229,10 @@ def run(out_dir: pathlib.Path, progress) -> str:
               "| function | worst relative error | at θ |", "|---|---|---|"]
     lines += [f"| {k} | {e:.2e} | {t:.2e} |" for k, (e, t) in acc.items()]
     lines += ["", f"float32 machine epsilon: {np.finfo(np.float32).eps:.2e}."]
+    for k, (e, _) in acc.items():
+        # a few ulp per elementary operation over a few dozen of them: 64 ε₃₂
+        tol = 64 * EPS32
+        check("toolkit", "float32", f"{k}: float32 relative error vs float64",
+              k, "peer", e, tol)
     progress("float32 accuracy")
     return "\n".join(lines)

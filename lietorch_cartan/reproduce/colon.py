@@ -23,6 +23,7 @@ from ..kinematics import cartan_connections
 from ..models import (load_example_robot, mujoco_dynamics, mujoco_from_urdf, planar_2link,
                       pinocchio_dynamics)
 from ..models.robots import example_robot_urdf
+from .claims import EPS32, check
 
 TITLE = "Colón: Cartan connections and the recursive dynamics of robots"
 
@@ -130,6 +131,30 @@ def worked_example() -> tuple[str, dict[str, float]]:
     return "\n".join(lines), errors
 
 
+#: the worked example's checks: error key → (label, statement, implemented in)
+_EXAMPLE_CLAIMS = {
+    "Ξ(2), ∂ₜΞ(2) vs cartan_connections": (
+        "Thm. 1 / Lemma 5, eqs. 27, 30", "Ξ(2), ∂ₜΞ(2) by 2×2 su(2) matrices = the recursion",
+        "kinematics.cartan_connections"),
+    "A_O(2) vs cartan_connections": (
+        "Lemma 6, eq. 33", "A_O(2) = R(1)⁻¹(∂ₜΞ(1)X(1) + Ξ(1)(Ξ(1)X(1)))R(1) = the recursion",
+        "kinematics.cartan_connections"),
+    "τ (matrices) vs Craig closed form": (
+        "Thm. 3, eqs. 35–37", "τ from the su(2) matrix forces and torques = Craig's closed form",
+        "(su(2) matrices, this report)"),
+    "rnea su2 vs Craig closed form": ("eqs. 36–37", "rnea (su2) = Craig's closed form, g = 0",
+                                      "dynamics.rnea"),
+    "rnea so3 vs Craig closed form": ("eqs. 36–37", "rnea (so3) = Craig's closed form, g = 0",
+                                      "dynamics.rnea"),
+}
+
+
+def worked_example_claims(errors: dict[str, float]) -> None:
+    """Quantities O(1) in float64, a few dozen operations: 1e-13 ≈ 450 ε₆₄."""
+    for key, (label, statement, where) in _EXAMPLE_CLAIMS.items():
+        check("Colón", label, statement, where, "closed form", errors[key], 1e-13)
+
+
 def closed_form_agreement(n: int = 1000, seed: int = 0) -> list[tuple[str, float, float]]:
     """(representation, g, max |rnea − closed form|) over n random arms and states."""
     rng = np.random.default_rng(seed)
@@ -195,9 +220,9 @@ def peer_table(n: int = 4, seed: int = 0, progress: Callable[[str], None] = lamb
     return rows
 
 
-def float32_table(n: int = 4, seed: int = 1) -> list[tuple[str, str, float]]:
-    """(robot, function, max relative error of float32 vs float64) for the Panda and Talos
-    (float32 parameters and states; the float64 reference at the float32-rounded states)."""
+def float32_table(n: int = 4, seed: int = 1) -> list[tuple[str, str, float, float]]:
+    """(robot, function, max relative error of float32 vs float64, max cond₂ M(q)) for the
+    Panda and Talos (float32 parameters and states; float64 at the float32-rounded states)."""
     rows = []
     for name in ("panda", "talos"):
         model = load_example_robot(name)
@@ -205,14 +230,34 @@ def float32_table(n: int = 4, seed: int = 1) -> list[tuple[str, str, float]]:
         q, qd, qdd, _ = (x.astype(np.float32) for x in _states(model, n, seed))
         r64 = _ours(model, *(x.astype(np.float64) for x in (q, qd, qdd, qdd)))
         r32 = _ours(m32, q, qd, qdd, qdd)
+        cond = float(np.linalg.cond(np.asarray(r64["mass_matrix"])).max())
         for fname in ("rnea (so3)", "rnea (su2)", "mass_matrix", "forward_dynamics"):
-            rows.append((name, fname, _errors(r32[fname], r64[fname])[1]))
+            rows.append((name, fname, _errors(r32[fname], r64[fname])[1], cond))
     return rows
+
+
+def dynamics_claims(closed, peers, f32) -> None:
+    """Tolerances: torques ≲ 100 N·m over 1000 arms: 1e-10 absolute (≈ 5 ε₆₄·100·dozens of
+    ops); peers (different algorithms, same float64 model): 1e-10 relative for rnea and M,
+    cond(M)·1e-12 ≤ 1e-8 for forward dynamics (cond ≲ 1e4 on these robots); float32: 1e3 ε₃₂
+    for rnea and M, and cond₂(M)·1e2 ε₃₂ for forward dynamics (a linear solve)."""
+    check("Colón", "eqs. 36–37 + gravity", "rnea (su2, so3) = Craig's closed form over 1000 "
+          "random arms and states, g = 0 and 9.81", "dynamics.rnea", "closed form",
+          max(e for *_, e in closed), 1e-10)
+    for robot, _, fname, peer, _, rel in peers:
+        tol = 1e-8 if fname == "forward_dynamics" else 1e-10
+        check("Colón", "§5 recursion", f"{fname} = {peer} on {robot} (relative)",
+              f"dynamics.{fname.split(' ')[0]}", "peer", rel, tol)
+    for robot, fname, rel, cond in f32:
+        tol = (1e2 * cond if fname == "forward_dynamics" else 1e3) * EPS32
+        check("toolkit", "float32", f"{fname} on {robot}: float32 vs float64 (relative; "
+              f"cond₂ M = {cond:.0e})", f"dynamics.{fname.split(' ')[0]}", "peer", rel, tol)
 
 
 def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     progress("worked example")
-    example, _ = worked_example()
+    example, errors = worked_example()
+    worked_example_claims(errors)
     progress("closed form")
     closed = closed_form_agreement()
     start = time.perf_counter()
@@ -220,6 +265,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     peer_time = time.perf_counter() - start
     progress("float32")
     f32 = float32_table()
+    dynamics_claims(closed, peers, f32)
     parts = [
         "Colón's recursions, as implemented in `lietorch_cartan.kinematics.cartan_connections` "
         "and `lietorch_cartan.dynamics.rnea`: the Cartan connection Ξ(i) = R⁻¹Ξ(i−1)R + Ω "
@@ -241,6 +287,6 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     ] + [f"| {r} | {nq} | {f} | {p} | {a:.1e} | {e:.1e} |" for r, nq, f, p, a, e in peers] + [
         "", f"(peer comparisons computed in {peer_time:.1f} s, compilation included)", "",
         "### float32 against float64", "",
-        "| robot | function | max rel error |", "|---|---|---|",
-    ] + [f"| {r} | {f} | {e:.1e} |" for r, f, e in f32]
+        "| robot | function | max rel error | max cond₂ M(q) |", "|---|---|---|---|",
+    ] + [f"| {r} | {f} | {e:.1e} | {c:.1e} |" for r, f, e, c in f32]
     return "\n".join(parts)
