@@ -188,3 +188,25 @@ def test_algebra_jit_vmap():
     for out in (jax.jit(f)(x, y), jax.vmap(f)(x, y)):
         for a, b in zip(out, f(x, y)):
             np.testing.assert_allclose(a, b, atol=1e-13)
+
+
+def test_group_classes_name_algebras():
+    """Every algebra function takes a group class as ``curves`` does (DualQuaternion: se(3))."""
+    from lietorch_cartan import SE2, SO3, SU2, DualQuaternion
+
+    pairs = [(SO3, "so3"), (SU2, "su2"), (SE3, "se3"), (SE2, "se2"), (DualQuaternion, "se3")]
+    for G, name in pairs:
+        assert algebra.algebra_name(G) == name
+        assert algebra.group_of(G) is algebra.group_of(name)
+        x, y = rand(name, 4), rand(name, 4)
+        np.testing.assert_array_equal(algebra.bracket(x, y, G), algebra.bracket(x, y, name))
+        np.testing.assert_array_equal(algebra.bch(x, y, G), algebra.bch(x, y, name))
+        np.testing.assert_array_equal(algebra.dexp(x, G), algebra.dexp(x, name))
+        np.testing.assert_array_equal(algebra.dexp_inv(x, G, order=6),
+                                      algebra.dexp_inv(x, name, order=6))
+        np.testing.assert_array_equal(algebra.structure_constants(G),
+                                      algebra.structure_constants(name))
+        np.testing.assert_array_equal(algebra.killing_form(G), algebra.killing_form(name))
+        np.testing.assert_array_equal(algebra.basis_matrices(G), algebra.basis_matrices(name))
+    with pytest.raises(ValueError, match="no algebra registered"):
+        algebra.group_of(type("Other", (SE3,), {}))

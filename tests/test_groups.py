@@ -1,5 +1,7 @@
 """Lie groups against independent references: scipy (expm, Rotation, Slerp), Pinocchio,
-finite differences, jacfwd/jacrev, power series, and the group axioms."""
+finite differences, jacfwd/jacrev, power series, and the group axioms (also as hypothesis
+properties); retract/local, adjoint_action, batch indexing. Gradients on the singular set:
+test_singular_gradients.py; bad input: test_input_validation.py."""
 
 from __future__ import annotations
 
@@ -392,50 +394,6 @@ def test_jacobian_power_series(G):
     np.testing.assert_allclose(G.jacobian_left_inverse(xi), np.linalg.inv(J), atol=1e-11)
 
 
-# ---- finite gradients at singular points ----------------------------------------------------
-
-
-def _real(M):
-    return jnp.real(M) + jnp.imag(M) if jnp.iscomplexobj(M) else M
-
-
-def _scalars(G):
-    """Scalar functions covering exp, log, the action and the Jacobians (a NaN anywhere in a
-    gradient makes the summed gradient NaN). SU2 and DualQuaternion share the Jacobian
-    functions of SO3 and SE3 (same code), which are tested there."""
-    def group_side(x):
-        g = G.exp(x)
-        return (jnp.sum(_real(g.as_matrix())) + jnp.sum(g.log())
-                + jnp.sum(g @ jnp.ones(G.point_shape, x.dtype)))
-
-    def jacobians(x):
-        return jnp.sum(G.jacobian_left(x)) + jnp.sum(G.jacobian_left_inverse(x))
-
-    return (group_side,) if G in (SU2, DualQuaternion) else (group_side, jacobians)
-
-
-@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
-@pytest.mark.parametrize("G", GROUPS)
-def test_gradients_finite_at_singular_points(G, dtype):
-    """θ = 0 and θ = π (with and without translation): finite gradients of exp, log, action
-    and Jacobians, and d log(exp(x))/dx = I at x = 0."""
-    d, k = G.tangent_dim, rot_dim(G)
-    pts = np.zeros((4, d))
-    pts[2:, 0] = PI
-    pts[1::2, k:] = 0.3
-    pts = jnp.asarray(pts, dtype)
-    for f in _scalars(G):
-        grads = run_fast(jax.vmap(jax.grad(f)), pts)
-        assert grads.dtype == dtype
-        assert np.all(np.isfinite(np.asarray(grads))), (G.__name__, f.__name__, grads)
-    # log from the group side at the identity and at θ = π (SO3 folds there)
-    glog = run_fast(jax.vmap(jax.grad(lambda h: jnp.sum(h.log()))), G.exp(pts))
-    for leaf in jax.tree_util.tree_leaves(glog):
-        assert np.all(np.isfinite(np.asarray(leaf))), (G.__name__, "log")
-    J = jax.jacfwd(lambda x: G.exp(x).log())(jnp.zeros(d, dtype))
-    np.testing.assert_allclose(J, np.eye(d), atol=1e-6)
-
-
 # ---- float32 accuracy -----------------------------------------------------------------------
 
 
@@ -680,3 +638,101 @@ def test_normalize_and_dtype(G):
     assert G.identity(dtype=jnp.float32).dtype == jnp.float32
     assert G.exp(jnp.zeros(G.tangent_dim, jnp.float32)).log().dtype == jnp.float32
     assert issubclass(G, LieGroup)
+
+
+# ---- properties (hypothesis) ------------------------------------------------------------------
+
+
+def _tangent_strategy(G, bound):
+    """Tangents with every component in [−bound, bound] (|ω| ≤ √3·bound)."""
+    return st.lists(st.floats(-bound, bound), min_size=G.tangent_dim, max_size=G.tangent_dim)
+
+
+@pytest.mark.parametrize("G", GROUPS)
+def test_axioms_hypothesis(G):
+    """For random elements a, b, c (|ω| < π) and ξ: exp∘log, log∘exp, inverse, associativity,
+    the action, Ad(a) ξ = log(a exp(ξ) a⁻¹) = adjoint() ξ, local∘retract and retract∘local."""
+    eye = matrices(G.identity())
+
+    @settings(max_examples=12, deadline=None)
+    @given(_tangent_strategy(G, 1.7), _tangent_strategy(G, 1.7), _tangent_strategy(G, 1.7),
+           _tangent_strategy(G, 0.5), st.lists(st.floats(-3, 3), min_size=3, max_size=3))
+    def check(x, y, z, xi, p):
+        x, y, z, xi = (jnp.asarray(v) for v in (x, y, z, xi))
+        a, b, c = G.exp(x), G.exp(y), G.exp(z)
+        tol = dict(atol=1e-10)
+        np.testing.assert_allclose(matrices(G.exp(a.log())), matrices(a), **tol)
+        np.testing.assert_allclose(a.log(), x, **tol)
+        np.testing.assert_allclose(matrices(a @ a.inverse()), eye, **tol)
+        np.testing.assert_allclose(matrices((a @ b) @ c), matrices(a @ (b @ c)), **tol)
+        if G is not SU2:
+            pt = jnp.asarray(p[: G.point_shape[0]])
+            np.testing.assert_allclose((a @ b) @ pt, a @ (b @ pt), **tol)
+        Ad = a.adjoint_action(xi)
+        np.testing.assert_allclose(Ad, (a @ G.exp(xi) @ a.inverse()).log(), **tol)
+        np.testing.assert_allclose(Ad, a.adjoint() @ xi, **tol)
+        np.testing.assert_allclose(a.local(a.retract(xi)), xi, **tol)
+        np.testing.assert_allclose(matrices(a.retract(a.local(b))), matrices(b), **tol)
+
+    check()
+
+
+# ---- retract / local / adjoint_action / indexing (issue 14) ---------------------------------
+
+
+@pytest.mark.parametrize("G", GROUPS)
+def test_retract_local_definitions(G):
+    """retract(ξ) = g exp(ξ) and local(h) = log(g⁻¹ h) (jaxlie's rplus/rminus), batched and
+    broadcast; d retract(ξ)/dξ at 0 is the right-trivialised tangent (g⁻¹ ġ = ξ̇)."""
+    g, h = sample(G, (8,), 30), sample(G, (8,), 31)
+    xi = tangents(G, n=8, theta_max=2.0, seed=32)
+    np.testing.assert_allclose(matrices(g.retract(xi)), matrices(g) @ matrices(G.exp(xi)),
+                               atol=1e-12)
+    np.testing.assert_allclose(g.local(h), (g.inverse() @ h).log(), atol=0)
+    np.testing.assert_allclose(g[0].local(h), jnp.stack([g[0].local(h[i]) for i in range(8)]),
+                               atol=1e-13)
+    # identity: retract(0) = g, local(g) = 0
+    np.testing.assert_allclose(matrices(g.retract(jnp.zeros(G.tangent_dim))), matrices(g),
+                               atol=1e-15)
+    np.testing.assert_allclose(g.local(g), 0.0, atol=1e-12)
+
+
+def test_adjoint_action_se3_matches_matrix():
+    """The matrix-free SE3 Ad(g) ξ equals adjoint() @ ξ, batched and broadcast."""
+    g = sample(SE3, (5, 1), 33)
+    xi = jnp.asarray(rng.normal(size=(3, 6)))
+    want = np.einsum("...ij,...j->...i", np.asarray(g.adjoint()), np.asarray(xi))
+    np.testing.assert_allclose(g.adjoint_action(xi), want, atol=1e-13)
+
+
+@pytest.mark.parametrize("G", GROUPS)
+def test_getitem_broadcasts_like_the_constructor(G):
+    """g[i] indexes the broadcast batch: the same as indexing each parameter array after
+    broadcasting; Ellipsis, None, slices, integer and boolean arrays, negative and traced
+    indices; too many indices refused."""
+    g = sample(G, (3, 4), 34)
+    leaves = jax.tree_util.tree_leaves(g)
+    if G is SE3:  # a rotation shared by the batch (broadcast leaf)
+        g = SE3(SO3(leaves[0][0, :1]), leaves[1])
+    if G is SE2:
+        g = SE2(leaves[0][:1, :1], leaves[1])
+    full = [np.broadcast_to(x, (3, 4) + x.shape[-1:]) for x in jax.tree_util.tree_leaves(g)]
+    assert g.batch_shape == (3, 4)
+    mask = np.array([True, False, True, True])
+    s = slice(None)
+    # (index, the same index written out for the (3, 4, k) parameter arrays, batch shape)
+    for index, numpy_index, shape in [
+            (1, (1,), (4,)), ((1, -1), (1, -1), ()), ((..., 2), (s, 2), (3,)),
+            ((slice(None, 2), None, 0), (slice(None, 2), None, 0), (2, 1)),
+            (np.array([0, 2]), (np.array([0, 2]),), (2, 4)), ((s, mask), (s, mask), (3, 3)),
+            (None, (None,), (1, 3, 4)), ((..., None), (s, s, None), (3, 4, 1))]:
+        got = g[index]
+        assert got.batch_shape == shape, index
+        for a, b in zip(jax.tree_util.tree_leaves(got), full):
+            np.testing.assert_array_equal(a, b[numpy_index + (s,)])
+    traced = jax.jit(lambda g, i: g[i])(g, 2)
+    np.testing.assert_array_equal(params(traced), params(g[2]))
+    with pytest.raises(IndexError, match=r"3 indices for batch shape \(3, 4\)"):
+        g[0, 0, 0]
+    with pytest.raises(IndexError, match="one ellipsis"):
+        g[..., 0, ...]

@@ -1,6 +1,7 @@
 """Lie algebras: brackets, structure constants, Killing forms, the Q_p pencil, dexp, BCH."""
 
 from .brackets import (
+    algebra_name,
     basis_matrices,
     bracket,
     bracket_se2,
@@ -15,7 +16,7 @@ from .dexp import bch, dexp, dexp_inv, dexp_inv_series, dexp_series
 from .metric import bi_invariant_metric, inner
 
 __all__ = [
-    "basis_matrices", "bracket", "bracket_se2", "bracket_se3", "bracket_so3", "bracket_su2",
+    "algebra_name", "basis_matrices", "bracket", "bracket_se2", "bracket_se3", "bracket_so3", "bracket_su2",
     "group_of", "killing_form", "structure_constants", "bch", "dexp", "dexp_inv",
     "dexp_inv_series", "dexp_series", "bi_invariant_metric", "inner",
 ]

@@ -3,7 +3,8 @@
 For G = exp(ξ(t)): Ġ G⁻¹ = dexp(ξ) ξ̇ with dexp(ξ) = Σ_{i≥0} ad(ξ)ⁱ/(i+1)! (Selig eqs. 15–16,
 with the erratum that eq. 14's e^{θ(t)S} reads e^{S(t)}), and
 dexp(ξ)⁻¹ = Σ_{k≥0} B_k ad(ξ)ᵏ/k! (Bernoulli numbers, B₁ = −1/2). The closed forms are the
-groups' left Jacobians (``G.jacobian_left``, ``G.jacobian_left_inverse``).
+groups' left Jacobians (``G.jacobian_left``, ``G.jacobian_left_inverse``). ``algebra``: a name
+("so3", "su2", "se3", "se2") or a group class, as in ``brackets``.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def dexp_inv_series(ad, order: int):
     return _power_series(ad, [float(bernoulli(k)) / math.factorial(k) for k in range(order + 1)])
 
 
-def dexp(xi, algebra: str, order: int | None = None):
+def dexp(xi, algebra, order: int | None = None):
     """dexp(ξ) (..., n, n): the closed form (order=None) or the series to ``order``."""
     G = group_of(algebra)
     if order is None:
@@ -52,7 +53,7 @@ def dexp(xi, algebra: str, order: int | None = None):
     return dexp_series(G.ad(xi), order)
 
 
-def dexp_inv(xi, algebra: str, order: int | None = None):
+def dexp_inv(xi, algebra, order: int | None = None):
     """dexp(ξ)⁻¹ (..., n, n): the closed form (order=None) or the Bernoulli series."""
     G = group_of(algebra)
     if order is None:
@@ -60,13 +61,14 @@ def dexp_inv(xi, algebra: str, order: int | None = None):
     return dexp_inv_series(G.ad(xi), order)
 
 
-def bch(x, y, algebra: str, order: int = 4):
+def bch(x, y, algebra, order: int = 4):
     """log(exp(x) exp(y)) by the Baker–Campbell–Hausdorff series up to degree ``order`` ≤ 4.
 
     x + y + ½[x,y] + (1/12)([x,[x,y]] + [y,[y,x]]) − (1/24)[y,[x,[x,y]]].
     """
     if order not in (1, 2, 3, 4):
         raise ValueError(f"bch: order must be 1, 2, 3 or 4, got {order!r}")
+    group_of(algebra)
     b = lambda u, v: bracket(u, v, algebra)  # noqa: E731
     z = x + y
     if order >= 2:

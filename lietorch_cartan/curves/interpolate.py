@@ -10,7 +10,9 @@ solution with respect to the end conditions exactly (implicit function theorem),
 differentiating through the Newton iterations.
 
 Failure is reported, never hidden: every result carries ``result`` (``optimistix.RESULTS``),
-``converged`` and the end-condition ``residual``; ``throw=True`` raises instead.
+``converged`` and the end-condition ``residual``; ``throw=True`` raises instead. Bad data
+(T ≤ 0, non-finite or non-increasing spline times) raise a ValueError when concrete, under
+jit only in ``lietorch_cartan.groups.debug`` mode.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import jax.numpy as jnp
 import optimistix as optx
 from jaxtyping import Array, Float
 
-from lietorch_cartan.groups import SE3, SO3, LieGroup
+from lietorch_cartan.groups import SE3, SO3, LieGroup, checks
 
 from .solvers import RKMK4, LieODETerm, fixed_step_solve, group_bracket
 from .stationary import stationary_acceleration_vf
@@ -118,6 +120,10 @@ def interpolate(G0: LieGroup, G1: LieGroup, V0, V1, T=1.0, *, solver=None,
     V0 = jnp.asarray(V0, dtype)
     V1 = jnp.asarray(V1, dtype)
     T = jnp.asarray(T, dtype)
+    if T.ndim != 0:
+        raise ValueError(f"interpolate: T must be a scalar, got shape {T.shape}")
+    (T,) = checks.check_values((T,), [(lambda xp, T: ~(xp.isfinite(T) & (T > 0)),
+                                       "T must be finite and > 0")], "interpolate: T")
     solver = RKMK4() if solver is None else solver
     dV0, ddV0 = _hermite_guess(G0, G1, V0, V1, T)
     args = (solver, n_steps, G0, G1, V0, V1, T)
@@ -195,6 +201,10 @@ def spline(keyframes: LieGroup, times, V_start=None, V_end=None, *, solver=None,
     if times.shape != (K1,) or K1 < 2:
         raise ValueError(f"spline: times must have shape ({K1},) matching the keyframes "
                          f"(at least 2), got {times.shape}")
+    (times,) = checks.check_values((times,), [
+        (lambda xp, t: ~xp.all(xp.isfinite(t)), "times has a non-finite value (NaN or Inf)"),
+        (lambda xp, t: xp.any(t[1:] <= t[:-1]), "times must be strictly increasing"),
+    ], "spline: times")
     group = type(keyframes)
     n = group.tangent_dim
     for name, v in (("V_start", V_start), ("V_end", V_end)):

@@ -25,7 +25,8 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from lietorch_cartan.groups import SE3, LieGroup
+from lietorch_cartan.groups import LieGroup, checks
+from lietorch_cartan.groups.base import as_real
 
 from .solvers import RKMK4, LieODETerm, group_bracket
 
@@ -56,13 +57,9 @@ def lie_quadratic_vf(t, y, C):
 
 
 def adjoint_apply(G: LieGroup, x):
-    """Ad(G) x = G x G⁻¹ (..., n). SE3 without forming the 6×6 matrix:
-    Ad(R, p)(ω, v) = (Rω, p × Rω + Rv) (faster than the matrix in the benchmark); other groups:
-    G.adjoint() @ x."""
-    if isinstance(G, SE3):
-        w = G.rotation @ x[..., :3]
-        return jnp.concatenate([w, jnp.cross(G.translation, w) + G.rotation @ x[..., 3:]], -1)
-    return jnp.einsum("...ij,...j->...i", G.adjoint(), x)
+    """Ad(G) x = G x G⁻¹ (..., n): ``G.adjoint_action(x)`` (SE3 without forming the 6×6
+    matrix)."""
+    return G.adjoint_action(x)
 
 
 def first_integral_vf(t, y, X):
@@ -93,6 +90,8 @@ class StationaryAccelerationResult(eqx.Module):
 
 
 def _check(G0, vectors: dict, where: str):
+    """The vectors as (..., n) float arrays of G0's tangent (ints promoted to G0's dtype;
+    float16 and complex refused; finite in debug mode)."""
     if not isinstance(G0, LieGroup):
         raise TypeError(f"{where}: G0 must be a LieGroup element, got {type(G0).__name__}")
     n = type(G0).tangent_dim
@@ -103,17 +102,32 @@ def _check(G0, vectors: dict, where: str):
             raise ValueError(
                 f"{where}: {name} must have trailing size {n} (tangent of {type(G0).__name__}), "
                 f"got shape {v.shape}")
-        if not jnp.issubdtype(v.dtype, jnp.floating):
+        if not jnp.issubdtype(v.dtype, jnp.inexact):
             v = v.astype(G0.dtype)
-        out.append(v)
+        out.append(as_real(v, (n,), f"{where}: {name}"))
     return out
 
 
-def _solve(vf, y0, args, ts, solver, dt, stepsize_controller, max_steps, throw):
+def _check_times(ts, dt, where: str):
+    """ts: a non-empty 1-D array, finite and non-decreasing; dt (if given): finite and > 0.
+    Static problems raise at trace time, values when concrete (or under ``groups.debug``)."""
     ts = jnp.asarray(ts)
     if ts.ndim != 1 or ts.shape[0] < 1:
         raise ValueError(
-            f"ts must be a non-empty 1-D array of increasing times, got shape {ts.shape}")
+            f"{where}: ts must be a non-empty 1-D array of increasing times, got shape {ts.shape}")
+    (ts,) = checks.check_values((ts,), [
+        (lambda xp, t: ~xp.all(xp.isfinite(t)), "ts has a non-finite value (NaN or Inf)"),
+        (lambda xp, t: xp.any(t[1:] < t[:-1]), "ts must be non-decreasing"),
+    ], where)
+    if dt is not None:
+        (dt,) = checks.check_values((jnp.asarray(dt, ts.dtype),), [
+            (lambda xp, h: ~(xp.isfinite(h) & (h > 0)), "dt must be finite and > 0"),
+        ], f"{where}: dt")
+    return ts, dt
+
+
+def _solve(vf, y0, args, ts, solver, dt, stepsize_controller, max_steps, throw, where):
+    ts, dt = _check_times(ts, dt, where)
     t0, t1 = ts[0], ts[-1]
     if dt is None:
         dt = (t1 - t0) / 256
@@ -145,7 +159,9 @@ def integrate_stationary_acceleration(G0: LieGroup, V0, dV0, ddV0, ts, solver=No
     come from the solver's dense output on the group; ``throw=False`` reports failures in
     ``result``.
     """
-    V0, dV0, ddV0 = _check(G0, dict(V0=V0, dV0=dV0, ddV0=ddV0), "integrate_stationary_acceleration")
+    where = "integrate_stationary_acceleration"
+    V0, dV0, ddV0 = _check(G0, dict(V0=V0, dV0=dV0, ddV0=ddV0), where)
+    ts, dt = _check_times(ts, dt, where)
     solver = RKMK4() if solver is None else solver
     if form == "first_integral":
         X = adjoint_apply(G0.inverse(), ddV0)
@@ -156,7 +172,7 @@ def integrate_stationary_acceleration(G0: LieGroup, V0, dV0, ddV0, ts, solver=No
         raise ValueError(f"integrate_stationary_acceleration: form must be 'first_integral' or "
                          f"'third_order', got {form!r}")
     sol = _solve(stationary_acceleration_vf, (G0, V0, dV0, ddV0), None, ts, solver, dt,
-                 stepsize_controller, max_steps, throw)
+                 stepsize_controller, max_steps, throw, where)
     G, V, dV, ddV = sol.ys
     return StationaryAccelerationResult(sol.ts, G, V, dV, ddV, sol.result, sol.stats["num_steps"])
 
@@ -168,7 +184,7 @@ def integrate_lie_quadratic(G0: LieGroup, V0, dV0, C, ts, solver=None, dt=None, 
     C + [V, V̇] at the samples. Arguments as :func:`integrate_stationary_acceleration`."""
     V0, dV0, C = _check(G0, dict(V0=V0, dV0=dV0, C=C), "integrate_lie_quadratic")
     sol = _solve(lie_quadratic_vf, (G0, V0, dV0), C, ts, RKMK4() if solver is None else solver,
-                 dt, stepsize_controller, max_steps, throw)
+                 dt, stepsize_controller, max_steps, throw, "integrate_lie_quadratic")
     G, V, dV = sol.ys
     ddV = C + group_bracket(type(G0), V, dV)
     return StationaryAccelerationResult(sol.ts, G, V, dV, ddV, sol.result, sol.stats["num_steps"])
@@ -181,7 +197,7 @@ def integrate_first_integral(G0: LieGroup, V0, dV0, X, ts, solver=None, dt=None,
     :func:`integrate_stationary_acceleration`; V̈(0) = Ad(G0) X."""
     V0, dV0, X = _check(G0, dict(V0=V0, dV0=dV0, X=X), "integrate_first_integral")
     sol = _solve(first_integral_vf, (G0, V0, dV0), X, ts, RKMK4() if solver is None else solver,
-                 dt, stepsize_controller, max_steps, throw)
+                 dt, stepsize_controller, max_steps, throw, "integrate_first_integral")
     G, V, dV = sol.ys
     ddV = adjoint_apply(G, X)
     return StationaryAccelerationResult(sol.ts, G, V, dV, ddV, sol.result, sol.stats["num_steps"])

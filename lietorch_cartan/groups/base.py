@@ -14,6 +14,7 @@ G = exp(ξ(t)) is J_l(ξ) ξ̇) and ``J_r(ξ) = J_l(−ξ)`` gives the body velo
 from __future__ import annotations
 
 import abc
+import functools
 from typing import ClassVar, Self
 
 import equinox as eqx
@@ -21,17 +22,43 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import checks
+
 
 def jit_classmethod(fn):
     """A jitted classmethod (the class is a static argument). Group operations are jitted
     so that eager calls run one compiled kernel instead of dozens of op-by-op dispatches;
-    under an outer jit/vmap/grad they inline."""
-    return classmethod(jax.jit(fn, static_argnums=0))
+    under an outer jit/vmap/grad they inline. The compilation cache is keyed on the debug
+    flag (``checks.debug``), so turning it on re-traces with the checks."""
+    jitted = jax.jit(lambda cls, flag, *args: fn(cls, *args), static_argnums=(0, 1))
+
+    @functools.wraps(fn)
+    def call(cls, *args):
+        return jitted(cls, checks.debug_enabled(), *args)
+
+    return classmethod(call)
 
 
 def jit_staticmethod(fn):
-    """A jitted staticmethod."""
-    return staticmethod(jax.jit(fn))
+    """A jitted staticmethod (cache keyed on the debug flag, as ``jit_classmethod``)."""
+    jitted = jax.jit(lambda flag, *args: fn(*args), static_argnums=0)
+
+    @functools.wraps(fn)
+    def call(*args):
+        return jitted(checks.debug_enabled(), *args)
+
+    return staticmethod(call)
+
+
+def jit_method(fn):
+    """A jitted method (``self`` is a pytree argument; cache keyed on the debug flag)."""
+    jitted = jax.jit(lambda flag, *args: fn(*args), static_argnums=0)
+
+    @functools.wraps(fn)
+    def call(self, *args):
+        return jitted(checks.debug_enabled(), self, *args)
+
+    return call
 
 
 def default_dtype(dtype=None):
@@ -49,18 +76,25 @@ def _check_trailing(x, trailing: tuple[int, ...], name: str):
     return x
 
 
+def _refuse_half(x, name: str):
+    if jnp.issubdtype(x.dtype, jnp.floating) and jnp.finfo(x.dtype).bits < 32:
+        raise TypeError(f"{name}: {x.dtype} is not supported (use float32 or float64)")
+
+
 def as_real(x, trailing: tuple[int, ...], name: str):
     """``x`` as a real floating array with the given trailing shape, else a clear error.
 
-    Raises TypeError for complex input, ValueError for a wrong trailing shape. Integer and
-    boolean input is promoted to the default float dtype. Runs at trace time.
+    Raises TypeError for complex or float16/bfloat16 input, ValueError for a wrong trailing
+    shape. Integer and boolean input is promoted to the default float dtype. Runs at trace
+    time; in debug mode (``checks.debug``) also checks that the values are finite.
     """
     x = jnp.asarray(x)
     if jnp.issubdtype(x.dtype, jnp.complexfloating):
         raise TypeError(f"{name}: expected a real array, got dtype {x.dtype}")
+    _refuse_half(x, name)
     if not jnp.issubdtype(x.dtype, jnp.floating):
         x = x.astype(default_dtype())
-    return _check_trailing(x, trailing, name)
+    return checks.debug_finite(_check_trailing(x, trailing, name), name)
 
 
 def complex_dtype(real_dtype):
@@ -71,11 +105,12 @@ def complex_dtype(real_dtype):
 def as_complex(x, trailing: tuple[int, ...], name: str):
     """``x`` as a complex array with the given trailing shape (real input is promoted)."""
     x = jnp.asarray(x)
+    _refuse_half(x, name)
     if not jnp.issubdtype(x.dtype, jnp.complexfloating):
         if not jnp.issubdtype(x.dtype, jnp.floating):
             x = x.astype(default_dtype())
         x = x.astype(complex_dtype(x.dtype))
-    return _check_trailing(x, trailing, name)
+    return checks.debug_finite(_check_trailing(x, trailing, name), name)
 
 
 def unpack(x):
@@ -106,6 +141,16 @@ def vee3(W):
         [W[..., 2, 1] - W[..., 1, 2], W[..., 0, 2] - W[..., 2, 0], W[..., 1, 0] - W[..., 0, 1]],
         axis=-1,
     )
+
+
+def _axes_indexed(i) -> int:
+    """How many array axes one entry of an index consumes."""
+    if i is None or i is Ellipsis:
+        return 0
+    if isinstance(i, (slice, int, np.integer)):
+        return 1
+    dtype = getattr(i, "dtype", None) or np.asarray(i).dtype
+    return np.ndim(i) if dtype == np.bool_ else 1
 
 
 class LieGroup(eqx.Module):
@@ -196,7 +241,7 @@ class LieGroup(eqx.Module):
             return self._compose(other)
         return self._act(as_real(other, self.point_shape, f"{type(self).__name__} @ points"))
 
-    @jax.jit
+    @jit_method
     def interpolate(self, other: Self, t) -> Self:
         """Geodesic self·exp(t·log(self⁻¹·other)); t broadcasts over the batch (0 → self)."""
         t = jnp.asarray(t, dtype=self.dtype)
@@ -217,6 +262,43 @@ class LieGroup(eqx.Module):
         return jax.tree_util.tree_leaves(self)[0].dtype
 
     def __getitem__(self, index) -> Self:
-        """Index the batch axes (the trailing parameter axes are never indexed)."""
+        """Index the batch axes as numpy indexes an array of shape ``batch_shape``: the leaves
+        are first broadcast to it (as the operations broadcast them), the trailing parameter
+        axes are never indexed. Ellipsis, None, slices, integer and boolean arrays work."""
         index = index if isinstance(index, tuple) else (index,)
-        return jax.tree_util.tree_map(lambda x: x[index + (Ellipsis, slice(None))], self)
+        batch = self.batch_shape
+        ellipses = [k for k, i in enumerate(index) if i is Ellipsis]
+        if len(ellipses) > 1:
+            raise IndexError(f"{type(self).__name__}[...]: an index can only have one ellipsis")
+        used = sum(_axes_indexed(i) for i in index)
+        if used > len(batch):
+            raise IndexError(f"{type(self).__name__}[...]: {used} indices for batch shape {batch} "
+                             f"(the parameter axes cannot be indexed)")
+        if ellipses:
+            k = ellipses[0]
+            full = index[:k] + (Ellipsis,) + index[k + 1:] + (slice(None),)
+        else:
+            full = index + (Ellipsis, slice(None))
+        return jax.tree_util.tree_map(
+            lambda x: jnp.broadcast_to(x, batch + x.shape[-1:])[full], self)
+
+    # ---- retractions (jaxlie's rplus / rminus) ----------------------------------------------
+    @jit_method
+    def retract(self, xi) -> Self:
+        """g ⊕ ξ = g · exp(ξ) (jaxlie's ``rplus``): a right (body-frame) perturbation, ξ (..., n)."""
+        return self @ type(self).exp(xi)
+
+    @jit_method
+    def local(self, other: Self):
+        """other ⊖ g = log(g⁻¹ · other) (jaxlie's ``rminus(g, other)``) (..., n): the ξ with
+        ``g.retract(ξ) == other`` (for the double covers SU2/DualQuaternion, up to sign)."""
+        if type(other) is not type(self):
+            raise TypeError(f"{type(self).__name__}.local: other must be a {type(self).__name__}, "
+                            f"got {type(other).__name__}")
+        return (self.inverse() @ other).log()
+
+    @jit_method
+    def adjoint_action(self, xi):
+        """Ad(g) ξ (..., n), the tangent of g exp(ξ) g⁻¹ = exp(Ad(g) ξ)."""
+        xi = self._tangent(xi, "adjoint_action")
+        return jnp.einsum("...ij,...j->...i", self.adjoint(), xi)

@@ -5,6 +5,9 @@ Tangent ξ = (ω, vx, vy), angular first: hat(ξ) = [[0, −ω, vx], [ω, 0, vy]
 Ad(R, t) = [[1, 0], [(ty, −tx)ᵀ, R]]. ``log`` returns ω = atan2(sin, cos) ∈ (−π, π].
 With B = ωJ (J the 90° rotation): J_l = [[1, 0], [W (vy, −vx)ᵀ, V]], V = Σ Bᵏ/(k+1)!
 = sinc θ I + θ A J and W = Σ Bᵏ/(k+2)! = A I + θ B' J (A = (1−cos θ)/θ², B' = (θ−sin θ)/θ³).
+
+Construction: ``SE2(z, t)`` stores the arrays as given (shapes and dtypes checked only);
+``SE2.from_unit_complex`` and ``SE2.from_matrix`` check values (see ``checks``).
 """
 
 from __future__ import annotations
@@ -16,7 +19,16 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ._series import rodrigues_coefficients
-from .base import LieGroup, as_real, default_dtype, jit_classmethod, jit_staticmethod
+from . import checks
+from .base import (
+    LieGroup,
+    as_real,
+    default_dtype,
+    jit_classmethod,
+    jit_method,
+    jit_staticmethod,
+)
+from .se3 import homogeneous_matrix
 
 
 def _mat2(a, b, c, d):
@@ -69,6 +81,25 @@ class SE2(LieGroup):
         return cls(jnp.stack([jnp.cos(theta), jnp.sin(theta)], axis=-1), translation)
 
     @classmethod
+    def from_unit_complex(cls, unit_complex, translation, *, normalize: bool = False, atol=None):
+        """From (cos θ, sin θ) (..., 2) and a translation (..., 2), checked: finite, and
+        |z| = 1 within ``atol`` (``checks.default_atol``) — or, with ``normalize=True``, any
+        non-zero z, scaled to the unit circle."""
+        name = "SE2.from_unit_complex"
+        z = as_real(unit_complex, (2,), f"{name}: unit_complex")
+        t = as_real(translation, (2,), f"{name}: translation")
+        tol = checks.default_atol(z.dtype) if atol is None else float(atol)
+        norm = lambda xp, z: xp.sqrt(xp.sum(z * z, axis=-1))  # noqa: E731
+        if normalize:
+            problem = (lambda xp, z: norm(xp, z) <= tol, f"norm ≤ {tol:g}, cannot be normalised")
+        else:
+            problem = (lambda xp, z: xp.abs(norm(xp, z) - 1) > tol,
+                       f"not of unit norm (beyond {tol:g}; normalize=True scales it)")
+        (z,) = checks.check_values((z,), [checks.FINITE, problem], f"{name}: unit_complex")
+        (t,) = checks.check_values((t,), [checks.FINITE], f"{name}: translation")
+        return cls(z / norm(jnp, z)[..., None] if normalize else z, t)
+
+    @classmethod
     def identity(cls, batch_shape=(), dtype=jnp.float64):
         dtype = default_dtype(dtype)
         z = jnp.zeros(tuple(batch_shape) + (2,), dtype)
@@ -85,10 +116,15 @@ class SE2(LieGroup):
         t = jnp.stack([sinc * v[..., 0] - b * v[..., 1], b * v[..., 0] + sinc * v[..., 1]], -1)
         return cls(jnp.stack([c, s], axis=-1), t)
 
+    @classmethod
+    def from_matrix(cls, matrix, *, atol=None):
+        """From a (..., 3, 3) homogeneous matrix, checked: finite, bottom row (0, 0, 1),
+        rotation block orthogonal with det > 0 within ``atol`` (then projected to the circle)."""
+        return cls._from_homogeneous(homogeneous_matrix(matrix, 2, "SE2.from_matrix: matrix",
+                                                        atol))
+
     @jit_classmethod
-    def from_matrix(cls, matrix):
-        """From a (..., 3, 3) homogeneous matrix (rotation part projected to the circle)."""
-        M = as_real(matrix, (3, 3), "SE2.from_matrix")
+    def _from_homogeneous(cls, M):
         c = 0.5 * (M[..., 0, 0] + M[..., 1, 1])
         s = 0.5 * (M[..., 1, 0] - M[..., 0, 1])
         z = jnp.stack([c, s], axis=-1)
@@ -103,7 +139,7 @@ class SE2(LieGroup):
         t = jax.random.uniform(k2, tuple(batch_shape) + (2,), dtype, -1.0, 1.0)
         return cls.from_rotation_translation(theta, t)
 
-    @jax.jit
+    @jit_method
     def log(self):
         """(ω, vx, vy) (..., 3), ω ∈ (−π, π], v = V(ω)⁻¹ t."""
         theta = jnp.arctan2(self.unit_complex[..., 1], self.unit_complex[..., 0])
@@ -111,7 +147,7 @@ class SE2(LieGroup):
         v = (_v_inverse(theta, D) @ self.translation[..., None])[..., 0]
         return jnp.concatenate([theta[..., None], v], axis=-1)
 
-    @jax.jit
+    @jit_method
     def as_matrix(self):
         """Homogeneous matrix (..., 3, 3)."""
         c, s = self.unit_complex[..., 0], self.unit_complex[..., 1]
@@ -121,12 +157,12 @@ class SE2(LieGroup):
                 jnp.stack([z, z, o], -1)]
         return jnp.stack(rows, axis=-2)
 
-    @jax.jit
+    @jit_method
     def inverse(self):
         c, s = self.unit_complex[..., 0], self.unit_complex[..., 1]
         return type(self)(jnp.stack([c, -s], axis=-1), -_rot2(c, -s, self.translation))
 
-    @jax.jit
+    @jit_method
     def adjoint(self):
         """Ad (..., 3, 3) = [[1, 0, 0], [ty, c, −s], [−tx, s, c]]."""
         c, s = self.unit_complex[..., 0], self.unit_complex[..., 1]
@@ -134,19 +170,19 @@ class SE2(LieGroup):
         col = jnp.stack([t[..., 1], -t[..., 0]], axis=-1)
         return _assemble(jnp.ones_like(c), col, _mat2(c, -s, s, c))
 
-    @jax.jit
+    @jit_method
     def normalize(self):
         z = self.unit_complex
         return type(self)(z / jnp.linalg.norm(z, axis=-1, keepdims=True), self.translation)
 
-    @jax.jit
+    @jit_method
     def _compose(self, other):
         c1, s1 = self.unit_complex[..., 0], self.unit_complex[..., 1]
         c2, s2 = other.unit_complex[..., 0], other.unit_complex[..., 1]
         z = jnp.stack([c1 * c2 - s1 * s2, c1 * s2 + s1 * c2], axis=-1)
         return type(self)(z, self.translation + _rot2(c1, s1, other.translation))
 
-    @jax.jit
+    @jit_method
     def _act(self, points):
         c, s = self.unit_complex[..., 0], self.unit_complex[..., 1]
         return _rot2(c, s, points) + self.translation

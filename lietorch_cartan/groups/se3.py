@@ -3,6 +3,10 @@
 Tangent vectors ξ = (ω, v), angular first (Selig's screws): hat(ξ) = [[ω×, v], [0, 0]],
 ``SE3.exp(ξ).as_matrix() == expm(hat(ξ))``, ad(ξ) = [[Ω, 0], [V, Ω]] (Selig eq. 4),
 Ad(R, t) = [[R, 0], [t× R, R]]. ``log`` folds the rotation (θ ∈ [0, π]).
+
+Construction: ``SE3(rotation, t)`` takes an ``SO3`` (build it with the checked
+``SO3.from_quaternion`` / ``SO3.from_matrix`` when the data come from outside);
+``SE3.from_matrix`` checks the whole homogeneous matrix (see ``checks``).
 """
 
 from __future__ import annotations
@@ -11,9 +15,11 @@ from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from . import _quaternion as Q
+from . import checks
 from ._series import Angle, closed_forms, half_angle, rodrigues_coefficients
 from .base import (
     LieGroup,
@@ -21,12 +27,13 @@ from .base import (
     default_dtype,
     hat3,
     jit_classmethod,
+    jit_method,
     jit_staticmethod,
     pack,
     unpack,
     vee3,
 )
-from .so3 import SO3, so3_jacobian_left_inverse
+from .so3 import SO3, rotation_problems, so3_jacobian_left_inverse
 
 
 def _blocks(a, b, c, d):
@@ -74,6 +81,24 @@ def se3_log(wxyz, t, fold: bool):
     return pack(*omega, *v)
 
 
+def homogeneous_matrix(matrix, d: int, name: str, atol):
+    """A checked (..., d+1, d+1) homogeneous matrix: finite, bottom row (0, …, 0, 1) and a
+    rotation block (``so3.rotation_problems``, any d) within ``atol``."""
+    M = as_real(matrix, (d + 1, d + 1), name)
+    tol = checks.default_atol(M.dtype) if atol is None else float(atol)
+    last = np.eye(d + 1)[-1]
+
+    def bottom(xp, M):
+        return xp.max(xp.abs(M[..., d, :] - last.astype(M.dtype)), axis=-1) > tol
+
+    rotation = [(lambda xp, M, bad=bad: bad(xp, M[..., :d, :d]), what)
+                for bad, what in rotation_problems(tol, d)[1:]]
+    finite = (lambda xp, M: ~xp.all(xp.isfinite(M), axis=(-2, -1)), checks.FINITE[1])
+    row = f"bottom row is not {tuple(int(v) for v in last)} (beyond {tol:g})"
+    (M,) = checks.check_values((M,), [finite, (bottom, row), *rotation], name)
+    return M
+
+
 class SE3(LieGroup):
     """Rigid motions x ↦ R x + t; ``rotation``: SO3, ``translation``: (..., 3)."""
 
@@ -106,11 +131,16 @@ class SE3(LieGroup):
         q = (w, k * omega[0], k * omega[1], k * omega[2])
         return cls(SO3(pack(*q)), pack(*_translation_part(omega, v, w, k, ang)))
 
+    @classmethod
+    def from_matrix(cls, matrix, *, atol=None):
+        """From a (..., 4, 4) homogeneous matrix, checked: finite, bottom row (0, 0, 0, 1),
+        rotation block orthogonal with det > 0, within ``atol`` (``checks.default_atol``)."""
+        return cls._from_homogeneous(homogeneous_matrix(matrix, 3, "SE3.from_matrix: matrix",
+                                                        atol))
+
     @jit_classmethod
-    def from_matrix(cls, matrix):
-        """From a (..., 4, 4) homogeneous matrix."""
-        M = as_real(matrix, (4, 4), "SE3.from_matrix")
-        return cls(SO3.from_matrix(M[..., :3, :3]), M[..., :3, 3])
+    def _from_homogeneous(cls, M):
+        return cls(SO3(Q.matrix_to_quat(M[..., :3, :3])), M[..., :3, 3])
 
     @classmethod
     def sample_uniform(cls, key, batch_shape=(), dtype=jnp.float64):
@@ -120,12 +150,12 @@ class SE3(LieGroup):
         t = jax.random.uniform(k2, tuple(batch_shape) + (3,), dtype, -1.0, 1.0)
         return cls(SO3.sample_uniform(k1, batch_shape, dtype), t)
 
-    @jax.jit
+    @jit_method
     def log(self):
         """ξ = (ω, v) (..., 6): ω = log R (θ ∈ [0, π]), v = J_l(ω)⁻¹ t."""
         return se3_log(self.rotation.wxyz, self.translation, fold=True)
 
-    @jax.jit
+    @jit_method
     def as_matrix(self):
         """Homogeneous matrix (..., 4, 4)."""
         R = self.rotation.as_matrix()
@@ -135,32 +165,42 @@ class SE3(LieGroup):
         bottom = jnp.broadcast_to(last, top.shape[:-2] + (1, 4))
         return jnp.concatenate([top, bottom], axis=-2)
 
-    @jax.jit
+    @jit_method
     def inverse(self):
         w, x, y, z = unpack(self.rotation.wxyz)
         qc = (w, -x, -y, -z)
         t = Q.qrotate_c(qc, unpack(self.translation))
         return type(self)(SO3(pack(*qc)), pack(*(-ti for ti in t)))
 
-    @jax.jit
+    @jit_method
     def adjoint(self):
         """Ad (..., 6, 6) = [[R, 0], [t× R, R]] in (ω, v) order."""
         R = self.rotation.as_matrix()
         TR = hat3(self.translation) @ R
         return _blocks(R, jnp.zeros_like(TR), TR, jnp.broadcast_to(R, TR.shape))
 
-    @jax.jit
+    @jit_method
+    def adjoint_action(self, xi):
+        """Ad(g) ξ = (Rω, t × Rω + Rv) (..., 6), without forming the 6×6 matrix."""
+        xi = unpack(self._tangent(xi, "adjoint_action"))
+        q = unpack(self.rotation.wxyz)
+        w = Q.qrotate_c(q, xi[:3])
+        v = Q.qrotate_c(q, xi[3:])
+        tw = Q.cross_c(unpack(self.translation), w)
+        return pack(*w, *(a + b for a, b in zip(tw, v)))
+
+    @jit_method
     def normalize(self):
         return type(self)(self.rotation.normalize(), self.translation)
 
-    @jax.jit
+    @jit_method
     def _compose(self, other):
         q1 = unpack(self.rotation.wxyz)
         t = Q.qrotate_c(q1, unpack(other.translation))
         t = tuple(a + b for a, b in zip(unpack(self.translation), t))
         return type(self)(SO3(pack(*Q.qmul_c(q1, unpack(other.rotation.wxyz)))), pack(*t))
 
-    @jax.jit
+    @jit_method
     def _act(self, points):
         p = Q.qrotate_c(unpack(self.rotation.wxyz), unpack(points))
         return pack(*(a + b for a, b in zip(p, unpack(self.translation))))

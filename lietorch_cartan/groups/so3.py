@@ -1,5 +1,9 @@
 """SO(3) as unit quaternions (w, x, y, z); the quotient of SU(2) by ±1.
 
+Construction: ``SO3(wxyz)`` stores the array as given (shape and dtype checked only: the fast
+path, which ``normalize`` relies on); ``SO3.from_quaternion(wxyz, normalize=...)`` and
+``SO3.from_matrix`` check values (unit norm, a proper rotation, finite) — see ``checks``.
+
 ``SO3.log`` folds the quaternion to w ≥ 0, so it returns the rotation vector with θ ∈ [0, π].
 Tangent basis: so(3) ≅ ℝ³ with hat(ω) = [ω]×, [x, y] = x × y.
 """
@@ -14,11 +18,49 @@ from jaxtyping import Array, Float
 
 from . import _quaternion as Q
 from ._series import rodrigues_coefficients
-from .base import LieGroup, as_real, default_dtype, hat3, jit_classmethod, jit_staticmethod, vee3
+from . import checks
+from .base import (
+    LieGroup,
+    as_real,
+    default_dtype,
+    hat3,
+    jit_classmethod,
+    jit_method,
+    jit_staticmethod,
+    vee3,
+)
 
 
 def _eye3(like):
     return jnp.broadcast_to(jnp.eye(3, dtype=like.dtype), like.shape[:-1] + (3, 3))
+
+
+def rotation_problems(atol: float, d: int = 3):
+    """``checks.check_values`` problems of a (..., d, d) rotation matrix: finite, orthogonal
+    (max |RᵀR − I| ≤ atol), det R > 0 (not a reflection)."""
+    def orthogonal(xp, R):
+        RtR = xp.einsum("...ji,...jk->...ik", R, R)
+        return xp.max(xp.abs(RtR - xp.eye(d, dtype=R.dtype)), axis=(-2, -1)) > atol
+
+    return [
+        (lambda xp, R: ~xp.all(xp.isfinite(R), axis=(-2, -1)), checks.FINITE[1]),
+        (orthogonal, f"not orthogonal (max |RᵀR − I| > {atol:g})"),
+        (lambda xp, R: xp.linalg.det(R) < 0, "a reflection (det = −1), not a rotation"),
+    ]
+
+
+def unit_quaternion(cls, wxyz, normalize: bool, atol, name: str):
+    """The checked (..., 4) quaternion of ``from_quaternion`` (see there)."""
+    q = as_real(wxyz, (4,), name)
+    tol = checks.default_atol(q.dtype) if atol is None else float(atol)
+    norm = lambda xp, q: xp.sqrt(xp.sum(q * q, axis=-1))  # noqa: E731
+    if normalize:
+        problem = (lambda xp, q: norm(xp, q) <= tol, f"norm ≤ {tol:g}, cannot be normalised")
+    else:
+        problem = (lambda xp, q: xp.abs(norm(xp, q) - 1) > tol,
+                   f"not a unit quaternion (| |q| − 1 | > {tol:g}; normalize=True scales it)")
+    (q,) = checks.check_values((q,), [checks.FINITE, problem], name)
+    return q / norm(jnp, q)[..., None] if normalize else q
 
 
 def so3_jacobian_left(omega):
@@ -47,6 +89,13 @@ class QuaternionGroup(LieGroup):
         self.wxyz = as_real(wxyz, (4,), f"{type(self).__name__}.wxyz")
 
     @classmethod
+    def from_quaternion(cls, wxyz, *, normalize: bool = False, atol=None):
+        """From a (..., 4) quaternion (w, x, y, z), checked: finite, and unit within ``atol``
+        (default ``checks.default_atol``) — or, with ``normalize=True``, any non-zero
+        quaternion, scaled to unit norm. Concrete input: ValueError; traced: debug mode."""
+        return cls(unit_quaternion(cls, wxyz, normalize, atol, f"{cls.__name__}.from_quaternion: wxyz"))
+
+    @classmethod
     def identity(cls, batch_shape=(), dtype=jnp.float64):
         q = jnp.zeros(tuple(batch_shape) + (4,), default_dtype(dtype))
         return cls(q.at[..., 0].set(1.0))
@@ -62,24 +111,24 @@ class QuaternionGroup(LieGroup):
         q = jax.random.normal(key, tuple(batch_shape) + (4,), default_dtype(dtype))
         return cls(q / jnp.linalg.norm(q, axis=-1, keepdims=True))
 
-    @jax.jit
+    @jit_method
     def inverse(self):
         return type(self)(Q.qconj(self.wxyz))
 
-    @jax.jit
+    @jit_method
     def adjoint(self):
         """Ad (..., 3, 3): the rotation matrix of the quaternion (for SU2: of to_so3())."""
         return Q.quat_to_matrix(self.wxyz)
 
-    @jax.jit
+    @jit_method
     def normalize(self):
         return type(self)(self.wxyz / jnp.linalg.norm(self.wxyz, axis=-1, keepdims=True))
 
-    @jax.jit
+    @jit_method
     def _compose(self, other):
         return type(self)(Q.qmul(self.wxyz, other.wxyz))
 
-    @jax.jit
+    @jit_method
     def _act(self, points):
         return Q.qrotate(self.wxyz, points)
 
@@ -100,17 +149,26 @@ class QuaternionGroup(LieGroup):
 class SO3(QuaternionGroup):
     """Rotations, stored as unit quaternions ``wxyz`` of shape (..., 4)."""
 
-    @jit_classmethod
-    def from_matrix(cls, matrix):
-        """From a (..., 3, 3) rotation matrix (Shepperd's method)."""
-        return cls(Q.matrix_to_quat(as_real(matrix, (3, 3), "SO3.from_matrix")))
+    @classmethod
+    def from_matrix(cls, matrix, *, atol=None):
+        """From a (..., 3, 3) rotation matrix (Shepperd's method), checked: finite,
+        orthogonal within ``atol`` (default ``checks.default_atol``), det > 0."""
+        name = "SO3.from_matrix: matrix"
+        R = as_real(matrix, (3, 3), name)
+        tol = checks.default_atol(R.dtype) if atol is None else float(atol)
+        (R,) = checks.check_values((R,), rotation_problems(tol), name)
+        return cls._from_rotation_matrix(R)
 
-    @jax.jit
+    @jit_classmethod
+    def _from_rotation_matrix(cls, R):
+        return cls(Q.matrix_to_quat(R))
+
+    @jit_method
     def log(self):
         """Rotation vector (..., 3) with θ = |ω| ∈ [0, π] (the sign of q is folded)."""
         return Q.qlog(self.wxyz, fold=True)
 
-    @jax.jit
+    @jit_method
     def as_matrix(self):
         """Rotation matrix (..., 3, 3)."""
         return Q.quat_to_matrix(self.wxyz)

@@ -14,6 +14,8 @@ usual quaternion rotation: ``SU2.exp(ξ).to_so3() == SO3.exp(ξ)`` with the same
 No sign folding: ``log`` returns ξ with θ = |ξ| ∈ [0, 2π] (θ > π exactly when w < 0), so
 ``exp(log(g)) == g`` on all of SU(2); at g = −I the axis is undefined and (2π, 0, 0) is
 returned. ``from_so3`` returns the lift with w ≥ 0.
+
+Construction as SO3: ``SU2(wxyz)`` unchecked, ``from_quaternion`` and ``from_matrix`` checked.
 """
 
 from __future__ import annotations
@@ -22,11 +24,13 @@ import jax
 import jax.numpy as jnp
 
 from . import _quaternion as Q
+from . import checks
 from .base import (
     as_complex,
     as_real,
     complex_dtype,
     jit_classmethod,
+    jit_method,
     jit_staticmethod,
     unpack,
 )
@@ -43,18 +47,48 @@ def pauli_basis(dtype=None):
     return jnp.stack([0.5j * s1, -0.5j * s2, 0.5j * s3])
 
 
+def _quaternion_of(xp, U):
+    """(w, x, y, z) (..., 4) read off [[w + iz, −y + ix], [y + ix, w − iz]] (averaged)."""
+    w = 0.5 * xp.real(U[..., 0, 0] + U[..., 1, 1])
+    z = 0.5 * xp.imag(U[..., 0, 0] - U[..., 1, 1])
+    x = 0.5 * xp.imag(U[..., 0, 1] + U[..., 1, 0])
+    y = 0.5 * xp.real(U[..., 1, 0] - U[..., 0, 1])
+    return xp.stack([w, x, y, z], axis=-1)
+
+
+def _matrix_of(xp, w, x, y, z):
+    """[[w + iz, −y + ix], [y + ix, w − iz]] (..., 2, 2) complex."""
+    a = w + 1j * z
+    b = -y + 1j * x
+    return xp.stack([xp.stack([a, b], -1), xp.stack([-xp.conj(b), xp.conj(a)], -1)], -2)
+
+
 class SU2(QuaternionGroup):
     """Unit quaternions ``wxyz`` (..., 4) as elements of SU(2) (sign kept)."""
 
+    @classmethod
+    def from_matrix(cls, matrix, *, atol=None):
+        """From a (..., 2, 2) complex SU(2) matrix [[w + iz, −y + ix], [y + ix, w − iz]],
+        checked: finite, of that form and unitary (w² + x² + y² + z² = 1) within ``atol``."""
+        name = "SU2.from_matrix: matrix"
+        U = as_complex(matrix, (2, 2), name)
+        tol = checks.default_atol(jnp.real(U).dtype) if atol is None else float(atol)
+
+        def not_su2(xp, U):
+            q = _quaternion_of(xp, U)
+            rebuilt = _matrix_of(xp, *(q[..., i] for i in range(4)))
+            off = xp.max(xp.abs(U - rebuilt), axis=(-2, -1))
+            return (off > tol) | (xp.abs(xp.sum(q * q, axis=-1) - 1) > tol)
+
+        (U,) = checks.check_values((U,), [
+            (lambda xp, U: ~xp.all(xp.isfinite(U), axis=(-2, -1)), checks.FINITE[1]),
+            (not_su2, f"not a special unitary matrix (beyond {tol:g})"),
+        ], name)
+        return cls._from_su2_matrix(U)
+
     @jit_classmethod
-    def from_matrix(cls, matrix):
-        """From a (..., 2, 2) complex SU(2) matrix [[w + iz, −y + ix], [y + ix, w − iz]]."""
-        U = as_complex(matrix, (2, 2), "SU2.from_matrix")
-        w = 0.5 * jnp.real(U[..., 0, 0] + U[..., 1, 1])
-        z = 0.5 * jnp.imag(U[..., 0, 0] - U[..., 1, 1])
-        x = 0.5 * jnp.imag(U[..., 0, 1] + U[..., 1, 0])
-        y = 0.5 * jnp.real(U[..., 1, 0] - U[..., 0, 1])
-        return cls(jnp.stack([w, x, y, z], axis=-1))
+    def _from_su2_matrix(cls, U):
+        return cls(_quaternion_of(jnp, U))
 
     @jit_classmethod
     def from_so3(cls, rotation: SO3):
@@ -66,18 +100,15 @@ class SU2(QuaternionGroup):
         """The adjoint action on su(2) ≅ ℝ³: X ↦ S X S⁻¹, as an SO3 (same quaternion)."""
         return SO3(self.wxyz)
 
-    @jax.jit
+    @jit_method
     def log(self):
         """ξ (..., 3) with expm(ξ·σ̄) = self, θ = |ξ| ∈ [0, 2π] (no folding)."""
         return Q.qlog(self.wxyz, fold=False)
 
-    @jax.jit
+    @jit_method
     def as_matrix(self):
         """Complex 2×2 matrix w I + 2(x σ̄₁ + y σ̄₂ + z σ̄₃) (..., 2, 2)."""
-        w, x, y, z = unpack(self.wxyz)
-        a = jax.lax.complex(w, z)
-        b = jax.lax.complex(-y, x)
-        return jnp.stack([jnp.stack([a, b], -1), jnp.stack([-jnp.conj(b), jnp.conj(a)], -1)], -2)
+        return _matrix_of(jnp, *unpack(self.wxyz))
 
     @jit_staticmethod
     def hat(xi):
