@@ -9,6 +9,8 @@ import numpy as np
 
 from lietorch_cartan import groundtruth as G
 
+from .claims import check
+
 TITLE = "Ground truth: rollouts against MuJoCo C (mj_step) and MJX"
 
 #: small embedded defaults: (robot, integrator, batch, simulators)
@@ -27,11 +29,21 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         q0, qd0, tau = G.random_inputs(gt, batch, STEPS, seed=0)
         results.append(G.compare(gt, q0, qd0, tau, simulators=sims, dynamics_every=0,
                                  progress=progress))
+    for r in results:
+        m, final = r["meta"], r["final"]
+        for sim in (s for s in final if s.startswith("toolkit")):
+            # "the same size as float64 rounding": within an order of magnitude of the gap
+            # that a one-ulp change of the start opens in MuJoCo itself
+            check("toolkit", "rollout = mj_step", f"{sim} final q error on {m['robot']} "
+                  f"({m['integrator']}) / MuJoCo's one-ulp gap", "dynamics.rollout", "peer",
+                  final[sim]["q"] / final["mujoco_c_ulp"]["q"], 10.0)
     G.plot_errors(results, out_dir / "groundtruth_errors.png")
     progress("energy drift")
     gt = G.ground_truth("double_pendulum", dt=DT, integrator="rk4")
     drift = G.energy_drift(gt, np.array([0.6, -0.4]), np.array([0.5, 0.0]),
                            [2e-3, 1e-3, 5e-4], 0.5)
+    check("toolkit", "RK4 energy drift", "fitted order of the energy drift within 0.5 of 4",
+          "dynamics.rollout (rk4)", "finite differences", abs(drift["slope"] - 4.0), 0.5)
     rows = "\n".join(f"| {dt:g} | {d:.2e} |" for dt, d in zip(drift["dts"], drift["drift"]))
     return f"""
 Same integrator and time step on both sides (dt = {DT} s, {STEPS} steps, float64):
@@ -42,7 +54,7 @@ limits, damping, springs, armature, friction loss). Torques are random (gravity
 compensation at the start plus white noise). `mujoco_c_ulp` is MuJoCo against itself from
 a start moved by one ulp: the gap float64 rounding alone opens on these dynamics; the
 toolkit's gap is of the same size. `toolkit_fast_float64` is the fast path,
-`dynamics.batched.rollout` (the same integrators on the batched kernels).
+`dynamics.rollout` on the kernels (the same integrators, `impl="auto"`).
 
 {G.summary_table(results)}
 ![per-step errors](groundtruth_errors.png)

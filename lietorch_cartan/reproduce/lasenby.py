@@ -10,6 +10,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .claims import check, erratum
+
 TITLE = "Geometric algebra: rotor IK, inverse dynamics from markers, tracking (Lasenby et al.)"
 
 LENGTHS = np.array([0.3, 0.5, 0.6])
@@ -47,6 +49,15 @@ def ik_study(n: int = 2000, seed: int = 0) -> str:
     sol = jax.jit(lambda xp, a, b: insect_leg_ik(xp, a, b, LENGTHS))(x_p, ang[0], ang[1])
     valid = np.asarray(sol.valid)
     truth, reach, err = score(sol.psi, sol.alpha, sol.beta, valid)
+    found = truth.any(1)
+    check("Lasenby", "§1.4, eqs. 23–30", f"geometric IK: every candidate reaches the foot "
+          f"({n} random configurations)", "ik.insect_leg_ik", "closed form", err[valid].max(),
+          1e-10)
+    erratum("Lasenby", "eq. 28", "x_B = x_A + l₁u/|u| (one knee)",
+            "x_B = x_A ± l₁u/|u| (both knees)",
+            f"fraction of {n} random configurations whose generating angles are missed "
+            "(tolerance: none missed)", "ik.insect_leg_ik", 1.0 - truth[:, :2].any(1).mean(),
+            1.0 - found.mean(), 0.5 / n)
     rows = [["geometric (§1.4, 4 candidates)", f"{truth.any(1).mean():.2%}",
              f"{err[valid].max():.1e}", int((~reach.any(1)).sum()), int((~truth.any(1)).sum()),
              f"{valid.sum(1).mean():.2f}"]]
@@ -90,14 +101,22 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
              for m in ("eq20", "least_squares")}
     sigmas = [0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 3e-2, 1e-1]
     rows, curves = [], {m: [] for m in solve}
+    exact = {}
     for s in sigmas:
         noisy = f + s * rng.normal(size=f.shape)
         row = [f"{s:g}"]
         for m, fn in solve.items():
             err = np.asarray(rotation_error(Rotor(fn(e, noisy)), truth))
             curves[m].append(np.median(err))
+            if s == 0.0:
+                exact[m] = err.max()
             row += [f"{np.median(err):.2e}", f"{err.max():.2e}"]
         rows.append(row)
+    for m, err in exact.items():  # half the rotations within 1e-6 of π: the robust forms
+        check("Lasenby", "eq. 20 (robust form)", f"rotor_from_frames({m!r}) exact on exact "
+              f"frames, {n} rotations, half near π", "ga.rotor_from_frames", "closed form",
+              err, 1e-12)
+    frame_errata(e[:50], r[:50])
     fig, ax = plt.subplots(figsize=(5, 3.5))
     for m, ys in curves.items():  # σ = 0 (exact data) is in the table, not on the log axes
         ax.loglog(sigmas[1:], ys[1:], "o-", label=m)
@@ -112,6 +131,40 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
             + _table(["σ", "eq20 median", "eq20 max", "least squares median",
                       "least squares max"], rows)
             + "\n\n![rotor from frames vs noise](lasenby_frames_noise.png)")
+
+
+def frame_errata(e, r) -> None:
+    """Eq. 20 (R ∝ 1 + fₖeᵏ, printed 1 + eᵏfₖ) and eq. 22 (E = e₁∧e₂∧e₃, printed e₃∧e₂∧e₁),
+    evaluated as printed and corrected on exact frames fₖ = R eₖ R̃. Eq. 20's normalised sum
+    loses accuracy like ε₆₄/⟨R⟩₀ (it degenerates at π): tolerance 1e-13/min ⟨R⟩₀; eq. 22:
+    1e-12 (O(1) values). ``e`` (n, 3, 3) frames (rows), ``r`` scipy rotations."""
+    from lietorch_cartan.ga import Rotor, Vector, inverse, reciprocal_frame
+    from lietorch_cartan.mocap import rotation_error
+
+    truth = Rotor.from_quaternion(r.as_quat(scalar_first=True))
+    f = np.stack([r.apply(e[:, k]) for k in range(3)], 1)
+    rec = reciprocal_frame(e)
+    fe = sum((Vector(f[:, k]) * Vector(rec[:, k])).coeffs for k in range(3))
+    ef = sum((Vector(rec[:, k]) * Vector(f[:, k])).coeffs for k in range(3))
+    one = np.eye(4)[0]
+    as_rotor = lambda c: Rotor(c / np.linalg.norm(c, axis=-1, keepdims=True))  # noqa: E731
+    erratum("Lasenby", "eq. 20", "R ∝ 1 + eᵏfₖ", "R ∝ 1 + fₖeᵏ (the printed sum is ∝ R̃)",
+            "max rotation angle between the normalised sum and the true rotor (exact frames)",
+            "ga.rotor_from_frames", np.asarray(rotation_error(as_rotor(one + ef), truth)).max(),
+            np.asarray(rotation_error(as_rotor(one + fe), truth)).max(),
+            1e-13 / np.abs(np.asarray(truth.scalar)).min())
+    v = [Vector(e[:, k]) for k in range(3)]
+
+    def recip(E):
+        Einv = inverse(E)
+        return np.stack([((v[i] ^ v[j]) * Einv).full().coeffs[..., 1:4]
+                         for i, j in ((1, 2), (2, 0), (0, 1))], -2)
+
+    delta = lambda rf: np.abs(np.einsum("nki,nji->nkj", rf, e) - np.eye(3)).max()  # noqa: E731
+    erratum("Lasenby", "eq. 22", "eᵏ = (eᵢ∧eⱼ)E⁻¹ with E = e₃∧e₂∧e₁",
+            "E = e₁∧e₂∧e₃ (the frame's own pseudoscalar)", "max |eᵏ·eⱼ − δᵏⱼ| on random frames",
+            "ga.reciprocal_frame", delta(recip((v[2] ^ v[1]) ^ v[0])),
+            max(delta(recip((v[0] ^ v[1]) ^ v[2])), delta(np.asarray(rec))), 1e-12)
 
 
 def savgol_study(seed: int = 2) -> str:
@@ -132,6 +185,9 @@ def savgol_study(seed: int = 2) -> str:
                                                    mode=mode))
                     worst = max(worst, np.abs(got - ref).max() / max(1.0, np.abs(ref).max()))
         rows.append([mode, f"{worst:.1e}"])
+        # least-squares coefficients of windows ≤ 21, polyorder ≤ 4: conditioning ≲ 1e4 ⇒ 1e-10
+        check("Lasenby", "§3 (Savitzky–Golay)", f"savgol_filter = scipy, mode {mode!r}",
+              "mocap.savgol_filter", "peer", worst, 1e-10)
     return ("JAX Savitzky–Golay vs `scipy.signal.savgol_filter` (windows 5, 8, 11, 21; "
             "polyorders 2–4; derivatives 0–2; max relative difference):\n\n"
             + _table(["mode", "max rel. difference"], rows))
@@ -175,6 +231,10 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
     plt.close(fig)
     conv_rows = [[f"{r:g}", f"{t:.2e}", f"{f:.2e}"] for r, t, f in conv]
     orders = np.log2(np.array([c[1] for c in conv[:-1]]) / np.array([c[1] for c in conv[1:]]))
+    check("Lasenby", "eq. 55", "central differences: marker inverse dynamics converge at "
+          "order 2 with the rate (within 0.2)", "mocap.leg_recovery", "finite differences",
+          np.abs(orders - 2.0).max(), 0.2)
+    eq52 = eq52_erratum(data)
     return ("Leg (thigh, shank, foot: solid cylinders of 7, 3.5, 1 kg; ball hip, hinge knee and "
             "ankle) hanging from a platform that sways sideways (3 cm, 1 Hz, the bridge "
             "experiment), prescribed smooth motion, ground truth from MuJoCo's inverse dynamics "
@@ -186,7 +246,32 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
             "differences, errors over the time span common to the three rates: the error is "
             "the differentiation error, O(h²) (fitted orders "
             + ", ".join(f"{o:.2f}" for o in orders) + "):\n\n"
-            + _table(["rate (Hz)", "torque error", "force error"], conv_rows))
+            + _table(["rate (Hz)", "torque error", "force error"], conv_rows)
+            + f"\n\nEq. 52 on MuJoCo's exact accelerations and forces: {eq52}")
+
+
+def eq52_erratum(data) -> str:
+    """Eq. 52 as printed (ΣF(1) = m_b ÿ_b) and corrected (the external force on the system =
+    Σ_all m(ÿ − g), ``external_wrench``) against MuJoCo's force of the world on the platform;
+    relative to max |F|, float64 forces from ``mj_rnePostConstraint`` (tolerance 1e-9)."""
+    from types import SimpleNamespace
+
+    from lietorch_cartan.ga import Bivector
+    from lietorch_cartan.mocap import external_wrench
+
+    T = len(data.t)
+    links = [SimpleNamespace(com=jnp.asarray(data.com[:, b]), com_acc=jnp.asarray(data.com_acc[:, b]),
+                             torque=Bivector(jnp.zeros((T, 3)))) for b in range(len(data.mass))]
+    force, _ = external_wrench(links, data.mass, data.gravity, jnp.zeros(3))
+    world = data.force[:, 0]
+    scale = np.abs(world).max()
+    printed = np.abs(data.force[:, 1] - data.mass[0] * data.com_acc[:, 0]).max() / scale
+    corrected = np.abs(np.asarray(force) - world).max() / scale
+    erratum("Lasenby", "eq. 52", "ΣF(1) = m_b ÿ_b", "F_ext = Σ_all bodies m(ÿ − g) "
+            "(the central body's weight and the chains' reaction −F(1) included)",
+            "against MuJoCo's force of the world on the platform (relative)",
+            "mocap.external_wrench", printed, corrected, 1e-9)
+    return f"printed form off by {printed:.1e} (relative), corrected {corrected:.1e}."
 
 
 def ekf_study(out_dir: pathlib.Path, steps: int = 200) -> str:
@@ -201,7 +286,7 @@ def ekf_study(out_dir: pathlib.Path, steps: int = 200) -> str:
 
     rms = lambda e, s: float(np.sqrt(np.mean(e[s] ** 2)))
     lock, away = slice(steps // 2 - 10, steps // 2 + 30), slice(steps // 10, steps // 2 - 20)
-    rows, shown = [], None
+    rows, shown, worst_ratio = [], None, 0.0
     for miss in (0.0, 0.03, 0.1, 0.3):
         seq = gimbal_lock_sequence(models["rotor"], steps, miss=miss)
         errs = {p: np.asarray(track_sequence(m, seq)[1]) for p, m in models.items()}
@@ -209,6 +294,10 @@ def ekf_study(out_dir: pathlib.Path, steps: int = 200) -> str:
                                      for p in models])
         if miss == 0.1:
             shown = (np.asarray(seq.t), errs)
+        worst_ratio = max(worst_ratio, rms(errs["rotor"], lock) / rms(errs["euler"], lock))
+    check("Lasenby", "eq. 8 (tracking)", "the rotor EKF is no worse than Euler ZYX near the "
+          "lock at every miss distance swept (0, 0.03, 0.1, 0.3 rad): max RMS ratio ≤ 1",
+          "mocap.TwoRodLegTracking", "statistics", worst_ratio, 1.0)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for p, e in shown[1].items():
         ax.plot(shown[0], e, label=p)

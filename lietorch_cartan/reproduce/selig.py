@@ -251,14 +251,39 @@ def _cost_table(progress) -> str:
     return "\n".join(rows)
 
 
+def eq40_erratum(S) -> None:
+    """Eq. 40 on SO(3) ⊂ ℝ³ˣ³ with the Frobenius (bi-invariant) metric: the Levi-Civita
+    jerk is the projected derivative of the projected R̈; its spatial coordinates against
+    V̈ ∓ ½[V, V̇] along R(t) = exp(S(t)[:3]) (tolerance 1e-12, exact autodiff)."""
+    from lietorch_cartan.curves import invariants as inv
+    from lietorch_cartan.curves.solvers import group_bracket
+    from lietorch_cartan.groups import SO3
+
+    from .claims import erratum
+
+    tol = 1e-12
+    R = lambda t: SO3.exp(S(t)[:3]).as_matrix()  # noqa: E731
+    proj = lambda Rm, M: 0.5 * (M - Rm @ M.T @ Rm)  # noqa: E731
+    acc = lambda t: proj(R(t), jax.jacfwd(jax.jacfwd(R))(t))  # noqa: E731
+    Vs = lambda t: SO3.vee(jax.jacfwd(R)(t) @ R(t).T)  # noqa: E731
+    jet = jax.jit(lambda t: (SO3.vee(proj(R(t), jax.jacfwd(acc)(t)) @ R(t).T), Vs(t),
+                             jax.jacfwd(Vs)(t), jax.jacfwd(jax.jacfwd(Vs))(t)))
+    j, v, dv, ddv = jet(0.4)
+    erratum("Selig", "eq. 40", "∇_V∇_V V = V̈ + ½[V, V̇]",
+            "V̈ − ½[V, V̇] for the spatial V = ĠG⁻¹ (+ holds for the body velocity)",
+            "Levi-Civita jerk on SO(3) ⊂ ℝ³ˣ³ (projected derivative), t = 0.4",
+            "curves.invariants.jerk",
+            np.abs(j - (ddv + 0.5 * group_bracket(SO3, v, dv))).max(),
+            np.abs(j - inv.jerk(SO3, v, dv, ddv)).max(), tol)
+
+
 def errata_claims() -> None:
     """Selig's errata, each printed form beside its correction on generic data (all exact
     autodiff in float64, O(1) values: tolerance 1e-12 ≈ 4500 ε₆₄)."""
     from lietorch_cartan import algebra
     from lietorch_cartan.curves import closed_form as cf
     from lietorch_cartan.curves import invariants as inv
-    from lietorch_cartan.curves.solvers import group_bracket
-    from lietorch_cartan.groups import SE3, SO3
+    from lietorch_cartan.groups import SE3
 
     from .claims import erratum
 
@@ -277,21 +302,7 @@ def errata_claims() -> None:
             "algebra.dexp", np.abs(V - dS).max(),
             np.abs(V - algebra.dexp(S(0.7), "se3") @ dS).max(), tol)
 
-    # eq. 40: jerk = covariant derivative of the acceleration, on SO(3) ⊂ ℝ³ˣ³ (Frobenius):
-    # the projected derivative; spatial coordinates of ∇∇Ṙ vs V̈ ∓ ½[V, V̇]
-    R = lambda t: SO3.exp(S(t)[:3]).as_matrix()  # noqa: E731
-    proj = lambda Rm, M: 0.5 * (M - Rm @ M.T @ Rm)  # noqa: E731
-    acc = lambda t: proj(R(t), jax.jacfwd(jax.jacfwd(R))(t))  # noqa: E731
-    Vs = lambda t: SO3.vee(jax.jacfwd(R)(t) @ R(t).T)  # noqa: E731
-    jet = jax.jit(lambda t: (SO3.vee(proj(R(t), jax.jacfwd(acc)(t)) @ R(t).T), Vs(t),
-                             jax.jacfwd(Vs)(t), jax.jacfwd(jax.jacfwd(Vs))(t)))
-    j, v, dv, ddv = jet(0.4)
-    erratum("Selig", "eq. 40", "∇_V∇_V V = V̈ + ½[V, V̇]",
-            "V̈ − ½[V, V̇] for the spatial V = ĠG⁻¹ (+ holds for the body velocity)",
-            "Levi-Civita jerk on SO(3) ⊂ ℝ³ˣ³ (projected derivative), t = 0.4",
-            "curves.invariants.jerk",
-            np.abs(j - (ddv + 0.5 * group_bracket(SO3, v, dv))).max(),
-            np.abs(j - inv.jerk(SO3, v, dv, ddv)).max(), tol)
+    eq40_erratum(S)
 
     # eq. 61: V⁽³⁾ = V GXG⁻¹ − GXG⁻¹V = [V, V̈] (printed with +), on the stationary Fig. 2
     # curve; V, V̈ in closed form (eqs. 87–89), V⁽³⁾ by autodiff of V̈, all as 4×4 matrices
