@@ -3,6 +3,7 @@ trips, built-ins and the errors for bad input."""
 
 import dataclasses
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import mujoco
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 from lietorch_cartan.dynamics import rnea
-from lietorch_cartan.models import (Model, Topology, example_robot_data_path, from_mjcf,
+from lietorch_cartan.models import (Model, ModelError, Topology, example_robot_data_path, from_mjcf,
                                     from_mujoco, from_urdf, insect_leg, load_example_robot,
                                     mujoco_dof_index, mujoco_from_urdf, planar_2link,
                                     planar_chain, random_tree, spatial_chain, to_mjcf, to_urdf,
@@ -226,10 +227,42 @@ def joint(name, jtype, parent, child, extra=""):
     ("<robot><link name='a'></robot>", "malformed URDF"),
     ("<mujoco/>", "root element must be <robot>"),
     ('<robot><link name="a"/><link name="a"/></robot>', "duplicate link 'a'"),
+    (urdf(joint("j", "revolute", "base", "a") + joint("j", "revolute", "a", "b")),
+     "duplicate joint 'j'"),
+    (urdf(joint("j", "revolute", "base", "a", '<origin xyz="0 nan 0"/>')
+          + joint("k", "fixed", "a", "b")),
+     "joint 'j' <origin>: attribute xyz='0 nan 0' is not finite"),
+    (urdf(joint("j", "revolute", "base", "a", '<origin rpy="0 0 1e400"/>')
+          + joint("k", "fixed", "a", "b")), "joint 'j' <origin>: attribute rpy='0 0 1e400' is not"),
+    (urdf(joint("j", "revolute", "base", "a") + '<joint name="k" type="fixed"><child link="b"/>'
+          "</joint>"), "joint 'k': missing <parent link=...>"),
+    (urdf(joint("j", "revolute", "base", "a") + joint("k", "revolute", "b", "b")),
+     r"links \['b'\] are not connected to the root 'base': joints \['k'\] form a loop"),
 ])
 def test_urdf_errors(xml, message):
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace("<", "<")):
+    with pytest.raises(ModelError, match="^<XML string>: .*" + message.replace("(", r"\(")):
         from_urdf(xml)
+
+
+def test_model_file_errors(tmp_path):
+    """Files that are not URDF/MJCF text: ModelError naming the path, never an OSError or a
+    decoding error."""
+    files = {"missing.urdf": None, "empty.urdf": b"", "blank.xml": b"  \n",
+             "latin1.urdf": urdf(joint("j", "revolute", "base", "a")
+                                 + joint("k", "fixed", "a", "b")).replace('"a"', '"\xe4"')
+             .encode("latin-1"), "binary.xml": bytes(range(1, 128)),
+             "latin1.xml": '<mujoco model="\xe4"><worldbody/></mujoco>'.encode("latin-1")}
+    expected = {"missing": "cannot read the model file", "empty": "empty", "blank": "empty",
+                "latin1.urdf": "malformed URDF XML .*UTF-8", "binary": "MuJoCo refuses",
+                "latin1.xml": "not UTF-8 text"}
+    for name, data in files.items():
+        path = tmp_path / name
+        if data is not None:
+            path.write_bytes(data)
+        message = next(v for k, v in expected.items() if name.startswith(k))
+        loader = from_urdf if name.endswith(".urdf") else from_mjcf
+        with pytest.raises(ModelError, match=f"^{path}: .*{message}"):
+            loader(path)
 
 
 def test_urdf_inertial_errors():
@@ -237,24 +270,37 @@ def test_urdf_inertial_errors():
         return ('<robot name="t"><link name="base"/><link name="arm">' + inertial + "</link>"
                 + joint("j", "revolute", "base", "arm") + "</robot>")
 
-    with pytest.raises(ValueError, match="link 'arm': negative mass"):
+    with pytest.raises(ModelError, match="link 'arm' <inertial>: negative mass"):
         from_urdf(one_link(f'<inertial><mass value="-1"/>{UNIT}</inertial>'))
-    with pytest.raises(ValueError, match="link 'arm': inertia is not positive semi-definite"):
+    with pytest.raises(ModelError, match="link 'arm' <inertial>: inertia is not positive semi"):
         from_urdf(one_link('<inertial><mass value="1"/><inertia ixx="1" ixy="2" ixz="0" '
                            'iyy="1" iyz="0" izz="1"/></inertial>'))
-    with pytest.raises(ValueError, match=r"link 'arm' <inertial>: <inertia> lacks .*'ixy'"):
+    # positive definite, but no mass distribution has principal moments 1, 1, 3 (MuJoCo:
+    # "inertia must satisfy A + B >= C"; Pinocchio accepts it)
+    with pytest.raises(ModelError, match="link 'arm' <inertial>: .* triangle inequality"):
+        from_urdf(one_link('<inertial><mass value="1"/>'
+                           + UNIT.replace('izz="1"', 'izz="3"') + "</inertial>"))
+    with pytest.raises(ModelError, match=r"link 'arm' <inertial>: <inertia> lacks .*'ixy'"):
         from_urdf(one_link('<inertial><mass value="1"/><inertia ixx="1" ixz="0" iyy="1" '
                            'iyz="0" izz="1"/></inertial>'))
-    with pytest.raises(ValueError, match="link 'arm' .moved by joint 'j'. has no <inertial>"):
+    with pytest.raises(ModelError, match="link 'arm' .moved by joint 'j'. has no <inertial>"):
         from_urdf(one_link(""))
-    with pytest.raises(ValueError, match="massless leaf"):
+    with pytest.raises(ModelError, match="massless leaf"):
         from_urdf(one_link(""), allow_massless_links=True)
-    with pytest.raises(ValueError, match="missing <mass"):
+    with pytest.raises(ModelError, match="missing <mass"):
         from_urdf(one_link(f'<inertial>{UNIT}</inertial>'))
-    # a point mass (zero inertia) is legitimate
-    point = from_urdf(one_link('<inertial><origin xyz="1 0 0"/><mass value="2"/>'
+    with pytest.raises(ModelError, match=r"link 'arm' .moved by joint 'j'.: <mass> 0.0 of a "
+                                         "moving body"):
+        from_urdf(one_link(f'<inertial><mass value="0"/>{UNIT}</inertial>'))
+    with pytest.raises(ModelError, match="link 'arm' <inertial> <mass>: attribute value='inf'"):
+        from_urdf(one_link(f'<inertial><mass value="inf"/>{UNIT}</inertial>'))
+    with pytest.raises(ModelError, match="mass on the joint axis and no inertia"):
+        from_urdf(one_link('<inertial><origin xyz="1 0 0"/><mass value="2"/>'
+                           + UNIT.replace('"1"', '"0"') + "</inertial>"))
+    # a point mass (zero inertia) off the joint axis (x, default) is legitimate
+    point = from_urdf(one_link('<inertial><origin xyz="0 1 0"/><mass value="2"/>'
                                + UNIT.replace('"1"', '"0"') + "</inertial>"))
-    np.testing.assert_allclose(point.com, [[1.0, 0.0, 0.0]])
+    np.testing.assert_allclose(point.com, [[0.0, 1.0, 0.0]])
 
 
 def test_model_and_topology_errors():
@@ -263,21 +309,27 @@ def test_model_and_topology_errors():
     good = dict(joint_rotation=[[1.0, 0, 0, 0]], joint_translation=[[0.0, 0, 0]], mass=[1.0],
                 com=[[0.0, 0, 0.1]], inertia=[np.eye(3)])
     Model(top, **good)
-    with pytest.raises(ValueError, match="parent index"):
+    with pytest.raises(ModelError, match="parent index"):
         Topology(parents=(0,), joint_types=("revolute",), axes=((0.0, 0.0, 1.0),),
                  joint_names=("j",), body_names=("b",))
-    with pytest.raises(ValueError, match="unsupported joint type 'fixed'"):
+    with pytest.raises(ModelError, match="unsupported joint type 'fixed'"):
         dataclasses.replace(top, joint_types=("fixed",))
-    with pytest.raises(ValueError, match="not a unit 3-vector"):
+    with pytest.raises(ModelError, match="not a unit 3-vector"):
         dataclasses.replace(top, axes=((0.0, 0.0, 2.0),))
-    with pytest.raises(ValueError, match="Model.mass has shape"):
+    with pytest.raises(ModelError, match="Model.mass has shape"):
         Model(top, **(good | {"mass": [1.0, 2.0]}))
-    with pytest.raises(ValueError, match="not a unit quaternion"):
+    with pytest.raises(ModelError, match="not a unit quaternion"):
         Model(top, **(good | {"joint_rotation": [[1.0, 1.0, 0, 0]]}))
-    with pytest.raises(ValueError, match="body 'b' .joint 'j'.: inertia is not positive"):
+    with pytest.raises(ModelError, match="body 'b' .joint 'j'.: Model.mass/inertia: inertia is "
+                                         "not positive"):
         Model(top, **(good | {"inertia": [np.diag([1.0, 1.0, -1.0])]}))
-    with pytest.raises(ValueError, match="negative mass"):
+    with pytest.raises(ModelError, match="negative mass"):
         Model(top, **(good | {"mass": [-1.0]}))
+    with pytest.raises(ModelError, match=r"body 'b' .joint 'j'.: Model.com is not finite: "
+                                         r"\[0.0, nan, 0.1\]"):
+        Model(top, **(good | {"com": [[0.0, np.nan, 0.1]]}))
+    with pytest.raises(ModelError, match="triangle inequality"):
+        Model(top, **(good | {"inertia": [np.diag([1.0, 1.0, 2.5])]}))
     with pytest.raises(TypeError, match="floating point"):
         Model(top, **(good | {"mass": np.asarray([1.0 + 0j])}))
     assert Model(top, **{k: np.asarray(v, dtype=int) for k, v in good.items()}).dtype == np.float64
@@ -286,17 +338,77 @@ def test_model_and_topology_errors():
 def test_mujoco_errors():
     ball = """<mujoco><worldbody><body name="a"><joint name="j" type="ball"/>
       <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
-    with pytest.raises(ValueError, match="joint 'j': unsupported type mjJNT_BALL"):
+    with pytest.raises(ModelError, match="joint 'j' .body 'a'.: unsupported type mjJNT_BALL"):
         from_mjcf(ball)
     two = """<mujoco><worldbody><body name="a"><joint name="j1" axis="1 0 0"/>
       <joint name="j2" axis="0 1 0"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
       </body></worldbody></mujoco>"""
-    with pytest.raises(ValueError, match="body 'a' has 2 joints"):
+    with pytest.raises(ModelError, match="body 'a' has 2 joints"):
         from_mjcf(two)
     ref = """<mujoco><worldbody><body name="a"><joint name="j" axis="1 0 0" ref="0.5"/>
       <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
-    with pytest.raises(ValueError, match="joint 'j': nonzero reference"):
+    with pytest.raises(ModelError, match="joint 'j': nonzero reference"):
         from_mjcf(ref)
+
+
+def test_mujoco_errors_name_the_element(tmp_path):
+    """MuJoCo's refusals come with the element found from MuJoCo's line number and the
+    enclosing body; values MuJoCo lets through (nan position, infinite mass) are refused."""
+    xml = """<mujoco><worldbody>
+      <body name="a" pos="{pos}"><joint name="j" axis="1 0 0"/>
+        <inertial pos="0 0 0" mass="{mass}" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
+    path = tmp_path / "bad.xml"
+    path.write_text(xml.format(pos="0 0 0", mass="abc"))
+    with pytest.raises(ModelError, match=f"^{path}: MuJoCo refuses the model: XML Error: bad "
+                                         r"format in attribute 'mass'.*\[<inertial> in body 'a', "
+                                         "line 3\\]"):
+        from_mjcf(path)
+    with pytest.raises(ModelError, match=r"^<XML string>: body 'a': MuJoCo body_pos \[nan"):
+        from_mjcf(xml.format(pos="nan 0 0", mass="1"))
+    with pytest.raises(ModelError, match="body 'a': MuJoCo body_mass inf is not finite"):
+        from_mjcf(xml.format(pos="0 0 0", mass="inf"))
+    with pytest.raises(ModelError, match="mass and inertia of moving bodies .*Element name 'a'"):
+        from_mjcf(xml.format(pos="0 0 0", mass="0"))
+
+
+def test_model_check_after_edits():
+    """Edits that bypass the constructor (``eqx.tree_at``, stacking leaves) are caught by
+    ``Model.check``, which names the body, the field and the index in a stack; traced models
+    are not checked: grad and vmap work, and under jit the check adds nothing."""
+    model = random_tree(0, 3)
+    bad = eqx.tree_at(lambda m: m.mass, model, model.mass.at[2].set(-1.0))
+    with pytest.raises(ModelError, match=f"^body '{model.body_names[2]}' .*negative mass -1.0"):
+        bad.check()
+    nan = eqx.tree_at(lambda m: m.com, model, model.com.at[1, 0].set(jnp.nan))
+    with pytest.raises(ModelError, match=f"^body '{model.body_names[1]}'.*Model.com is not "
+                                         "finite"):
+        nan.check()
+    heavy = eqx.tree_at(lambda m: m.mass, model, 2.0 * model.mass)
+    stack = jax.tree.map(lambda *xs: jnp.stack(xs), model, heavy, bad)
+    with pytest.raises(ModelError, match="^model 2 of the stack: body"):
+        stack.check()
+    good = jax.tree.map(lambda *xs: jnp.stack(xs), model, heavy)
+    assert good.check() is good
+    q, qd, qdd = np.random.default_rng(0).normal(size=(3, model.nv))
+    taus = jax.vmap(lambda m: rnea(m.check(), q, qd, qdd))(good)
+    np.testing.assert_allclose(taus[1], rnea(heavy, q, qd, qdd), rtol=1e-13)
+
+    def total(mass):
+        return rnea(eqx.tree_at(lambda m: m.mass, model, mass).check(), q, qd, qdd).sum()
+
+    grad = jax.grad(total)(model.mass)
+    # rnea is affine in the masses (centres and inertias about them fixed): central
+    # differences are exact up to rounding
+    h = 1e-3
+    fd = [(total(model.mass.at[i].add(h)) - total(model.mass.at[i].add(-h))) / (2 * h)
+          for i in range(model.nb)]
+    np.testing.assert_allclose(grad, fd, rtol=1e-8)
+    # the gradient w.r.t. the whole model is a Model-shaped pytree of non-physical numbers
+    # (negative "masses", non-unit "quaternions"): unflattening must not check it
+    whole = jax.grad(lambda m: rnea(m, q, qd, qdd).sum())(model)
+    np.testing.assert_allclose(whole.mass, grad, rtol=1e-12)
+    assert str(jax.make_jaxpr(lambda m: m.check().mass * 2.0)(model)) == str(
+        jax.make_jaxpr(lambda m: m.mass * 2.0)(model))
 
 
 def test_robot_helpers():

@@ -5,10 +5,16 @@ resolved defaults, includes, ``fromto`` and inertias from geometry): one body pe
 slide joint, bodies without joints welded (merged) into their parent, in MuJoCo's body order,
 so q is MuJoCo's qpos order. A joint's anchor ``jnt_pos`` becomes the body (joint) frame
 origin; when it is not the MuJoCo body origin the MuJoCo body frame is kept as the extra
-frame ``"<body>/mujoco"``; welded bodies and sites become extra frames too. Rejected,
-naming the element: free and ball joints, bodies with several joints, joints with a nonzero
-reference position (``ref``/``qpos0``). Hinges are ``"revolute"`` joints (MuJoCo does not
-tell continuous joints apart). Passive and
+frame ``"<body>/mujoco"``; welded bodies and sites become extra frames too.
+
+Errors: :class:`~lietorch_cartan.models.ModelError` naming the file (or ``<XML string>``) and
+the element: a missing, unreadable, empty or non-UTF-8 file; everything MuJoCo's parser and
+compiler refuse (their message, with the element and its enclosing named body or joint
+looked up from MuJoCo's line number); non-finite numbers MuJoCo lets through (``pos="nan"``,
+``mass="inf"``, a NaN axis); and what a ``Model`` cannot hold: free and ball joints, bodies
+with several joints, joints with a nonzero reference position (``ref``/``qpos0``).
+
+Hinges are ``"revolute"`` joints (MuJoCo does not tell continuous joints apart). Passive and
 constraint terms (damping, armature, friction loss, springs, limits) are not part of a
 ``Model``: it is rigid-body dynamics only.
 
@@ -21,17 +27,29 @@ inertia is below mjMINVAL (zero-mass intermediate bodies, point masses): such mo
 
 from __future__ import annotations
 
-import os
+import re
+import xml.parsers.expat
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from lietorch_cartan.models.errors import ModelError, in_file, read_bytes, source_name
 from lietorch_cartan.models.model import Model, Topology
 from lietorch_cartan.models.urdf import combine_inertials, model_from_placements
 
 
 def _rot(wxyz) -> np.ndarray:
     return Rotation.from_quat(np.asarray(wxyz, np.float64), scalar_first=True).as_matrix()
+
+
+def _finite(what: str, **fields) -> None:
+    """ModelError naming ``what`` and the MuJoCo field unless every value is finite (and
+    quaternions, fields ending in ``quat``, nonzero)."""
+    for field, value in fields.items():
+        value = np.asarray(value, np.float64)
+        if not np.all(np.isfinite(value)) or (field.endswith("quat") and not np.any(value)):
+            raise ModelError(f"{what}: MuJoCo {field} {value.tolist()} is not finite"
+                             + (" and nonzero" if field.endswith("quat") else ""))
 
 
 def from_mujoco(mj_model, dtype=None) -> Model:
@@ -46,6 +64,9 @@ def from_mujoco(mj_model, dtype=None) -> Model:
     frames = []
     for b in range(1, mj_model.nbody):
         bname = name_of(mujoco.mjtObj.mjOBJ_BODY, b, "body")
+        _finite(f"body {bname!r}", body_pos=mj_model.body_pos[b], body_quat=mj_model.body_quat[b],
+                body_ipos=mj_model.body_ipos[b], body_iquat=mj_model.body_iquat[b],
+                body_mass=mj_model.body_mass[b], body_inertia=mj_model.body_inertia[b])
         k, Rk, pk = carrier[int(mj_model.body_parentid[b])]
         R = Rk @ _rot(mj_model.body_quat[b])
         p = pk + Rk @ mj_model.body_pos[b]
@@ -55,16 +76,17 @@ def from_mujoco(mj_model, dtype=None) -> Model:
             frames.append((bname, k, R, p))
             continue
         if nj > 1:
-            raise ValueError(f"MuJoCo body {bname!r} has {nj} joints; one joint per body is "
+            raise ModelError(f"body {bname!r} has {nj} joints; one joint per body is "
                              "supported")
         j = int(mj_model.body_jntadr[b])
         jname = name_of(mujoco.mjtObj.mjOBJ_JOINT, j, "joint")
         jtype = int(mj_model.jnt_type[j])
         if jtype not in (hinge, slide):
-            raise ValueError(f"MuJoCo joint {jname!r}: unsupported type "
+            raise ModelError(f"joint {jname!r} (body {bname!r}): unsupported type "
                              f"{mujoco.mjtJoint(jtype).name} (hinge and slide are supported)")
+        _finite(f"joint {jname!r}", jnt_pos=mj_model.jnt_pos[j], jnt_axis=mj_model.jnt_axis[j])
         if mj_model.qpos0[mj_model.jnt_qposadr[j]] != 0:
-            raise ValueError(f"MuJoCo joint {jname!r}: nonzero reference position "
+            raise ModelError(f"joint {jname!r}: nonzero reference position "
                              f"{mj_model.qpos0[mj_model.jnt_qposadr[j]]} is not supported")
         anchor = np.asarray(mj_model.jnt_pos[j], np.float64)
         axis = np.asarray(mj_model.jnt_axis[j], np.float64)
@@ -81,6 +103,8 @@ def from_mujoco(mj_model, dtype=None) -> Model:
             frames.append((f"{bname}/mujoco", len(parents) - 1, np.eye(3), -anchor))
     for s in range(mj_model.nsite):
         k, R, p = carrier[int(mj_model.site_bodyid[s])]
+        _finite(f"site {name_of(mujoco.mjtObj.mjOBJ_SITE, s, 'site')!r}",
+                site_pos=mj_model.site_pos[s], site_quat=mj_model.site_quat[s])
         frames.append((name_of(mujoco.mjtObj.mjOBJ_SITE, s, "site"), k,
                        R @ _rot(mj_model.site_quat[s]), p + R @ mj_model.site_pos[s]))
     nb = len(parents)
@@ -102,14 +126,63 @@ def from_mujoco(mj_model, dtype=None) -> Model:
 
 
 def from_mjcf(source, dtype=None) -> Model:
-    """A :class:`Model` from an MJCF file path or XML string (compiled by MuJoCo)."""
+    """A :class:`Model` from an MJCF file path or XML string (compiled by MuJoCo; errors: see
+    the module docstring)."""
     import mujoco
 
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        mj_model = mujoco.MjModel.from_xml_string(source)
-    else:
-        mj_model = mujoco.MjModel.from_xml_path(os.fspath(source))
-    return from_mujoco(mj_model, dtype=dtype)
+    name = source_name(source)
+    data = source.encode() if name == "<XML string>" else read_bytes(source)
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ModelError(f"{name}: not UTF-8 text (byte {err.start}); MJCF files are UTF-8"
+                         ) from None
+    try:
+        if name == "<XML string>":
+            mj_model = mujoco.MjModel.from_xml_string(source)
+        else:
+            mj_model = mujoco.MjModel.from_xml_path(name)
+    except ValueError as err:
+        raise ModelError(f"{name}: MuJoCo refuses the model: {_mujoco_message(str(err), data)}"
+                         ) from None
+    with in_file(name):
+        return from_mujoco(mj_model, dtype=dtype)
+
+
+_MUJOCO_LINE = re.compile(r"Element (?:name '[^']*', id \d+, |'(\w+)', )?line (\d+)")
+
+
+def _mujoco_message(message: str, data: bytes) -> str:
+    """MuJoCo's error on one line, followed by the element it names by line number and its
+    nearest named element (itself, or the enclosing body)."""
+    text = "; ".join(line.strip() for line in message.splitlines() if line.strip())
+    match = _MUJOCO_LINE.search(message)
+    if match is None:
+        return text
+    tag, line = match.group(1), int(match.group(2))
+    parser = xml.parsers.expat.ParserCreate()
+    stack: list[tuple[str, str | None]] = []
+    found: list[list[tuple[str, str | None]]] = []
+
+    def start(el, attrs):
+        stack.append((el, attrs.get("name")))
+        if parser.CurrentLineNumber == line and (tag is None or el == tag) and not found:
+            found.append(list(stack))
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = lambda el: stack.pop()
+    try:
+        parser.Parse(data, True)
+    except xml.parsers.expat.ExpatError:
+        pass
+    if not found:
+        return text
+    el, el_name = found[0][-1]
+    named = [(t, n) for t, n in reversed(found[0][:-1]) if n and t in ("body", "joint")]
+    where = f"<{el}" + (f" name={el_name!r}>" if el_name else ">")
+    if named:
+        where += f" in {named[0][0]} {named[0][1]!r}"
+    return f"{text} [{where}, line {line}]"
 
 
 def _fmt(x) -> str:

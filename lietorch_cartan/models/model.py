@@ -35,6 +35,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from lietorch_cartan.models.errors import ModelError
+
 JOINT_TYPES: tuple[str, ...] = ("revolute", "continuous", "prismatic")
 ROTATIONAL_TYPES: tuple[str, ...] = ("revolute", "continuous")
 
@@ -66,32 +68,33 @@ class Topology:
         nb = len(self.parents)
         for field in ("joint_types", "axes", "joint_names", "body_names"):
             if len(getattr(self, field)) != nb:
-                raise ValueError(f"Topology.{field} has {len(getattr(self, field))} entries, "
+                raise ModelError(f"Topology.{field} has {len(getattr(self, field))} entries, "
                                  f"parents has {nb}")
         if len(self.frame_names) != len(self.frame_bodies):
-            raise ValueError("Topology.frame_names and frame_bodies differ in length")
+            raise ModelError("Topology.frame_names and frame_bodies differ in length")
         for i, (p, jt, ax, jn) in enumerate(zip(self.parents, self.joint_types, self.axes,
                                                 self.joint_names)):
             if not isinstance(p, int) or not -1 <= p < i:
-                raise ValueError(f"joint {jn!r}: parent index {p!r} must be an int in [-1, {i}) "
+                raise ModelError(f"joint {jn!r}: parent index {p!r} must be an int in [-1, {i}) "
                                  "(bodies are listed parents first; a loop cannot be listed so)")
             if jt not in JOINT_TYPES:
-                raise ValueError(f"joint {jn!r}: unsupported joint type {jt!r}; "
+                raise ModelError(f"joint {jn!r}: unsupported joint type {jt!r}; "
                                  f"supported: {JOINT_TYPES} (fixed joints are merged)")
-            if len(ax) != 3 or abs(float(np.linalg.norm(ax)) - 1.0) > 1e-12:
-                raise ValueError(f"joint {jn!r}: axis {ax!r} is not a unit 3-vector")
+            if (len(ax) != 3 or not np.all(np.isfinite(ax))
+                    or abs(float(np.linalg.norm(ax)) - 1.0) > 1e-12):
+                raise ModelError(f"joint {jn!r}: axis {ax!r} is not a unit 3-vector")
         for f, b in zip(self.frame_names, self.frame_bodies):
             if not isinstance(b, int) or not -1 <= b < nb:
-                raise ValueError(f"frame {f!r}: body index {b!r} out of range")
+                raise ModelError(f"frame {f!r}: body index {b!r} out of range")
         for field in ("joint_names", "body_names"):
             names = getattr(self, field)
             if len(set(names)) != len(names):
                 dup = sorted({n for n in names if names.count(n) > 1})
-                raise ValueError(f"Topology.{field}: duplicate names {dup}")
+                raise ModelError(f"Topology.{field}: duplicate names {dup}")
         named = set(self.body_names) | {self.root_name}
         clash = named & set(self.frame_names)
         if clash or len(set(self.frame_names)) != len(self.frame_names):
-            raise ValueError(f"frame names must be unique and differ from body names: {clash}")
+            raise ModelError(f"frame names must be unique and differ from body names: {clash}")
 
     @property
     def nb(self) -> int:
@@ -145,7 +148,7 @@ class Topology:
         for names in (self.body_names, self.joint_names):
             if name in names:
                 return names.index(name)
-        raise ValueError(f"no body or joint named {name!r}")
+        raise ModelError(f"no body or joint named {name!r}")
 
 
 def _concrete(x) -> np.ndarray | None:
@@ -156,22 +159,47 @@ def _concrete(x) -> np.ndarray | None:
         return None
 
 
+def inertial_problem(mass, inertia, tol: float = _TOL) -> tuple[int, str] | None:
+    """(index, what is wrong) of the first of the (mass (n,), inertia about the centre of
+    mass (n, 3, 3)) pairs that is not a rigid body, or None: mass finite and ≥ 0, inertia
+    finite, symmetric, positive semi-definite, principal moments A + B ≥ C (every mass
+    distribution has them; MuJoCo checks the same), relative tolerance ``tol``."""
+    m = np.asarray(mass, np.float64).reshape(-1)
+    ii = np.asarray(inertia, np.float64).reshape(-1, 3, 3)
+    finite = np.isfinite(m) & np.all(np.isfinite(ii), axis=(-2, -1))
+    safe = np.where(finite[:, None, None], ii, 0.0)
+    scale = np.maximum(np.max(np.abs(safe), axis=(-2, -1)), np.finfo(np.float64).tiny)
+    sym = 0.5 * (safe + np.swapaxes(safe, -1, -2))
+    ev = np.linalg.eigvalsh(sym)
+    tests = (
+        (~finite, lambda k: f"mass {m[k]} or inertia {ii[k].tolist()} is not finite"),
+        (m < 0, lambda k: f"negative mass {m[k]}"),
+        (np.max(np.abs(safe - sym), axis=(-2, -1)) > tol * scale,
+         lambda k: f"inertia is not symmetric: {ii[k].tolist()}"),
+        (ev[:, 0] < -tol * scale,
+         lambda k: f"inertia is not positive semi-definite (principal moments {ev[k].tolist()})"),
+        (ev[:, 0] + ev[:, 1] < ev[:, 2] - tol * scale,
+         lambda k: f"inertia's principal moments {ev[k].tolist()} violate the triangle "
+                   "inequality A + B >= C (no mass distribution has them)"),
+    )
+    bad = np.stack([t for t, _ in tests])
+    if not bad.any():
+        return None
+    k = int(np.argmax(bad.any(axis=0)))
+    return k, next(msg(k) for t, msg in tests if t[k])
+
+
 def check_inertial(what: str, mass, inertia, tol: float = _TOL) -> None:
-    """Raise ValueError naming ``what`` unless mass ≥ 0 and inertia is a symmetric positive
-    semi-definite 3×3 matrix (relative tolerance ``tol`` on eigenvalues and symmetry)."""
-    m = float(mass)
-    ii = np.asarray(inertia, dtype=np.float64)
-    if not (np.isfinite(m) and np.all(np.isfinite(ii))):
-        raise ValueError(f"{what}: mass/inertia not finite (mass={m}, inertia={ii.tolist()})")
-    if m < 0:
-        raise ValueError(f"{what}: negative mass {m}")
-    scale = max(float(np.max(np.abs(ii))), np.finfo(np.float64).tiny)
-    if np.max(np.abs(ii - ii.T)) > tol * scale:
-        raise ValueError(f"{what}: inertia is not symmetric: {ii.tolist()}")
-    eig = np.linalg.eigvalsh(0.5 * (ii + ii.T))
-    if eig[0] < -tol * scale:
-        raise ValueError(f"{what}: inertia is not positive semi-definite "
-                         f"(principal moments {eig.tolist()})")
+    """Raise ModelError naming ``what`` unless (mass, 3×3 inertia about the centre of mass)
+    is a rigid body: both finite, mass ≥ 0, inertia symmetric positive semi-definite with
+    principal moments A + B ≥ C (relative tolerance ``tol``). Point masses (inertia 0) pass."""
+    problem = inertial_problem(mass, inertia, tol)
+    if problem is not None:
+        raise ModelError(f"{what}: {problem[1]}")
+
+
+_FIELDS = ("joint_rotation", "joint_translation", "mass", "com", "inertia", "frame_rotation",
+           "frame_translation")
 
 
 class Model(eqx.Module):
@@ -179,9 +207,9 @@ class Model(eqx.Module):
 
     Shapes: joint_rotation (nb, 4) wxyz, joint_translation (nb, 3), mass (nb,), com (nb, 3),
     inertia (nb, 3, 3), frame_rotation (nf, 4), frame_translation (nf, 3); all of one floating
-    dtype. Built with concrete arrays, the constructor checks shapes, unit quaternions,
-    mass ≥ 0, inertias symmetric PSD, and that no leaf body is massless (its joint would have
-    nothing to move: singular mass matrix). Tracing (vmap/grad) skips the value checks.
+    dtype. Built with concrete arrays, the constructor runs :meth:`check` (shapes, finite
+    values, unit quaternions, rigid-body inertias, no leaf its joint cannot move; ModelError
+    naming the body and field). Tracing (jit/vmap/grad) skips the value checks.
     """
 
     topology: Topology = eqx.field(static=True)
@@ -212,31 +240,87 @@ class Model(eqx.Module):
         self.topology = topology
 
     def __check_init__(self):
-        nb, nf = self.topology.nb, len(self.topology.frame_names)
-        shapes = {"joint_rotation": (nb, 4), "joint_translation": (nb, 3), "mass": (nb,),
-                  "com": (nb, 3), "inertia": (nb, 3, 3), "frame_rotation": (nf, 4),
-                  "frame_translation": (nf, 3)}
-        for field, shape in shapes.items():
-            if getattr(self, field).shape != shape:
-                raise ValueError(f"Model.{field} has shape {getattr(self, field).shape}, "
-                                 f"expected {shape}")
-        values = [_concrete(getattr(self, f)) for f in shapes]
-        if any(v is None for v in values):
-            return
-        rot, _, mass, _, inertia, frot, _ = values
-        tol = max(_TOL, 100 * float(np.finfo(rot.dtype).eps))
+        self.check()
+
+    def check(self) -> Model:
+        """Raise ModelError, naming the body (joint) or frame and the field, unless the
+        concrete parameters describe rigid bodies: shapes ``(*batch, ...)`` as in the class
+        docstring with one batch shape (a stack of models, e.g. from ``jnp.stack`` over
+        models' leaves, is checked model by model), all values finite, unit quaternions,
+        every body's (mass, inertia) as ``check_inertial`` requires, and no leaf body that
+        its joint cannot move (no mass, or for a rotation axis its mass on the axis and no
+        inertia about it: singular mass matrix). Returns the model.
+
+        Traced values (inside jit, vmap, grad) are not checked: there the check adds
+        nothing to the program. The constructor calls it; a model made by ``eqx.tree_at``,
+        ``jax.tree.map`` or unflattening is not constructed, so check it explicitly (pytree
+        unflattening also builds gradients and optimiser states of model shape, which are
+        not bodies and must not be checked)."""
         top = self.topology
-        for name, quats in (("joint_rotation", rot), ("frame_rotation", frot)):
-            bad = np.flatnonzero(np.abs(np.linalg.norm(quats, axis=-1) - 1.0) > tol)
-            if bad.size:
-                who = top.joint_names if name == "joint_rotation" else top.frame_names
-                raise ValueError(f"Model.{name} of {who[bad[0]]!r} is not a unit quaternion")
-        for i in range(nb):
-            check_inertial(f"body {top.body_names[i]!r} (joint {top.joint_names[i]!r})",
-                           mass[i], inertia[i], tol)
-            if not top.children[i] and mass[i] == 0 and not np.any(inertia[i]):
-                raise ValueError(f"body {top.body_names[i]!r} is a massless leaf: joint "
-                                 f"{top.joint_names[i]!r} moves no inertia (singular mass matrix)")
+        nb, nf = top.nb, len(top.frame_names)
+        per = {"joint_rotation": (nb, 4), "joint_translation": (nb, 3), "mass": (nb,),
+               "com": (nb, 3), "inertia": (nb, 3, 3), "frame_rotation": (nf, 4),
+               "frame_translation": (nf, 3)}
+        batch = None
+        for field, shape in per.items():
+            full = tuple(getattr(self, field).shape)
+            k = len(full) - len(shape)
+            if k < 0 or full[k:] != shape or (batch is not None and full[:k] != batch):
+                raise ModelError(f"Model.{field} has shape {full}, expected (*batch, "
+                                 f"{', '.join(map(str, shape))}) with one batch shape "
+                                 f"{batch if batch is not None else ''} for all fields")
+            batch = full[:k]
+        values = {f: _concrete(getattr(self, f)) for f in _FIELDS}
+        if any(v is None for v in values.values()):
+            return self
+        n = int(np.prod(batch, dtype=np.int64))
+        v = {f: a.reshape((n,) + per[f]).astype(np.float64) for f, a in values.items()}
+        tol = max(_TOL, 100 * float(np.finfo(values["mass"].dtype).eps))
+
+        def who(field: str, flat: int) -> str:
+            frame = field.startswith("frame")
+            b, i = divmod(flat, nf if frame else nb)
+            index = tuple(int(x) for x in np.unravel_index(b, batch))
+            stack = (f"model {index[0] if len(index) == 1 else index} of the stack: "
+                     if batch else "")
+            if frame:
+                return f"{stack}frame {top.frame_names[i]!r}"
+            return f"{stack}body {top.body_names[i]!r} (joint {top.joint_names[i]!r})"
+
+        for field, a in v.items():
+            bad = np.logical_not(np.all(np.isfinite(a), axis=tuple(range(2, a.ndim))))
+            if bad.any():
+                k = int(np.argmax(bad.reshape(-1)))
+                raise ModelError(f"{who(field, k)}: Model.{field} is not finite: "
+                                 f"{a.reshape((-1,) + per[field][1:])[k].tolist()}")
+        for field in ("joint_rotation", "frame_rotation"):
+            norm = np.linalg.norm(v[field], axis=-1).reshape(-1)
+            bad = np.abs(norm - 1.0) > tol
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise ModelError(f"{who(field, k)}: Model.{field} is not a unit quaternion "
+                                 f"(norm {norm[k]})")
+        mass, com, inertia = v["mass"].reshape(-1), v["com"].reshape(-1, 3), v["inertia"]
+        problem = inertial_problem(mass, inertia, tol)
+        if problem is not None:
+            raise ModelError(f"{who('mass', problem[0])}: Model.mass/inertia: {problem[1]}")
+        leaves = np.asarray([not c for c in top.children] * n, dtype=bool)
+        axis = np.tile(top.axis_array, (n, 1))
+        rotational = np.tile(top.is_rotational, n)
+        inertia = inertia.reshape(-1, 3, 3)
+        # inertia about the joint axis through the body origin (parallel-axis theorem)
+        about_origin = inertia + mass[:, None, None] * (
+            np.sum(com * com, -1)[:, None, None] * np.eye(3) - com[:, :, None] * com[:, None, :])
+        moment = np.einsum("ni,nij,nj->n", axis, about_origin, axis)
+        scale = np.maximum(np.max(np.abs(about_origin), axis=(-2, -1)), np.finfo(float).tiny)
+        stuck = leaves & np.where(rotational, moment <= tol * scale, mass <= 0)
+        if stuck.any():
+            k = int(np.argmax(stuck))
+            what = ("is a massless leaf" if mass[k] == 0 and not np.any(inertia[k]) else
+                    "is a leaf with its mass on the joint axis and no inertia about it")
+            raise ModelError(f"{who('mass', k)}: Model.mass/com/inertia: the body {what}: "
+                             "its joint moves no inertia (singular mass matrix)")
+        return self
 
     # -- sizes and names ---------------------------------------------------------------------
     @property

@@ -11,42 +11,57 @@ order their joints appear in the file. (Pinocchio's parser visits children sorte
 name, MuJoCo keeps its own body order; map vectors by ``model.joint_names``.) A continuous
 joint has one coordinate, its angle.
 
-Errors (ValueError naming the element): malformed XML, a joint type other than revolute,
-continuous, prismatic, fixed (e.g. floating, planar), a link with two parents (a loop), no or
-several roots, unreachable links, unknown links, a zero axis, an ``<inertial>`` without
-``<mass>`` or with an ``<inertia>`` lacking one of its six attributes, a negative mass or a
-non-positive-semi-definite inertia, and a moving body without any ``<inertial>`` (unless
-``allow_massless_links``). Point masses (zero inertia) and zero-mass links are accepted, as
-real URDFs contain them (Talos' force-torque tool links, the Panda's ``panda_link8``).
+Errors: :class:`~lietorch_cartan.models.ModelError` (a ValueError) naming the file (or
+``<XML string>``), the link or joint and the attribute: a missing, unreadable, empty or
+non-UTF-8 file, malformed XML, a number that is not one (text, ``1,0``) or not finite (nan,
+inf, 1e400), a vector with the wrong count, a joint type other than revolute, continuous,
+prismatic, fixed (e.g. floating, planar), duplicate links or joints, a joint without parent
+or child, a link with two parents, no or several roots, links unreachable from the root (a
+loop), unknown links, a zero axis, an ``<inertial>`` without ``<mass>`` or with an
+``<inertia>`` lacking one of its six attributes, a link whose (mass, inertia) is not a rigid
+body (negative mass; inertia not positive semi-definite or violating A + B >= C: see
+``check_inertial``), and a moving body (with the links fixed to it) without any
+``<inertial>`` or of zero total mass, unless ``allow_massless_links`` (as in Pinocchio;
+MuJoCo refuses them too). Point masses (zero inertia) and zero-mass links fixed to a massive
+one are accepted, as real URDFs contain them (Talos' force-torque tool links, the Panda's
+``panda_link8``); so is a massless body between moving ones with ``allow_massless_links``.
 """
 
 from __future__ import annotations
 
-import os
+import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from lietorch_cartan.models.model import Model, Topology, check_inertial
+from lietorch_cartan.models.errors import ModelError, in_file, read_bytes, source_name
+from lietorch_cartan.models.model import Model, Topology, inertial_problem
 
 _MOVING = ("revolute", "continuous", "prismatic")
 _UNSUPPORTED = ("floating", "planar", "spherical")
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+#: axes shorter than this are refused as zero (MuJoCo's mjMINVAL)
+_MIN_AXIS = 1e-15
+
+
+def _read(source) -> tuple[ET.Element, str]:
+    """(the ``<robot>`` element, the name of the source for messages) of a URDF path or XML
+    string."""
+    name = source_name(source)
+    data = source if name == "<XML string>" else read_bytes(source)
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as err:
+        raise ModelError(f"{name}: malformed URDF XML ({err}; a file without an encoding "
+                         "declaration must be UTF-8)") from None
+    if root.tag != "robot":
+        raise ModelError(f"{name}: URDF root element must be <robot>, got <{root.tag}>")
+    return root, name
 
 
 def _parse_root(source) -> ET.Element:
-    text = source if isinstance(source, str) and source.lstrip().startswith("<") else None
-    try:
-        if text is not None:
-            root = ET.fromstring(text)
-        else:
-            root = ET.parse(os.fspath(source)).getroot()
-    except ET.ParseError as err:
-        raise ValueError(f"malformed URDF XML: {err}") from None
-    if root.tag != "robot":
-        raise ValueError(f"URDF root element must be <robot>, got <{root.tag}>")
-    return root
+    return _read(source)[0]
 
 
 def _floats(elem, attr: str, default, n: int, where: str) -> np.ndarray:
@@ -54,25 +69,35 @@ def _floats(elem, attr: str, default, n: int, where: str) -> np.ndarray:
     if raw is None:
         return np.asarray(default, dtype=np.float64)
     try:
-        vals = np.asarray([float(x) for x in raw.split()], dtype=np.float64)
+        vals = [float(x) for x in raw.split()]
     except ValueError:
-        raise ValueError(f"{where}: attribute {attr}={raw!r} is not a list of numbers") from None
-    if vals.shape != (n,):
-        raise ValueError(f"{where}: attribute {attr}={raw!r} must have {n} numbers")
-    return vals
+        raise ModelError(f"{where}: attribute {attr}={raw!r} is not a list of numbers") from None
+    if len(vals) != n:
+        raise ModelError(f"{where}: attribute {attr}={raw!r} must have {n} numbers")
+    if not all(map(math.isfinite, vals)):
+        raise ModelError(f"{where}: attribute {attr}={raw!r} is not finite")
+    return np.asarray(vals, dtype=np.float64)
+
+
+def _rpy_matrix(rpy) -> np.ndarray:
+    """URDF rpy are fixed-axis roll, pitch, yaw: R = Rz(y) Ry(p) Rx(r)."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
 
 
 def _origin(elem, where: str):
-    """(R (3, 3), p (3,)) of an ``<origin xyz rpy>`` child (identity if absent); URDF rpy are
-    fixed-axis roll, pitch, yaw: R = Rz(y) Ry(p) Rx(r)."""
+    """(R (3, 3), p (3,)) of an ``<origin xyz rpy>`` child (identity if absent)."""
     origin = elem.find("origin")
     xyz = _floats(origin, "xyz", np.zeros(3), 3, f"{where} <origin>")
     rpy = _floats(origin, "rpy", np.zeros(3), 3, f"{where} <origin>")
-    return Rotation.from_euler("xyz", rpy).as_matrix(), xyz
+    return _rpy_matrix(rpy), xyz
 
 
 def _inertial(link, name: str):
-    """(mass, com (3,), inertia about com (3, 3)) in the link frame, or None."""
+    """(mass, com (3,), inertia about com (3, 3)) in the link frame, or None (not checked
+    to be a body: ``_model_of`` checks all links at once)."""
     inertial = link.find("inertial")
     if inertial is None:
         return None
@@ -80,20 +105,19 @@ def _inertial(link, name: str):
     R, p = _origin(inertial, where)
     mass_el = inertial.find("mass")
     if mass_el is None or mass_el.get("value") is None:
-        raise ValueError(f"{where}: missing <mass value=...>")
-    mass = float(_floats(mass_el, "value", None, 1, where)[0])
+        raise ModelError(f"{where}: missing <mass value=...>")
+    mass = float(_floats(mass_el, "value", None, 1, f"{where} <mass>")[0])
     inertia_el = inertial.find("inertia")
     if inertia_el is None:
-        raise ValueError(f"{where}: missing <inertia>")
+        raise ModelError(f"{where}: missing <inertia>")
     missing = [k for k in _INERTIA if inertia_el.get(k) is None]
     if missing:
-        raise ValueError(f"{where}: <inertia> lacks attribute(s) {missing}")
-    v = {k: float(_floats(inertia_el, k, None, 1, where)[0]) for k in _INERTIA}
+        raise ModelError(f"{where}: <inertia> lacks attribute(s) {missing}")
+    v = {k: float(_floats(inertia_el, k, None, 1, f"{where} <inertia>")[0]) for k in _INERTIA}
     inertia = np.asarray([[v["ixx"], v["ixy"], v["ixz"]],
                           [v["ixy"], v["iyy"], v["iyz"]],
                           [v["ixz"], v["iyz"], v["izz"]]])
-    check_inertial(f"link {name!r}", mass, inertia)
-    return mass, p, R @ inertia @ R.T
+    return mass, p, inertia, R
 
 
 def model_from_placements(top: Topology, placements, inertials, frame_placements,
@@ -103,8 +127,9 @@ def model_from_placements(top: Topology, placements, inertials, frame_placements
     nb, nf = len(placements), len(frame_placements)
 
     def quats(pairs, n):
-        return np.asarray([Rotation.from_matrix(R).as_quat(scalar_first=True)
-                           for R, _ in pairs]).reshape(n, 4)
+        if n == 0:
+            return np.zeros((0, 4))
+        return Rotation.from_matrix(np.stack([R for R, _ in pairs])).as_quat(scalar_first=True)
 
     return Model(top,
                  joint_rotation=quats(placements, nb),
@@ -135,50 +160,61 @@ def combine_inertials(parts):
 def from_urdf(source, *, allow_massless_links: bool = False, dtype=None) -> Model:
     """A :class:`Model` from a URDF file path or XML string (module docstring: order, merging,
     errors). ``dtype``: of the parameters (default float64, float32 when x64 is off)."""
-    robot = _parse_root(source)
+    robot, name = _read(source)
+    with in_file(name):
+        return _model_of(robot, allow_massless_links, dtype)
+
+
+def _child_link(joint, role: str, where: str) -> str:
+    el = joint.find(role)
+    if el is None or not el.get("link"):
+        raise ModelError(f"{where}: missing <{role} link=...>")
+    return el.get("link")
+
+
+def _model_of(robot: ET.Element, allow_massless_links: bool, dtype) -> Model:
     links: dict[str, ET.Element] = {}
-    for link in robot.findall("link"):
+    for k, link in enumerate(robot.findall("link")):
         name = link.get("name")
         if not name:
-            raise ValueError("URDF <link> without a name")
+            raise ModelError(f"<link> number {k + 1} has no name")
         if name in links:
-            raise ValueError(f"URDF: duplicate link {name!r}")
+            raise ModelError(f"duplicate link {name!r}")
         links[name] = link
     joints = []
     parent_joint: dict[str, str] = {}
-    for joint in robot.findall("joint"):
+    for k, joint in enumerate(robot.findall("joint")):
         name, jtype = joint.get("name"), joint.get("type")
         where = f"joint {name!r}"
         if not name:
-            raise ValueError("URDF <joint> without a name")
+            raise ModelError(f"<joint> number {k + 1} has no name")
+        if name in {j[0] for j in joints}:
+            raise ModelError(f"duplicate joint {name!r}")
         if jtype in _UNSUPPORTED:
-            raise ValueError(f"{where}: unsupported joint type {jtype!r} (supported: "
+            raise ModelError(f"{where}: unsupported joint type {jtype!r} (supported: "
                              f"{_MOVING + ('fixed',)})")
         if jtype not in _MOVING + ("fixed",):
-            raise ValueError(f"{where}: unknown joint type {jtype!r}")
-        parent = joint.find("parent")
-        child = joint.find("child")
-        parent = None if parent is None else parent.get("link")
-        child = None if child is None else child.get("link")
+            raise ModelError(f"{where}: unknown joint type {jtype!r}")
+        parent, child = (_child_link(joint, role, where) for role in ("parent", "child"))
         for role, lk in (("parent", parent), ("child", child)):
             if lk not in links:
-                raise ValueError(f"{where}: {role} link {lk!r} is not a <link> of the URDF")
+                raise ModelError(f"{where}: {role} link {lk!r} is not a <link> of the URDF")
         if child in parent_joint:
-            raise ValueError(f"URDF loop: link {child!r} is the child of joints "
+            raise ModelError(f"loop: link {child!r} is the child of joints "
                              f"{parent_joint[child]!r} and {name!r}")
         parent_joint[child] = name
         R, p = _origin(joint, where)
         axis = _floats(joint.find("axis"), "xyz", [1.0, 0.0, 0.0], 3, f"{where} <axis>")
         if jtype != "fixed":
             norm = np.linalg.norm(axis)
-            if not norm > 0:
-                raise ValueError(f"{where}: zero axis")
+            if not norm > _MIN_AXIS:
+                raise ModelError(f"{where}: zero axis <axis xyz={_fmt(axis)!r}>")
             if abs(norm - 1.0) > 4 * np.finfo(np.float64).eps:  # keep unit axes bit-exact
                 axis = axis / norm
         joints.append((name, jtype, parent, child, R, p, axis))
     roots = [n for n in links if n not in parent_joint]
     if len(roots) != 1:
-        raise ValueError(f"URDF must have exactly one root link (not a child of any joint); "
+        raise ModelError("a URDF must have exactly one root link (not a child of any joint); "
                          f"found {roots}" + (" (every link has a parent: a loop)" if not roots
                                              else ""))
     root = roots[0]
@@ -194,8 +230,10 @@ def from_urdf(source, *, allow_massless_links: bool = False, dtype=None) -> Mode
         stack.extend(reversed(children[j[3]]))
     reached = {root} | {j[3] for j in order}
     if len(reached) != len(links):
-        raise ValueError(f"URDF: links {sorted(set(links) - reached)} are not connected to the "
-                         f"root {root!r} (a loop)")
+        lost = sorted(set(links) - reached)
+        loop = [j[0] for j in joints if j[3] in lost]
+        raise ModelError(f"links {lost} are not connected to the root {root!r}: joints {loop} "
+                         "form a loop")
 
     link_body = {root: (-1, np.eye(3), np.zeros(3))}
     parents, types, axes, jnames, bnames = [], [], [], [], []
@@ -217,19 +255,33 @@ def from_urdf(source, *, allow_massless_links: bool = False, dtype=None) -> Mode
     nb = len(parents)
     parts: list[list] = [[] for _ in range(nb)]
     has_inertial = [False] * nb
-    for name, link in links.items():
-        inertial = _inertial(link, name)
+    inertials = {name: _inertial(link, name) for name, link in links.items()}
+    inertials = {name: v for name, v in inertials.items() if v is not None}
+    if inertials:
+        problem = inertial_problem([v[0] for v in inertials.values()],
+                                   [v[2] for v in inertials.values()])
+        if problem is not None:
+            raise ModelError(f"link {list(inertials)[problem[0]]!r} <inertial>: {problem[1]}")
+    for name, (m, c, ic, R) in inertials.items():
         b, Rb, pb = link_body[name]
-        if inertial is None or b < 0:
+        if b < 0:
             continue
         has_inertial[b] = True
-        m, c, ic = inertial
-        parts[b].append((m, pb + Rb @ c, Rb @ ic @ Rb.T))
-    for b in range(nb):
-        if not has_inertial[b] and not allow_massless_links:
-            raise ValueError(f"link {bnames[b]!r} (moved by joint {jnames[b]!r}) has no "
-                             "<inertial> (pass allow_massless_links=True to treat it as massless)")
+        Ri = Rb @ R
+        parts[b].append((m, pb + Rb @ c, Ri @ ic @ Ri.T))
     merged = [combine_inertials(p) for p in parts]
+    for b in range(nb):
+        if allow_massless_links:
+            break
+        if not has_inertial[b]:
+            raise ModelError(f"link {bnames[b]!r} (moved by joint {jnames[b]!r}) has no "
+                             "<inertial> (pass allow_massless_links=True to treat it as "
+                             "massless)")
+        if not merged[b][0] > 0:
+            raise ModelError(f"link {bnames[b]!r} (moved by joint {jnames[b]!r}): <mass> "
+                             f"{merged[b][0]} of a moving body (with the links fixed to it) "
+                             "must be positive (pass allow_massless_links=True to allow "
+                             "massless bodies between moving ones)")
     frames = [(n, link_body[n]) for n in links if n not in bnames and n != root]
     top = Topology(parents=tuple(parents), joint_types=tuple(types), axes=tuple(axes),
                    joint_names=tuple(jnames), body_names=tuple(bnames),
