@@ -99,6 +99,25 @@ def test_colon_worked_example_claims_fail_without_coriolis(monkeypatch):
     assert all(_verdicts(ledger, "Thm. 1"))  # the matrix route is independent of rnea
 
 
+def test_colon_inertia_operator_claims_fail_for_a_wrong_basis(monkeypatch):
+    """Lemma 4 / Prop. 2 / Thm. 2 pass; with a ϕ that is not a Lie-algebra isomorphism
+    (σ̄₃ scaled by 1.02) the tensor, eigenvector and Euler checks fail."""
+    from lietorch_cartan.groups import SU2
+    from lietorch_cartan.reproduce import colon
+
+    assert all(c.passed for c in _run(colon.inertia_operator_claims).claims)
+
+    class Skewed:
+        @staticmethod
+        def hat(v):
+            return SU2.hat(jnp.asarray(v) * jnp.array([1.0, 1.0, 1.02]))
+
+    monkeypatch.setattr(colon, "SU2", Skewed)
+    ledger = _run(colon.inertia_operator_claims)
+    assert _verdicts(ledger, "Prop. 2") == [False, False]
+    assert _verdicts(ledger, "Thm. 2") == [False]
+
+
 # ---- Selig section -------------------------------------------------------------------------
 
 def test_selig_eq22_invariance_fails_for_a_non_invariant_metric(monkeypatch):

@@ -155,6 +155,45 @@ def worked_example_claims(errors: dict[str, float]) -> None:
         check("Colón", label, statement, where, "closed form", errors[key], 1e-13)
 
 
+def inertia_operator_claims(n: int = 7, seed: int = 3) -> dict[str, float]:
+    """Lemma 4, Prop. 2 and Theorem 2 on a random rigid cloud of n point masses, in 2×2 su(2)
+    matrices: 𝕀(X) = −Σ m [P, [P, X]] is symmetric and positive definite for
+    ⟨X, Y⟩ = −2 tr(XY), its matrix in σ̄ is the inertia tensor Σ m(|p|²I − ppᵀ), ϕ(principal
+    axes) are its eigenvectors with the principal moments as eigenvalues, and Euler's
+    equation 𝕀∂ₜΞ + [Ξ, 𝕀Ξ] equals the classical I ω̇ + ω × Iω. O(1) values: 1e-13."""
+    rng = np.random.default_rng(seed)
+    m, p = rng.uniform(0.2, 1.5, n), rng.normal(size=(n, 3))
+    hat = lambda v: np.asarray(SU2.hat(jnp.asarray(v)))  # noqa: E731
+    br = lambda X, Y: X @ Y - Y @ X  # noqa: E731
+    inner = lambda X, Y: float(np.real(-2.0 * np.trace(X @ Y)))  # noqa: E731
+    P = [hat(x) for x in p]
+    op = lambda X: -sum(mk * br(Pk, br(Pk, X)) for mk, Pk in zip(m, P))  # noqa: E731
+    basis = [hat(e) for e in np.eye(3)]
+    M = np.array([[inner(Bi, op(Bj)) for Bj in basis] for Bi in basis])
+    tensor = sum(mk * (pk @ pk * np.eye(3) - np.outer(pk, pk)) for mk, pk in zip(m, p))
+    moments, axes = np.linalg.eigh(tensor)
+    eig = max(np.abs(op(hat(a)) - lam * hat(a)).max() for lam, a in zip(moments, axes.T))
+    w, dw = rng.normal(size=3), rng.normal(size=3)
+    Xi, dXi = hat(w), hat(dw)
+    euler_su2 = op(dXi) + br(Xi, op(Xi))
+    euler = tensor @ dw + np.cross(w, tensor @ w)
+    out = {"symmetric": float(np.abs(M - M.T).max()), "tensor": float(np.abs(M - tensor).max()),
+           "min eigenvalue / max": float(np.linalg.eigvalsh(M).min() / np.abs(M).max()),
+           "eigenvectors": float(eig), "Euler": float(np.abs(euler_su2 - hat(euler)).max())}
+    where = "groups.SU2.hat (brackets in 2×2 matrices)"
+    check("Colón", "Lemma 4", "𝕀 is symmetric for ⟨,⟩ = −½K", where, "invariant",
+          out["symmetric"], 1e-13)
+    check("Colón", "Lemma 4", "𝕀 is positive definite: λ_min/‖𝕀‖ (a generic cloud: ≥ 1e-3)",
+          where, "invariant", out["min eigenvalue / max"], 1e-3, bound="lower")
+    check("Colón", "Prop. 2", "matrix of 𝕀 in σ̄ = the inertia tensor Σm(|p|²I − ppᵀ)", where,
+          "closed form", out["tensor"], 1e-13)
+    check("Colón", "Prop. 2", "𝕀 ϕ(principal axis) = principal moment · ϕ(axis)", where,
+          "closed form", out["eigenvectors"], 1e-13)
+    check("Colón", "Thm. 2", "𝕀∂ₜΞ + [Ξ, 𝕀Ξ] = ϕ(I ω̇ + ω × I ω), non-zero inertia", where,
+          "closed form", out["Euler"], 1e-13)
+    return out
+
+
 def closed_form_agreement(n: int = 1000, seed: int = 0) -> list[tuple[str, float, float]]:
     """(representation, g, max |rnea − closed form|) over n random arms and states."""
     rng = np.random.default_rng(seed)
@@ -258,6 +297,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     progress("worked example")
     example, errors = worked_example()
     worked_example_claims(errors)
+    inertia = inertia_operator_claims()
     progress("closed form")
     closed = closed_form_agreement()
     start = time.perf_counter()
@@ -273,6 +313,10 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         "accelerations by Lemma 6, Newton (Theorem 3) and Euler (Theorem 2) per body, and the "
         "inward Craig-style propagation with brackets and adjoint actions.",
         "", "### Craig's 2-link arm worked through (§6)", "", example, "",
+        "### The inertia operator (Lemma 4, Prop. 2) and Euler's equation (Thm. 2)", "",
+        "A random cloud of 7 point masses, 𝕀(X) = −Σ m[P, [P, X]] in 2×2 matrices:", "",
+        "| check | value |", "|---|---|",
+    ] + [f"| {k} | {v:.1e} |" for k, v in inertia.items()] + ["",
         "The paper's final expressions for τ₂ (eq. 36) and τ₁ (eq. 37) equal Craig's closed "
         "form at g = 0; with gravity along −y the digest's closed form is reproduced too:",
         "", "| representation | g | max abs error over 1000 random arms and states |",
