@@ -1,0 +1,13 @@
+# experiments/trajopt.py: box-DDP vs Crocoddyl FDDP on Crocoddyl's arm_manipulation_fwddyn
+# reach (CPU defaults). The GPU variant with a large batch: configs/trajopt_gpu.yaml.
+out_dir: results/trajopt
+horizon: 100          # steps (Crocoddyl's example: T = 100)
+dt: 0.01              # s
+weights: {placement: 1.0, state: 0.1, control: 0.1, terminal: 1000.0}
+tol: 1.0e-9           # stop when the expected decrease d1 < tol (Crocoddyl's th_stop)
+max_iter: 200
+repeats: 3            # median wall time of one solve over this many calls
+random_targets: {count: 16, radius: 0.1, seed: 0}   # uniform in a ball (m) around the target
+robots:
+  - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,
+     reference: arm_up, target: [0.6, 0.2, 0.5]}

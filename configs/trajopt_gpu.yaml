@@ -1,0 +1,13 @@
+# experiments/trajopt.py on a GPU: the same reach with 4096 random targets in one vmapped
+# call (Crocoddyl, if installed, solves them one by one on the host).
+out_dir: results/trajopt_gpu
+horizon: 100
+dt: 0.01
+weights: {placement: 1.0, state: 0.1, control: 0.1, terminal: 1000.0}
+tol: 1.0e-9
+max_iter: 200
+repeats: 3
+random_targets: {count: 4095, radius: 0.1, seed: 0}
+robots:
+  - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,
+     reference: arm_up, target: [0.6, 0.2, 0.5]}

@@ -1,0 +1,294 @@
+"""Reaching by trajectory optimisation: the toolkit's box-DDP against Crocoddyl's FDDP on
+Crocoddyl's ``arm_manipulation_fwddyn`` problem, then a batch of random targets, then the
+optimised torques played open loop in MuJoCo C.
+
+Usage: python experiments/trajopt.py [configs/trajopt_cpu.yaml] [--quick]
+
+The problem (Crocoddyl's example, per robot of the config): x = (q, q̇) from the SRDF
+reference configuration at rest, T steps of dt with semi-implicit Euler (Crocoddyl's
+``IntegratedActionModelEuler``: v⁺ = v + dt·a, q⁺ = q ⊕ dt·v⁺, running cost ×dt), running
+cost w_p·½‖log(G_target⁻¹G_frame)‖² + w_x·½‖x − x0‖² + w_u·½‖u‖², terminal w_T·½‖log(…)‖².
+Both solvers start from the same feasible guess: the gravity torques at q0 (which hold x0
+still); Crocoddyl is also run from its default guess (an infeasible start at the neutral
+configuration with zero torques). Crocoddyl (``pip install crocoddyl==3.2.1 pin==4.0.0``)
+is optional: without it only the toolkit's numbers are written. As a check of the problem
+definition Crocoddyl also evaluates the toolkit's solution (cost and rollout).
+
+Writes ``trajopt.json`` and ``trajopt.md`` into ``out_dir``. Timings: wall clock, after a
+compile call; one solve = median of ``repeats``; the batch = one vmapped call for the
+toolkit and sequential solves for Crocoddyl.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import platform
+import time
+import xml.etree.ElementTree as ET
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+from lietorch_cartan import groundtruth as G  # noqa: E402
+from lietorch_cartan import optim  # noqa: E402
+from lietorch_cartan.dynamics import gravity_torques  # noqa: E402
+from lietorch_cartan.groups import SE3, SO3  # noqa: E402
+from lietorch_cartan.models import robots  # noqa: E402
+
+
+def _say(msg: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+def reference_configuration(model, srdf: str, state: str) -> np.ndarray:
+    """q (nv,) of the SRDF ``<group_state name=state>`` in ``model.joint_names`` order."""
+    root = ET.parse(robots.example_robot_data_path(srdf)).getroot()
+    for gs in root.iter("group_state"):
+        if gs.get("name") == state:
+            values = {j.get("name"): float(j.get("value")) for j in gs.iter("joint")}
+            missing = [n for n in model.joint_names if n not in values]
+            if missing:
+                raise ValueError(f"group_state {state!r} of {srdf} lacks joints {missing}")
+            return np.asarray([values[n] for n in model.joint_names])
+    raise ValueError(f"no group_state {state!r} in {srdf}")
+
+
+def build_problem(model, cfg: dict, robot: dict) -> optim.Problem:
+    w = cfg["weights"]
+    place = optim.frame_placement(model, robot["frame"])
+    return optim.Problem(
+        model, cfg["horizon"], cfg["dt"],
+        running=[optim.Residual(place, w["placement"]), optim.Residual(optim.state_error(), w["state"]),
+                 optim.Residual(optim.control_error(), w["control"])],
+        terminal=[optim.Residual(place, w["terminal"])])
+
+
+def targets(robot: dict, cfg: dict) -> np.ndarray:
+    """(1 + count, 3): the nominal target, then ``count`` uniform in a ball around it."""
+    rt = cfg["random_targets"]
+    rng = np.random.default_rng(rt["seed"])
+    d = rng.normal(size=(rt["count"], 3))
+    d *= (rt["radius"] * rng.uniform(size=(rt["count"], 1)) ** (1 / 3)
+          / np.linalg.norm(d, axis=1, keepdims=True))
+    return np.concatenate([np.asarray(robot["target"])[None], np.asarray(robot["target"]) + d])
+
+
+def _timed(fn, repeats: int):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t)
+    return out, float(np.median(times))
+
+
+def run_ours(problem, x0, tgts, cfg) -> dict:
+    solve = lambda x0, p: optim.solve(problem, x0, p, max_iter=cfg["max_iter"], tol=cfg["tol"])  # noqa: E731
+    params = lambda t: dict(target=SE3(SO3.identity(), jnp.asarray(t)), x_ref=x0)  # noqa: E731
+    t = time.perf_counter()
+    one = jax.block_until_ready(solve(x0, params(tgts[0])))
+    first = time.perf_counter() - t
+    one, t_one = _timed(lambda: solve(x0, params(tgts[0])), cfg["repeats"])
+    batched = jax.vmap(solve, (None, 0))
+    p_all = jax.vmap(params)(jnp.asarray(tgts))
+    t = time.perf_counter()
+    jax.block_until_ready(batched(x0, p_all))
+    first_batch = time.perf_counter() - t
+    many, t_batch = _timed(lambda: batched(x0, p_all), 1)
+    return dict(nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
+                             converged=bool(one.converged), stop=float(one.stop),
+                             time_s=t_one, first_call_s=first),
+                batch=dict(cost=np.asarray(many.cost).tolist(),
+                           iterations=np.asarray(many.iterations).tolist(),
+                           converged=np.asarray(many.converged).tolist(),
+                           time_s=t_batch, first_call_s=first_batch),
+                x=np.asarray(one.x), u=np.asarray(one.u))
+
+
+def run_crocoddyl(model, urdf: str, robot: dict, cfg: dict, x0, tgts, ours) -> dict | None:
+    """Crocoddyl's example on the Pinocchio model of the same URDF, or None if missing."""
+    try:
+        import crocoddyl
+        import pinocchio as pin
+    except ImportError as e:
+        _say(f"crocoddyl not available ({e}); skipped")
+        return None
+    pm = pin.buildModelFromUrdf(urdf)
+    iq, nqj, iv = robots.pinocchio_indices(model, pm)
+    nv = model.nv
+
+    def to_pin(x):
+        q = np.zeros(pm.nq)
+        for j in range(nv):
+            if nqj[j] == 2:
+                q[iq[j]], q[iq[j] + 1] = np.cos(x[j]), np.sin(x[j])
+            else:
+                q[iq[j]] = x[j]
+        v = np.zeros(pm.nv)
+        v[iv] = x[nv:]
+        return np.concatenate([q, v])
+
+    def from_pin(x):
+        q = [np.arctan2(x[iq[j] + 1], x[iq[j]]) if nqj[j] == 2 else x[iq[j]] for j in range(nv)]
+        return np.concatenate([q, x[pm.nq:][iv]])
+
+    state = crocoddyl.StateMultibody(pm)
+    actuation = crocoddyl.ActuationModelFull(state)
+    w, fid = cfg["weights"], pm.getFrameId(robot["frame"])
+    x0p = to_pin(np.asarray(x0))
+
+    def problem(target):
+        place = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelFramePlacement(
+            state, fid, pin.SE3(np.eye(3), np.asarray(target)), state.nv))
+        run, term = crocoddyl.CostModelSum(state), crocoddyl.CostModelSum(state)
+        run.addCost("gripperPose", place, w["placement"])
+        run.addCost("xReg", crocoddyl.CostModelResidual(
+            state, crocoddyl.ResidualModelState(state, x0p, state.nv)), w["state"])
+        run.addCost("uReg", crocoddyl.CostModelResidual(
+            state, crocoddyl.ResidualModelControl(state, state.nv)), w["control"])
+        term.addCost("gripperPose", place, w["terminal"])
+        dam = lambda costs: crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs)  # noqa: E731
+        running = crocoddyl.IntegratedActionModelEuler(dam(run), cfg["dt"])
+        terminal = crocoddyl.IntegratedActionModelEuler(dam(term), 0.0)
+        return crocoddyl.ShootingProblem(x0p, [running] * cfg["horizon"], terminal)
+
+    g = np.zeros(pm.nv)
+    g[iv] = np.asarray(gravity_torques(model, x0[:nv]))
+    T = cfg["horizon"]
+
+    def solve(target, default_start=False):
+        s = crocoddyl.SolverFDDP(problem(target))
+        s.th_stop = cfg["tol"]
+        t = time.perf_counter()
+        if default_start:
+            s.solve([], [], cfg["max_iter"])
+        else:
+            s.solve([x0p] * (T + 1), [g] * T, cfg["max_iter"], True)
+        return s, time.perf_counter() - t
+
+    out = {"version": crocoddyl.__version__ if hasattr(crocoddyl, "__version__") else "?",
+           "pinocchio": pin.__version__}
+    s, _ = solve(tgts[0], default_start=True)
+    out["default_start"] = dict(cost=s.cost, iterations=s.iter, stop=s.stop)
+    runs = [solve(tgts[0]) for _ in range(cfg["repeats"])]
+    s = runs[0][0]
+    out["nominal"] = dict(cost=s.cost, iterations=s.iter, stop=s.stop,
+                          time_s=float(np.median([r[1] for r in runs])))
+    # the problem definitions agree: Crocoddyl's cost and rollout of our solution
+    p = problem(tgts[0])
+    xs = [to_pin(x) for x in ours["x"]]
+    out["cost_of_our_solution"] = p.calc(xs, list(ours["u"]))
+    roll = np.array([from_pin(x) for x in p.rollout(list(ours["u"]))])
+    out["rollout_max_abs_diff"] = float(np.max(np.abs(roll - ours["x"])))
+    batch = [solve(t) for t in tgts]
+    out["batch"] = dict(cost=[b[0].cost for b in batch], iterations=[b[0].iter for b in batch],
+                        converged=[bool(b[0].stop < cfg["tol"]) for b in batch],
+                        time_s=float(sum(b[1] for b in batch)))
+    return out
+
+
+def validate_mujoco(urdf: str, cfg: dict, x0, u) -> dict:
+    """Max joint error of the optimised torques played open loop in MuJoCo C (same dt and
+    integrator) against the planned trajectory."""
+    gt = G.ground_truth(urdf, dt=cfg["dt"], integrator="semi_implicit_euler", contacts="disable")
+    nv = gt.model.nv
+    q, qd = G.mujoco_rollouts(gt, np.asarray(x0[:nv])[None], np.asarray(x0[nv:])[None], u[None])
+    return q[0], qd[0]
+
+
+def run(cfg: dict, quick: bool = False) -> dict:
+    if quick:
+        cfg = dict(cfg, random_targets=dict(cfg["random_targets"], count=2), repeats=1)
+    res = dict(config=cfg, machine=dict(platform=platform.platform(), cpus=os.cpu_count(),
+                                        device=str(jax.devices()[0]),
+                                        load_average=list(os.getloadavg())), robots=[])
+    for robot in cfg["robots"]:
+        urdf = str(robots.example_robot_urdf(robot["name"]))
+        model = robots.load_example_robot(robot["name"])
+        q0 = reference_configuration(model, robot["srdf"], robot["reference"])
+        x0 = jnp.concatenate([jnp.asarray(q0), jnp.zeros(model.nv)])
+        problem = build_problem(model, cfg, robot)
+        tgts = targets(robot, cfg)
+        _say(f"{robot['name']}: ours, {len(tgts)} targets")
+        ours = run_ours(problem, x0, tgts, cfg)
+        _say(json.dumps(ours["nominal"]))
+        _say(f"{robot['name']}: crocoddyl")
+        croc = run_crocoddyl(model, urdf, robot, cfg, x0, tgts, ours)
+        q, qd = validate_mujoco(urdf, cfg, x0, ours["u"])
+        mj = dict(max_joint_error=float(np.max(np.abs(q - ours["x"][:, :model.nv]))),
+                  max_velocity_error=float(np.max(np.abs(qd - ours["x"][:, model.nv:]))))
+        entry = dict(robot=robot["name"], ours={k: ours[k] for k in ("nominal", "batch")},
+                     crocoddyl=croc, mujoco_open_loop=mj,
+                     load_average=list(os.getloadavg()))
+        if croc is not None:
+            ratio = np.asarray(ours["batch"]["cost"]) / np.asarray(croc["batch"]["cost"])
+            entry["cost_ratio"] = dict(max=float(ratio.max()), median=float(np.median(ratio)),
+                                       within_1pct=int(np.sum(ratio <= 1.01)), n=len(ratio))
+        _say(json.dumps({k: v for k, v in entry.items() if k != "ours"}, default=str))
+        res["robots"].append(entry)
+    return res
+
+
+def markdown(res: dict) -> str:
+    m = res["machine"]
+    lines = ["# Trajectory optimisation: box-DDP vs Crocoddyl FDDP", "",
+             f"Machine: {m['platform']}, {m['cpus']} CPUs, JAX device {m['device']}, load "
+             f"average at start {m['load_average']}. Horizon {res['config']['horizon']}, "
+             f"dt {res['config']['dt']}, tolerance {res['config']['tol']}.", ""]
+    for r in res["robots"]:
+        o, c = r["ours"], r["crocoddyl"]
+        lines += [f"## {r['robot']}", "",
+                  "| solver | start | iterations | cost | time per solve (s) |",
+                  "| --- | --- | --- | --- | --- |",
+                  f"| toolkit box-DDP | gravity torques | {o['nominal']['iterations']} | "
+                  f"{o['nominal']['cost']:.6f} | {o['nominal']['time_s']:.4f} |"]
+        if c is not None:
+            lines += [f"| Crocoddyl FDDP | gravity torques | {c['nominal']['iterations']} | "
+                      f"{c['nominal']['cost']:.6f} | {c['nominal']['time_s']:.4f} |",
+                      f"| Crocoddyl FDDP | default (infeasible) | "
+                      f"{c['default_start']['iterations']} | {c['default_start']['cost']:.6f} | |",
+                      "", f"Crocoddyl {c['version']} (Pinocchio {c['pinocchio']}) evaluates the "
+                      f"toolkit's solution at cost {c['cost_of_our_solution']:.10f}; its rollout "
+                      f"of our torques differs from ours by {c['rollout_max_abs_diff']:.2e}."]
+        n = len(o["batch"]["cost"])
+        lines += ["", f"Batch of {n} targets: toolkit (one vmapped call) "
+                  f"{o['batch']['time_s']:.3f} s, {sum(o['batch']['converged'])}/{n} converged, "
+                  f"{n / o['batch']['time_s']:.1f} problems/s"]
+        if c is not None:
+            cr = r["cost_ratio"]
+            lines[-1] += (f"; Crocoddyl (sequential) {c['batch']['time_s']:.3f} s, "
+                          f"{n / c['batch']['time_s']:.1f} problems/s "
+                          f"(toolkit throughput ×{c['batch']['time_s'] / o['batch']['time_s']:.2f}); "
+                          f"cost ratio toolkit/Crocoddyl median {cr['median']:.4f}, max "
+                          f"{cr['max']:.4f}, {cr['within_1pct']}/{cr['n']} within 1 %.")
+        mj = r["mujoco_open_loop"]
+        lines += ["", f"Open-loop torques in MuJoCo C (same dt, Euler): max joint error "
+                  f"{mj['max_joint_error']:.2e} rad, max velocity error "
+                  f"{mj['max_velocity_error']:.2e} rad/s.", ""]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("config", nargs="?", default="configs/trajopt_cpu.yaml")
+    ap.add_argument("--quick", action="store_true", help="2 random targets, one repeat")
+    args = ap.parse_args(argv)
+    cfg = yaml.safe_load(pathlib.Path(args.config).read_text())
+    res = run(cfg, quick=args.quick)
+    out = pathlib.Path(cfg["out_dir"])
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "trajopt.json").write_text(json.dumps(res, indent=1, default=float))
+    (out / "trajopt.md").write_text(markdown(res))
+    _say(f"wrote {out / 'trajopt.md'}")
+
+
+if __name__ == "__main__":
+    main()

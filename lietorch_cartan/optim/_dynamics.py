@@ -1,0 +1,61 @@
+"""The discrete step F(x, u) of a :class:`Problem` and its Jacobians (the one place the
+optimisers touch the dynamics).
+
+For ``"semi_implicit_euler"`` (x = (q, q̇), u = τ, q̈ = FD(q, q̇, τ)):
+
+    F = (q + dt·q̇⁺, q̇⁺),  q̇⁺ = q̇ + dt·q̈,
+    ∂F/∂x = [[I + dt²·∂q̈/∂q,  dt·I + dt²·∂q̈/∂q̇], [dt·∂q̈/∂q,  I + dt·∂q̈/∂q̇]],
+    ∂F/∂u = [[dt²·M⁻¹], [dt·M⁻¹]],
+
+with the analytical forward-dynamics derivatives (Carpentier & Mansard §IV; ∂q̈/∂τ = M⁻¹).
+``"rk4"`` differentiates MuJoCo's RK4 step with ``jax.jacfwd``.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from lietorch_cartan import dynamics
+from lietorch_cartan.dynamics.rollout import rk4_step
+
+
+def _fd_derivatives(model, q, qd, tau, gravity):
+    """(∂q̈/∂q, ∂q̈/∂q̇, M⁻¹), each (nv, nv), at one state (nv,)."""
+    return dynamics.forward_dynamics_derivatives(model, q, qd, tau, gravity)
+
+
+def step(problem, x, u):
+    """F(x, u) (nx,) for x (nx,), u (nu,)."""
+    model, dt, nv = problem.model, problem.dt, problem.model.nv
+    q, qd = x[:nv], x[nv:]
+    if problem.integrator == "rk4":
+        q1, qd1 = rk4_step(model, q, qd, u, dt, problem.gravity)
+    else:
+        qdd = dynamics.forward_dynamics(model, q, qd, u, problem.gravity)
+        qd1 = qd + qdd * dt
+        q1 = q + dt * qd1
+    return jnp.concatenate([q1, qd1])
+
+
+def step_derivatives(problem, x, u):
+    """(F, ∂F/∂x (nx, nx), ∂F/∂u (nx, nu)) at x (nx,), u (nu,)."""
+    if problem.integrator == "rk4":
+        fx, fu = jax.jacfwd(lambda x, u: step(problem, x, u), argnums=(0, 1))(x, u)
+        return step(problem, x, u), fx, fu
+    model, dt, nv = problem.model, problem.dt, problem.model.nv
+    aq, av, minv = _fd_derivatives(model, x[:nv], x[nv:], u, problem.gravity)
+    eye = jnp.eye(nv, dtype=x.dtype)
+    fx = jnp.block([[eye + dt * dt * aq, dt * eye + dt * dt * av], [dt * aq, eye + dt * av]])
+    fu = jnp.concatenate([dt * dt * minv, dt * minv])
+    return step(problem, x, u), fx, fu
+
+
+def rollout(problem, x0, us):
+    """States (T+1, nx) from x0 (nx,) under controls us (T, nu)."""
+    def body(x, u):
+        nxt = step(problem, x, u)
+        return nxt, nxt
+
+    _, xs = jax.lax.scan(body, x0, us)
+    return jnp.concatenate([x0[None], xs])

@@ -1,0 +1,178 @@
+"""Optimal-control problems on a toolkit model: dynamics, costs, torque box.
+
+A :class:`Problem` is the discrete-time shooting problem
+
+    min_u  Σₖ dt·ℓ(xₖ, uₖ; p) + ℓ_T(x_T; p)   s.t.  xₖ₊₁ = F(xₖ, uₖ),  x₀ given,  lb ≤ uₖ ≤ ub,
+
+with x = (q, q̇) (2·nv,), u = τ (nv,), F one MuJoCo-exact step of
+:mod:`lietorch_cartan.dynamics.rollout` (``"semi_implicit_euler"``: q̇ₖ₊₁ = q̇ₖ + dt·q̈ₖ,
+qₖ₊₁ = qₖ + dt·q̇ₖ₊₁, which is also Crocoddyl's ``IntegratedActionModelEuler``; or ``"rk4"``),
+and p a pytree of per-problem parameters (targets, references) that ``jax.vmap`` maps over.
+The running cost is scaled by dt and the terminal one is not, as in Crocoddyl.
+
+Cost terms are plain JAX functions of (x, u, p) (u is zeros at the terminal node):
+:class:`Residual` (½·w·‖r(x, u, p)‖², Gauss–Newton Hessian wᵣJᵀJ as Crocoddyl's residual
+costs) or :class:`Cost` (a scalar w·c(x, u, p), exact Hessian by ``jax.hessian``). Ready-made
+residuals: :func:`frame_placement` (log of the SE(3) pose error), :func:`state_error`,
+:func:`control_error`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY
+from lietorch_cartan.dynamics.rollout import INTEGRATORS
+from lietorch_cartan.groups import SE3
+from lietorch_cartan.kinematics import frame_pose
+from lietorch_cartan.models.model import Model
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Residual:
+    """Cost ½·weight·‖fn(x, u, p)‖²; its quadratic model is Gauss–Newton."""
+    fn: Callable
+    weight: float = 1.0
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Cost:
+    """Cost weight·fn(x, u, p) (a scalar); its quadratic model uses the exact Hessian."""
+    fn: Callable
+    weight: float = 1.0
+
+
+def frame_placement(model: Model, frame: str, target: str = "target") -> Callable:
+    """Residual r = log(G_target⁻¹ · G_frame(q)) (6,), (ω, v) order, with G_target the SE3
+    ``p[target]``: Crocoddyl's ``ResidualModelFramePlacement`` (Pinocchio's log6 in (v, ω)
+    order, same norm)."""
+    frame_pose(model, jnp.zeros(model.nv), frame)  # raises on an unknown frame name
+
+    def residual(x, u, p):
+        pose = frame_pose(model, x[:model.nv], frame)
+        return (p[target].inverse() @ pose).log()
+
+    return residual
+
+
+def state_error(reference: str = "x_ref") -> Callable:
+    """Residual x − p[reference] (2·nv,) (Crocoddyl's ``ResidualModelState`` for joints
+    with one coordinate)."""
+    return lambda x, u, p: x - p[reference]
+
+
+def control_error(reference: str | None = None) -> Callable:
+    """Residual u − p[reference], or u when ``reference`` is None (Crocoddyl's
+    ``ResidualModelControl``)."""
+    if reference is None:
+        return lambda x, u, p: u
+    return lambda x, u, p: u - p[reference]
+
+
+def _terms(terms, where: str) -> tuple:
+    terms = tuple(terms)
+    for t in terms:
+        if not isinstance(t, (Residual, Cost)):
+            raise TypeError(f"{where} terms must be Residual or Cost, got {type(t).__name__}")
+    return terms
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Problem:
+    """A shooting problem (module docstring) of ``horizon`` steps of length ``dt``.
+
+    ``running`` / ``terminal``: sequences of :class:`Residual` / :class:`Cost`;
+    ``u_lower`` / ``u_upper``: the torque box (nv,) (None: unbounded); ``gravity`` a
+    3-tuple. Hashable by identity, so it can be a static argument of ``jax.jit``.
+    """
+    model: Model
+    horizon: int
+    dt: float
+    running: tuple
+    terminal: tuple
+    integrator: str = "semi_implicit_euler"
+    u_lower: np.ndarray | None = None
+    u_upper: np.ndarray | None = None
+    gravity: tuple = DEFAULT_GRAVITY
+
+    def __post_init__(self):
+        nv = self.model.nv
+        if int(self.horizon) != self.horizon or self.horizon < 1:
+            raise ValueError(f"horizon must be a positive integer, got {self.horizon!r}")
+        if not float(self.dt) > 0:
+            raise ValueError(f"dt must be positive, got {self.dt!r}")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
+        object.__setattr__(self, "running", _terms(self.running, "running"))
+        object.__setattr__(self, "terminal", _terms(self.terminal, "terminal"))
+        object.__setattr__(self, "gravity", tuple(float(g) for g in self.gravity))
+        if len(self.gravity) != 3:
+            raise ValueError(f"gravity must be a 3-vector, got {self.gravity!r}")
+        for name, fill in (("u_lower", -np.inf), ("u_upper", np.inf)):
+            b = getattr(self, name)
+            b = np.full(nv, fill) if b is None else np.broadcast_to(np.asarray(b, float), (nv,))
+            object.__setattr__(self, name, b.copy())
+        if np.any(self.u_lower > self.u_upper):
+            raise ValueError(f"u_lower must be <= u_upper, got {self.u_lower} > {self.u_upper}")
+
+    @property
+    def nx(self) -> int:
+        return 2 * self.model.nv
+
+    @property
+    def nu(self) -> int:
+        return self.model.nv
+
+    def running_cost(self, x, u, p):
+        """dt·ℓ(x, u; p), a scalar."""
+        return self.dt * _cost(self.running, x, u, p)
+
+    def terminal_cost(self, x, p):
+        """ℓ_T(x; p), a scalar."""
+        return _cost(self.terminal, x, jnp.zeros(self.nu, x.dtype), p)
+
+    def total_cost(self, xs, us, p):
+        """Σₖ dt·ℓ(xₖ, uₖ) + ℓ_T(x_T) for xs (T+1, nx), us (T, nu)."""
+        run = jax.vmap(self.running_cost, (0, 0, None))(xs[:-1], us, p)
+        return jnp.sum(run) + self.terminal_cost(xs[-1], p)
+
+
+def _cost(terms, x, u, p):
+    total = jnp.zeros((), x.dtype)
+    for t in terms:
+        if isinstance(t, Residual):
+            r = t.fn(x, u, p)
+            total = total + 0.5 * t.weight * jnp.sum(r * r)
+        else:
+            total = total + t.weight * t.fn(x, u, p)
+    return total
+
+
+def quadratic_model(terms, x, u, p, scale):
+    """scale·(ℓ, ℓₓ, ℓᵤ, ℓₓₓ, ℓᵤₓ, ℓᵤᵤ) of the terms at (x, u): Gauss–Newton for residuals,
+    exact second derivatives for scalar costs."""
+    nx, nu = x.shape[0], u.shape[0]
+    z = jnp.concatenate([x, u])
+    split = lambda z: (z[:nx], z[nx:])
+    value = jnp.zeros((), x.dtype)
+    grad = jnp.zeros(nx + nu, x.dtype)
+    hess = jnp.zeros((nx + nu, nx + nu), x.dtype)
+    for t in terms:
+        if isinstance(t, Residual):
+            f = lambda z, t=t: t.fn(*split(z), p)
+            r, J = f(z), jax.jacfwd(f)(z)
+            value += 0.5 * t.weight * jnp.sum(r * r)
+            grad += t.weight * (J.T @ r)
+            hess += t.weight * (J.T @ J)
+        else:
+            f = lambda z, t=t: t.fn(*split(z), p)
+            value += t.weight * f(z)
+            grad += t.weight * jax.grad(f)(z)
+            hess += t.weight * jax.hessian(f)(z)
+    value, grad, hess = scale * value, scale * grad, scale * hess
+    return value, grad[:nx], grad[nx:], hess[:nx, :nx], hess[nx:, :nx], hess[nx:, nx:]
