@@ -192,8 +192,8 @@ def test_lasenby_eq52_fails_without_the_central_body_weight(monkeypatch):
 
 @pytest.mark.slow
 def test_report_opens_with_the_claim_index_and_every_claim_passes(tmp_path):
-    """Algebra and Selig sections of ``reproduce`` (the Colón, Lasenby and ground-truth
-    sections are exercised by the tests above and tests/test_groundtruth.py)."""
+    """Algebra and Selig sections of ``reproduce`` (replaces the Selig-section smoke test; the
+    Colón, Lasenby and ground-truth checks are exercised above and in test_groundtruth.py)."""
     from lietorch_cartan.reproduce import reproduce
 
     report, ledger = reproduce(tmp_path, ["algebra", "selig"])
@@ -206,3 +206,4 @@ def test_report_opens_with_the_claim_index_and_every_claim_passes(tmp_path):
     for name in ("selig_fig1_cycloid.png", "selig_fig2_two_screws.png",
                  "selig_fig3_frenet_serret.png"):
         assert (tmp_path / name).stat().st_size > 1000 and name in text
+    assert "counter-example" in text and "fitted order" in text and "Hermite" in text

@@ -34,15 +34,3 @@ def test_bench_curves_small(tmp_path):
     f32 = next(r for r in report["results"] if r["dtype"] == "float32")
     assert f32["max_translation_diff_vs_float64"] < 1e-4
     assert "ns / curve·step" in (tmp_path / "bench_curves.md").read_text()
-
-
-@pytest.mark.slow
-def test_selig_reproduction(tmp_path):
-    from lietorch_cartan.reproduce import selig
-
-    md = selig.run(tmp_path, lambda msg: None)
-    for name in ("selig_fig1_cycloid.png", "selig_fig2_two_screws.png",
-                 "selig_fig3_frenet_serret.png"):
-        assert (tmp_path / name).stat().st_size > 1000
-        assert name in md
-    assert "counter-example" in md and "fitted order" in md and "Hermite" in md

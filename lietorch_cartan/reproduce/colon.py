@@ -23,7 +23,7 @@ from ..kinematics import cartan_connections
 from ..models import (load_example_robot, mujoco_dynamics, mujoco_from_urdf, planar_2link,
                       pinocchio_dynamics)
 from ..models.robots import example_robot_urdf
-from .claims import EPS32, check
+from .claims import EPS32, check, erratum
 
 TITLE = "Colón: Cartan connections and the recursive dynamics of robots"
 
@@ -62,6 +62,36 @@ def _vec(x) -> str:
     return "(" + ", ".join(f"{float(v):.6f}" for v in np.asarray(x)) + ")"
 
 
+def _example_errata(R1, acc1, a_o2, s1, expm) -> None:
+    """Eq. 33 and eq. 37 of §6 evaluated as printed (2×2 matrices, O(1): tolerance 1e-13).
+
+    Eq. 33 expands R(1)⁻¹(θ̈₁L₁σ̄₂ − θ̇₁²L₁σ̄₁)R(1) as e^{i(θ₂/2)σ₃}(…)e^{−i(θ₂/2)σ₃}, which is
+    R(1)(…)R(1)⁻¹ since R(1) = e^{θ₂σ̄₃} = e^{i(θ₂/2)σ₃}; the printed result (the next line)
+    is R(1)⁻¹(…)R(1). Eq. 37 expands R(1)σ̄₁R(1)⁻¹ with e^{i(θ₁/2)σ₃}; the printed result
+    cos θ₂σ̄₁ + sin θ₂σ̄₂ needs θ₂."""
+    inv = np.linalg.inv
+    p = EXAMPLE
+    (_, th2), (thd1, _), (thdd1, _), l1 = p["q"], p["qd"], p["qdd"], p["l1"]
+    c, s = np.cos(th2), np.sin(th2)
+    printed_a = np.asarray(SU2.hat(jnp.asarray([thdd1 * l1 * s - thd1**2 * l1 * c,
+                                                thdd1 * l1 * c + thd1**2 * l1 * s, 0.0])))
+    check("Colón", "eq. 33 (result)", "the printed A_O(2) = (θ̈₁L₁ sin θ₂ − θ̇₁²L₁ cos θ₂)σ̄₁ + "
+          "(θ̈₁L₁ cos θ₂ + θ̇₁²L₁ sin θ₂)σ̄₂ equals the recursion", "kinematics.cartan_connections",
+          "closed form", np.abs(printed_a - a_o2).max(), 1e-13)
+    erratum("Colón", "eq. 33 (expansion)", "R(1)⁻¹XR(1) = e^{i(θ₂/2)σ₃} X e^{−i(θ₂/2)σ₃}",
+            "R(1)⁻¹XR(1) = e^{−i(θ₂/2)σ₃} X e^{i(θ₂/2)σ₃} (R(1) = e^{i(θ₂/2)σ₃})",
+            "each expansion against the printed result of eq. 33 (worked-example state)",
+            "(su(2) matrices, this report)", np.abs(R1 @ acc1 @ inv(R1) - printed_a).max(),
+            np.abs(inv(R1) @ acc1 @ R1 - printed_a).max(), 1e-13)
+    rot = lambda a: expm(a) @ s1 @ inv(expm(a))  # noqa: E731
+    printed_rot = c * s1 + s * np.asarray(SU2.hat(jnp.asarray([0.0, 1.0, 0.0])))
+    erratum("Colón", "eq. 37 (expansion)", "R(1)σ̄₁R(1)⁻¹ = e^{i(θ₁/2)σ₃}σ̄₁e^{−i(θ₁/2)σ₃}",
+            "e^{i(θ₂/2)σ₃}σ̄₁e^{−i(θ₂/2)σ₃} (R(1) rotates by θ₂)",
+            "each against the printed next line cos θ₂σ̄₁ + sin θ₂σ̄₂ (worked-example state)",
+            "(su(2) matrices, this report)", np.abs(rot(p["q"][0]) - printed_rot).max(),
+            np.abs(rot(th2) - printed_rot).max(), 1e-13)
+
+
 def worked_example() -> tuple[str, dict[str, float]]:
     """Colón §6 step by step in su(2) matrices (g = 0, as in the paper); Markdown and the
     discrepancies with the library recursion and the closed form."""
@@ -88,6 +118,7 @@ def worked_example() -> tuple[str, dict[str, float]]:
     # eq. 36: n(2) = [X(2), F(2)];  eq. 37: n(1) = R n(2) R⁻¹ + [X(1), F(1)] + [P(2), R F(2) R⁻¹]
     N2 = br(X2, F2)
     N1 = R1 @ N2 @ inv(R1) + br(X1, F1) + br(X1, R1 @ F2 @ inv(R1))
+    _example_errata(R1, br(xi1d, X1) + br(xi1, br(xi1, X1)), a_o2, s1, expm)
     tau = np.asarray([inner(N1, s3), inner(N2, s3)])
 
     arm = planar_2link(m1, m2, l1, l2)
