@@ -1,4 +1,4 @@
-"""The curves notebook, benchmark script and reproduction section run end to end (small)."""
+"""The curves notebook and benchmark script run end to end (small)."""
 
 import json
 import os
