@@ -188,6 +188,20 @@ def test_lasenby_eq52_fails_without_the_central_body_weight(monkeypatch):
     assert not any(x.passed for x in _run(lasenby.eq52_erratum, data).errata)
 
 
+# ---- ground-truth section -----------------------------------------------------------------
+
+def test_rollout_claims_fail_when_the_toolkit_drifts_from_mujoco():
+    from lietorch_cartan.reproduce import groundtruth
+
+    def result(toolkit_q):
+        return [{"meta": {"robot": "panda", "integrator": "rk4"},
+                 "final": {"mujoco_c": {"q": 0.0}, "mujoco_c_ulp": {"q": 1e-12},
+                           "toolkit_float64": {"q": toolkit_q}}}]
+
+    assert [c.passed for c in _run(groundtruth.rollout_claims, result(5e-12)).claims] == [True]
+    assert [c.passed for c in _run(groundtruth.rollout_claims, result(1e-9)).claims] == [False]
+
+
 # ---- the report ----------------------------------------------------------------------------
 
 @pytest.mark.slow

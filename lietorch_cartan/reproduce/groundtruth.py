@@ -22,6 +22,18 @@ CASES = (
 DT, STEPS = 1e-3, 1000
 
 
+def rollout_claims(results) -> None:
+    """Each toolkit simulator's final q error against MuJoCo C, over the gap a one-ulp change
+    of the start opens in MuJoCo itself: "the same size as float64 rounding" means within an
+    order of magnitude (≤ 10)."""
+    for r in results:
+        m, final = r["meta"], r["final"]
+        for sim in (s for s in final if s.startswith("toolkit")):
+            check("toolkit", "rollout = mj_step", f"{sim} final q error on {m['robot']} "
+                  f"({m['integrator']}) / MuJoCo's one-ulp gap", "dynamics.rollout", "peer",
+                  final[sim]["q"] / final["mujoco_c_ulp"]["q"], 10.0)
+
+
 def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     results = []
     for robot, integrator, batch, sims in CASES:
@@ -29,14 +41,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         q0, qd0, tau = G.random_inputs(gt, batch, STEPS, seed=0)
         results.append(G.compare(gt, q0, qd0, tau, simulators=sims, dynamics_every=0,
                                  progress=progress))
-    for r in results:
-        m, final = r["meta"], r["final"]
-        for sim in (s for s in final if s.startswith("toolkit")):
-            # "the same size as float64 rounding": within an order of magnitude of the gap
-            # that a one-ulp change of the start opens in MuJoCo itself
-            check("toolkit", "rollout = mj_step", f"{sim} final q error on {m['robot']} "
-                  f"({m['integrator']}) / MuJoCo's one-ulp gap", "dynamics.rollout", "peer",
-                  final[sim]["q"] / final["mujoco_c_ulp"]["q"], 10.0)
+    rollout_claims(results)
     G.plot_errors(results, out_dir / "groundtruth_errors.png")
     progress("energy drift")
     gt = G.ground_truth("double_pendulum", dt=DT, integrator="rk4")
