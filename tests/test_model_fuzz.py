@@ -51,16 +51,13 @@ import tempfile
 import xml.etree.ElementTree as ET
 from collections import Counter
 
-import jax
 import mujoco
 import numpy as np
 import pytest
 
 from lietorch_cartan import models
 from lietorch_cartan.dynamics import rnea
-from lietorch_cartan.models import robots
-
-ModelError = getattr(models, "ModelError", ValueError)
+from lietorch_cartan.models import ModelError, robots
 
 SEED = 18
 URDF_ROBOTS = {"panda": 190, "ur5": 190, "kinova": 190, "talos": 150}
@@ -457,7 +454,7 @@ def pin_judge(data: bytes | None, rng):
     if problem:
         return pm, problem
     pd = pm.createData()
-    M = pin.crba(pm, pd, pin.randomConfiguration(pm, -np.ones(pm.nq), np.ones(pm.nq)))
+    M = pin.crba(pm, pd, pin.integrate(pm, pin.neutral(pm), rng.uniform(-1.0, 1.0, pm.nv)))
     M = np.triu(M) + np.triu(M, 1).T
     ev = np.linalg.eigvalsh(M)
     if not ev[0] > 1e-14 * ev[-1]:
@@ -522,7 +519,7 @@ def _state(rng, nv):
     return rng.uniform(-1.0, 1.0, size=(3, nv))
 
 
-def outcome(case: Case, path, rng, base_topologies, budget: Counter, require_file=True):
+def outcome(case: Case, path, rng, base_topologies, budget: Counter):
     """(category, detail) of one mutated file (module docstring)."""
     loader = models.from_urdf if case.kind == "urdf" else models.from_mjcf
     if case.data is None:
@@ -536,8 +533,8 @@ def outcome(case: Case, path, rng, base_topologies, budget: Counter, require_fil
         model = loader(path)
     except ModelError as err:
         msg = str(err)
-        named = (not case.names or any(repr(n) in msg or f"'{n}'" in msg for n in case.names))
-        if named and (str(path) in msg or not require_file):
+        named = not case.names or any(repr(n) in msg for n in case.names)
+        if named and str(path) in msg:
             return ("refused", msg) if valid else ("clear", msg)
         return "unhelpful", f"{type(err).__name__}: {msg}"
     except (ValueError, OSError) as err:
@@ -577,7 +574,7 @@ def corpus() -> list[Case]:
     return cases
 
 
-def run(tmp_dir, require_file=True):
+def run(tmp_dir):
     """Counts per category and per (kind, category), and one example detail per category."""
     cases = corpus()
     rng = np.random.default_rng(SEED + 1)
@@ -592,7 +589,7 @@ def run(tmp_dir, require_file=True):
         path = tmp_dir / f"{k:04d}_{case.source}{suffix}"
         if case.data is not None:
             path.write_bytes(case.data)
-        cat, detail = outcome(case, path, rng, base, budget, require_file)
+        cat, detail = outcome(case, path, rng, base, budget)
         counts[cat] += 1
         by_kind[case.kind, cat] += 1
         examples.setdefault(cat, []).append(f"{path.name} [{case.mutation}]: {detail}"[:400])
@@ -603,7 +600,6 @@ def run(tmp_dir, require_file=True):
 def test_mutation_corpus(tmp_path):
     """>= 1000 mutated files: each a clear ModelError or a valid model agreeing with the
     judges; none unhelpful, silent, refused, wrong or crashing."""
-    jax.config.update("jax_enable_x64", True)
     cases, counts, by_kind, examples, budget = run(tmp_path)
     assert len(cases) >= 1000
     bad = {c: examples[c][:5] for c in ("unhelpful", "silent", "refused", "wrong", "crash")
