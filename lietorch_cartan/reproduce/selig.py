@@ -334,6 +334,14 @@ def errata_claims() -> None:
             "curves.closed_form.planar_motion", np.abs(X_of(gamma) - X_true).max(),
             np.abs(X_of(delta) - X_true).max(), tol)
 
+    # eq. 86: "if ω₁ ≠ ω₂ then ω₁·ω₂ = 0" misses parallel axes (commuting rotations, X = 0)
+    ts = jnp.linspace(0.0, 2.0, 9)
+    G, _, _, ddV = cf.bevel_gears(ts, [0.0, 0.6, 0.8], [0.0, -1.2, -1.6], 1.0, 0.7, jet=True)
+    X = inv.first_integral(G, ddV)
+    check("Selig", "eq. 86 (parallel axes)", "bevel gears with parallel axes ω₂ = −2ω₁ are "
+          "stationary too (they commute: one constant-rate rotation, X = 0), which the paper's 'ω₁·ω₂ = 0 is necessary' misses",
+          "curves.closed_form.bevel_gears", "invariant", np.abs(X - X[0]).max(), tol)
+
     # §10: k̇₁k₂ − k₁k̇₂ = w gives α₁β₀ − α₀β₁ = w (printed α₀β₁ − α₁β₀)
     (a0, a1), (b0, b1) = (1.0, 0.5), (0.5, -0.25)
     ts = jnp.linspace(0.0, 2.0, 5)
@@ -418,6 +426,9 @@ def run(out_dir: pathlib.Path, progress) -> str:
     table, integrate = _error_table(progress)
     progress("figure 3")
     f3, fs_err = _figure3(out, integrate)
+    check("Selig", "Fig. 3, §9", "the solver from the Frenet–Serret motion's initial jet (κ = t/2 "
+          "+ 1, τ = t) follows the frame-integrated curve on [0, 6] (reference: RK4, h⁴ ≈ 2e-8)",
+          "curves.stationary.integrate_stationary_acceleration", "closed form", fs_err, 1e-6)
     conv = _convergence_table(progress)
     costs = _cost_table(progress)
     progress("errata")
