@@ -27,8 +27,9 @@ def _verdicts(ledger, label):
 # ---- the ledger itself ---------------------------------------------------------------------
 
 def test_claim_bounds_nan_and_bad_input():
-    c = lambda err, bound="upper": claims.Claim("Selig", "eq. 1", "s", "f", "invariant", err,  # noqa: E731
-                                                1e-3, bound)
+    def c(err, bound="upper"):
+        return claims.Claim("Selig", "eq. 1", "s", "f", "invariant", err, 1e-3, bound)
+
     assert c(1e-4).passed and not c(1e-2).passed
     assert c(1e-2, "lower").passed and not c(1e-4, "lower").passed
     assert not c(math.nan).passed and not c(math.nan, "lower").passed

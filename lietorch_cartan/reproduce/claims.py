@@ -56,7 +56,9 @@ class Claim:
     def passed(self) -> bool:
         if not math.isfinite(self.error):
             return False
-        return self.error <= self.tolerance if self.bound == "upper" else self.error >= self.tolerance
+        if self.bound == "upper":
+            return self.error <= self.tolerance
+        return self.error >= self.tolerance
 
     @property
     def verdict(self) -> str:

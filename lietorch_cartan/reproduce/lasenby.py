@@ -260,7 +260,8 @@ def eq52_erratum(data) -> str:
     from lietorch_cartan.mocap import external_wrench
 
     T = len(data.t)
-    links = [SimpleNamespace(com=jnp.asarray(data.com[:, b]), com_acc=jnp.asarray(data.com_acc[:, b]),
+    links = [SimpleNamespace(com=jnp.asarray(data.com[:, b]),
+                             com_acc=jnp.asarray(data.com_acc[:, b]),
                              torque=Bivector(jnp.zeros((T, 3)))) for b in range(len(data.mass))]
     force, _ = external_wrench(links, data.mass, data.gravity, jnp.zeros(3))
     world = data.force[:, 0]

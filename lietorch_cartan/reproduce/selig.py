@@ -339,7 +339,8 @@ def errata_claims() -> None:
     G, _, _, ddV = cf.bevel_gears(ts, [0.0, 0.6, 0.8], [0.0, -1.2, -1.6], 1.0, 0.7, jet=True)
     X = inv.first_integral(G, ddV)
     check("Selig", "eq. 86 (parallel axes)", "bevel gears with parallel axes ω₂ = −2ω₁ are "
-          "stationary too (they commute: one constant-rate rotation, X = 0), which the paper's 'ω₁·ω₂ = 0 is necessary' misses",
+          "stationary too (they commute: one constant-rate rotation, X = 0), which the "
+          "paper's 'ω₁·ω₂ = 0 is necessary' misses",
           "curves.closed_form.bevel_gears", "invariant", np.abs(X - X[0]).max(), tol)
 
     # §10: k̇₁k₂ − k₁k̇₂ = w gives α₁β₀ − α₀β₁ = w (printed α₀β₁ − α₁β₀)
@@ -364,7 +365,8 @@ def stationarity_claims(n: int = 401, T: float = 2.0) -> list[tuple[str, float]]
     from lietorch_cartan.groups import SE3
 
     ts = jnp.linspace(0.0, T, n)
-    c0, c1 = jnp.array([0.4, -0.3, 0.2, 0.5, 0.1, -0.6]), jnp.array([-0.2, 0.5, 0.3, 0.1, -0.4, 0.2])
+    c0 = jnp.array([0.4, -0.3, 0.2, 0.5, 0.1, -0.6])
+    c1 = jnp.array([-0.2, 0.5, 0.3, 0.1, -0.4, 0.2])
     eta = lambda t: (t * (T - t) / T**2) ** 3 * 20.0 * (c0 + t * c1)  # noqa: E731
     curves = {
         "two perpendicular screws meeting (eq. 91, stationary)": lambda t: cf.two_screws(
@@ -394,7 +396,8 @@ def stationarity_claims(n: int = 401, T: float = 2.0) -> list[tuple[str, float]]
     rows = []
     for name, curve in curves.items():
         ratios = first_variation(curve(ts), Qs)
-        rows += [(name, f"Q_p, α = {a:g}, β = {b:g}", float(r)) for (a, b), r in zip(metrics, ratios)]
+        rows += [(name, f"Q_p, α = {a:g}, β = {b:g}", float(r))
+                 for (a, b), r in zip(metrics, ratios)]
     return rows
 
 
@@ -410,7 +413,8 @@ def _stationarity_section() -> str:
     table = "\n".join(f"| {n} | {m} | {r:.1e} |" for n, m, r in rows)
     return ("Variations G_ε = exp(εη(t))G(t), η = 20(t(T − t)/T²)³(c₀ + c₁t) (η and η̇ vanish "
             "at t = 0, T = 2, so G and V are fixed at the ends); dJ/dε at ε = 0 by forward-mode "
-            "the first variation (δV = η̇ + [η, V]), J by Simpson on 401 samples, normalised by ‖Q‖₂∫|V̇||δV̇|dt "
+            "the first variation (δV = η̇ + [η, V]), J by Simpson on 401 samples, normalised "
+            "by ‖Q‖₂∫|V̇||δV̇|dt "
             "(Cauchy–Schwarz: 1 is the largest possible value).\n\n"
             "| curve | metric | normalised dJ/dε |\n|---|---|---|\n" + table)
 
