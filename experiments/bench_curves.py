@@ -4,7 +4,7 @@
         [--steps N] [--repeats N] [--out DIR]
 
 Device-agnostic (runs on whatever ``jax.devices()[0]`` is). Compile time is measured apart
-from run time (median of ``repeats`` calls, ``block_until_ready``). Writes ``bench_curves.json``
+from run time (median of ``repeats`` single calls, `lietorch_cartan.benchmark.measure`). Writes ``bench_curves.json``
 and ``bench_curves.md`` to the output directory. Float32 results are checked against float64.
 """
 
@@ -25,6 +25,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
+from lietorch_cartan.benchmark import measure  # noqa: E402
 from lietorch_cartan.curves.solvers import RKMK4, LieODETerm, fixed_step_solve  # noqa: E402
 from lietorch_cartan.curves.stationary import (  # noqa: E402
     first_integral_vf,
@@ -78,12 +79,8 @@ def run(cfg: dict) -> dict:
             t0 = time.perf_counter()
             compiled = fn.lower(*args).compile()
             compile_s = time.perf_counter() - t0
-            out = jax.block_until_ready(compiled(*args))  # warm-up
-            times = []
-            for _ in range(cfg["repeats"]):
-                t0 = time.perf_counter()
-                out = jax.block_until_ready(compiled(*args))
-                times.append(time.perf_counter() - t0)
+            _, times = measure({variant: lambda c=compiled: c(*args)}, cfg["repeats"], 0.0)[variant]
+            out = jax.block_until_ready(compiled(*args))
             finals[(variant, dtype_name)] = out
             q = np.asarray(out.rotation.wxyz, np.float64)
             run_s = statistics.median(times)

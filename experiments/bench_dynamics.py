@@ -31,8 +31,12 @@ peer). ``device_time: true`` (GPU) records, for every row, the time the card is 
 call and the kernels and copies it runs per call, from a profiler trace, beside the wall time.
 ``--xla-flags`` (or ``xla_flags:``) sets XLA flags for the run; ``--skip`` adds skip patterns.
 
-Ours: ``lietorch_cartan.dynamics.batched`` / ``.derivatives`` on each backend of
-``backends``, batch-minor (n, batch) inputs as Pinocchio's ``*InParallel`` take them.
+Ours: the public functions of `lietorch_cartan.dynamics` (``rnea``, ``mass_matrix``,
+``forward_dynamics``, ``rnea_derivatives``, ``forward_dynamics_derivatives``) with each
+``impl`` of ``impls`` on (batch, n) inputs (row ``ours-<impl>``); with ``vmap_rows: true``
+also ``jax.vmap`` of the per-sample call (row ``ours-<impl>-vmap``: what JAX teaches users
+to write, which must cost what the batched call costs). Peers get their own layout
+(Pinocchio's ``*InParallel``: (n, batch)).
 Writes ``results.json`` and ``results.md`` (µs per sample, samples/s, ratio of our best
 time to each peer's, the issue's targets with met/missed) into ``out_dir``. The machine
 (CPU model, cores, load average before and after, JAX device) is recorded with them.
@@ -45,11 +49,9 @@ import fnmatch
 import json
 import os
 import pathlib
-import platform
 import subprocess
 import sys
 import tempfile
-import time
 
 import jax
 import numpy as np
@@ -57,7 +59,8 @@ import yaml
 
 jax.config.update("jax_enable_x64", True)  # float64 and float32 are both benchmarked
 
-from lietorch_cartan.dynamics import batched, derivatives  # noqa: E402
+from lietorch_cartan import dynamics  # noqa: E402
+from lietorch_cartan.benchmark import bind, device_profile, machine, measure  # noqa: E402
 from lietorch_cartan.models import load_example_robot  # noqa: E402
 
 FLOOR = "jax-dispatch-floor"  # not a peer: the cost of any jitted call with these arguments
@@ -65,103 +68,21 @@ FUNCTIONS = ("rnea", "mass_matrix", "forward_dynamics", "rnea_derivatives",
              "forward_dynamics_derivatives")
 
 
-# -- timing -----------------------------------------------------------------------------------
-def _loop(call, min_seconds: float, depth: int = 1) -> float:
-    n, start = 0, time.perf_counter()
-    while True:
-        jax.block_until_ready([call() for _ in range(depth)])
-        n += depth
-        elapsed = time.perf_counter() - start
-        if elapsed >= min_seconds:
-            return elapsed / n
-
-
-def measure(impls: dict, rounds: int, min_seconds: float, depth: int = 1) -> dict:
-    """impls: name → call (returns its outputs, possibly still computing on the device).
-    Returns name → (first_call_s, [per-call s per round]); ``depth``: calls per wait. An
-    implementation whose first call fails (e.g. out of device memory) is reported and left out."""
-    first = {}
-    for name, call in list(impls.items()):
-        t = time.perf_counter()
-        try:
-            jax.block_until_ready(call())
-        except Exception as err:  # noqa: BLE001 -- a peer's failure must not end the run
-            print(f"[bench] {name} failed: {type(err).__name__}: {str(err)[:300]}", flush=True)
-            impls.pop(name)
-            continue
-        first[name] = time.perf_counter() - t
-    times = {name: [] for name in impls}
-    for _ in range(rounds):
-        for name, call in impls.items():
-            times[name].append(_loop(call, min_seconds, depth))
-    return {name: (first[name], times[name]) for name in impls}
-
-
-def trace_events(call, calls: int) -> list[tuple]:
-    """[(plane, line, name, start_ns, duration_ns, stats)] of every event of a profiler trace
-    of ``calls`` calls dispatched back to back (after one untraced call); [] without a trace."""
-    from jax.profiler import ProfileData
-
-    jax.block_until_ready(call())
-    with tempfile.TemporaryDirectory() as tmp:
-        with jax.profiler.trace(tmp):
-            jax.block_until_ready([call() for _ in range(calls)])
-        return [(plane.name, line.name, ev.name, ev.start_ns, ev.duration_ns, dict(ev.stats))
-                for f in pathlib.Path(tmp).rglob("*.xplane.pb")
-                for plane in ProfileData.from_file(str(f)).planes
-                for line in plane.lines for ev in line.events]
-
-
-def device_busy(events, calls: int) -> tuple[float, float]:
-    """(seconds the device is busy per call, kernels and copies per call) of ``trace_events``
-    over ``calls`` calls: the union of the intervals on the GPU's stream lines — what the card
-    spends, without the host's dispatch time (NaN without a trace)."""
-    if not events:
-        return float("nan"), float("nan")
-    spans = [(start, start + ns) for _, _, _, start, ns, _ in on_device_streams(events)]
-    return union_length(spans) * 1e-9 / calls, len(spans) / calls
-
-
-def on_device_streams(events) -> list[tuple]:
-    """The kernels and copies among ``trace_events``: events on the GPU planes' stream lines."""
-    return [e for e in events if e[0].startswith("/device:GPU") and e[1].startswith("Stream")]
-
-
-def device_profile(call, calls: int) -> tuple[float, float]:
-    """``device_busy`` of a trace of ``calls`` calls of ``call``."""
-    return device_busy(trace_events(call, calls), calls)
-
-
-def union_length(spans) -> float:
-    """Total length covered by intervals (start, end) (streams may overlap)."""
-    busy, end = 0.0, float("-inf")
-    for a, b in sorted(spans):
-        if b > end:
-            busy += b - max(a, end)
-            end = b
-    return busy
-
-
 # -- implementations ------------------------------------------------------------------------------
-def _bind(f, args):
-    """A call of ``jit(f)`` on ``args``, put on the device once."""
-    jf = jax.jit(f)
-    dev = [jax.device_put(x) for x in args]
-    return lambda: jf(*dev)
+def ours_function(fn: str, model, impl: str):
+    """Our ``fn`` of three (*batch, n) arrays: (q, qd, qdd), or (q, qd, τ) for forward
+    dynamics (the public API of `lietorch_cartan.dynamics`)."""
+    if fn == "mass_matrix":
+        return lambda q, v, a: dynamics.mass_matrix(model, q, impl=impl)
+    f = getattr(dynamics, fn)
+    return lambda q, v, x: f(model, q, v, x, impl=impl)
 
 
-def ours_function(fn: str, model, backend: str):
-    """Our ``fn`` of three (n, batch) arrays: (q, qd, qdd), or (q, qd, τ) for forward dynamics."""
-    return {"rnea": lambda q, v, a: batched.rnea(model, q, v, a, backend=backend),
-            "mass_matrix": lambda q, v, a: batched.mass_matrix(model, q, backend=backend),
-            "forward_dynamics": lambda q, v, t: batched.forward_dynamics(model, q, v, t, backend=backend),
-            "rnea_derivatives": lambda q, v, a: derivatives.rnea_derivatives(model, q, v, a, backend=backend),
-            "forward_dynamics_derivatives": lambda q, v, t: derivatives.forward_dynamics_derivatives(
-                model, q, v, t, backend=backend)}[fn]
-
-
-def ours(fn: str, model, backend: str, args):
-    return _bind(ours_function(fn, model, backend), args)
+def ours(fn: str, model, impl: str, args, vmapped: bool = False):
+    """A bound call of ``fn`` on ``args`` (n, batch), given to it as (batch, n) (transposed
+    outside the timing); ``vmapped``: jax.vmap of the per-sample call."""
+    f = ours_function(fn, model, impl)
+    return bind(jax.vmap(f) if vmapped else f, [np.ascontiguousarray(x.T) for x in args])
 
 
 def sample_inputs(model, batch: int, seed: int = 0):
@@ -170,7 +91,7 @@ def sample_inputs(model, batch: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     q = rng.uniform(-np.pi, np.pi, (model.nv, batch))
     v, a = rng.normal(size=(2, model.nv, batch))
-    return q, v, a, np.asarray(batched.rnea(model, q, v, a))
+    return q, v, a, np.asarray(dynamics.rnea(model, q.T, v.T, a.T)).T
 
 
 def arguments(fn: str, inputs):
@@ -187,7 +108,7 @@ def floor_map(q, v, a):
 def dispatch_floor(args):
     """``floor_map`` jitted on the same inputs: the time any JAX function with these arguments
     costs per call (host dispatch + one trivial kernel)."""
-    return _bind(floor_map, args)
+    return bind(floor_map, args)
 
 
 class AutoDiff:
@@ -199,27 +120,30 @@ class AutoDiff:
     name = "jax-jacfwd"
 
     def __init__(self, model):
-        from lietorch_cartan.dynamics import forward_dynamics, rnea
+        from lietorch_cartan.dynamics._fast import functions
         from lietorch_cartan.dynamics._fast.engine import engine_for
-        from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY
 
-        eng = engine_for(model, DEFAULT_GRAVITY, "xla")
+        eng = engine_for(model, dynamics.DEFAULT_GRAVITY, "xla")
 
         def unrolled(program):
-            return lambda *xs: eng.run(program, *(x[:, None] for x in xs))[0][:, 0]
+            return lambda *xs: eng.run(program, *(x[None] for x in xs))[0][0]
+
+        def reference(fn):
+            return lambda q, v, x: getattr(dynamics, fn)(model, q, v, x, impl="reference")
 
         self.fns = {
-            "rnea_derivatives": {self.name: lambda q, v, a: rnea(model, q, v, a),
-                                 f"{self.name}-unrolled": unrolled(batched.rnea_program(eng.gravity))},
+            "rnea_derivatives": {
+                self.name: reference("rnea"),
+                f"{self.name}-unrolled": unrolled(functions.rnea_program(eng.gravity))},
             "forward_dynamics_derivatives": {
-                self.name: lambda q, v, t: forward_dynamics(model, q, v, t),
-                f"{self.name}-unrolled": unrolled(batched.forward_dynamics_program(eng.gravity))}}
+                self.name: reference("forward_dynamics"),
+                f"{self.name}-unrolled": unrolled(functions.forward_dynamics_program(eng.gravity))}}
 
     def calls(self, fn, dtype, args):
         if fn not in self.fns:
             return None
         batch_major = [np.ascontiguousarray(x.T.astype(dtype)) for x in args]
-        return {name: _bind(jax.vmap(jax.jacfwd(f, argnums=(0, 1))), batch_major)
+        return {name: bind(jax.vmap(jax.jacfwd(f, argnums=(0, 1))), batch_major)
                 for name, f in self.fns[fn].items()}
 
 
@@ -366,21 +290,6 @@ class MJX:
 
 
 # -- card / machine ---------------------------------------------------------------------------
-def machine() -> dict:
-    cpu = platform.processor()
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    dev = jax.devices()[0]
-    return {"cpu": cpu, "cores": os.cpu_count(), "jax": jax.__version__,
-            "device": f"{dev.platform}:{dev.device_kind}", "python": platform.python_version(),
-            "xla_flags": os.environ.get("XLA_FLAGS", ""), "loadavg_start": os.getloadavg()}
-
-
 def card_limits(min_seconds: float, device_time: bool = False) -> dict:
     """Measured device ceilings: copy bandwidth (bytes read + written) and float32 rate of a
     fused elementwise multiply-add chain (2 flops each; one dependent chain per element, so
@@ -411,15 +320,15 @@ def card_limits(min_seconds: float, device_time: bool = False) -> dict:
 def program_cost(fn: str, model, dtype) -> dict:
     """Operations (after constant folding, sin/cos counted as their ~25 operations) and the
     fewest bytes (inputs read once, outputs written once) per sample of our kernel."""
-    from lietorch_cartan.dynamics import derivatives as der
+    from lietorch_cartan.dynamics._fast import functions as k
     from lietorch_cartan.dynamics._fast.codegen import kernel_source
     from lietorch_cartan.dynamics._fast.tree import tree_from_model
 
     g = (0.0, 0.0, -9.81)
-    prog = {"rnea": batched.rnea_program(g), "mass_matrix": batched.MASS_MATRIX,
-            "forward_dynamics": batched.forward_dynamics_program(g),
-            "rnea_derivatives": der.rnea_jacobian_program(g),
-            "forward_dynamics_derivatives": der.forward_dynamics_jacobian_program(g)}[fn]
+    prog = {"rnea": k.rnea_program(g), "mass_matrix": k.MASS_MATRIX,
+            "forward_dynamics": k.forward_dynamics_program(g),
+            "rnea_derivatives": k.rnea_jacobian_program(g),
+            "forward_dynamics_derivatives": k.forward_dynamics_jacobian_program(g)}[fn]
     tree = tree_from_model(model)
     src, count = kernel_source(prog, tree, dtype, "k")
     trig = src.count("sin_v(t") + src.count("cos_v(t")
@@ -428,17 +337,17 @@ def program_cost(fn: str, model, dtype) -> dict:
 
 
 def compile_times(robot: str, batch: int) -> dict:
-    """First-call times of jit(vmap(reference rnea)) and of our batched rnea on an empty
+    """First-call times of jit(rnea) on the reference and on the kernels (empty
     kernel cache, each in a fresh process (so nothing is cached in memory either)."""
     code = f"""
 import time, jax, numpy as np
 jax.config.update("jax_enable_x64", True)
-from lietorch_cartan.dynamics import rnea, batched
+from lietorch_cartan.dynamics import rnea
 from lietorch_cartan.models import load_example_robot
 m = load_example_robot({robot!r}); x = np.random.default_rng(0).normal(size=({batch}, m.nv))
-t = time.perf_counter(); jax.block_until_ready(jax.jit(jax.vmap(lambda a, b, c: rnea(m, a, b, c)))(x, x, x))
+t = time.perf_counter(); jax.block_until_ready(jax.jit(lambda a, b, c: rnea(m, a, b, c, impl="reference"))(x, x, x))
 ref = time.perf_counter() - t
-t = time.perf_counter(); jax.block_until_ready(jax.jit(lambda a, b, c: batched.rnea(m, a, b, c))(x.T, x.T, x.T))
+t = time.perf_counter(); jax.block_until_ready(jax.jit(lambda a, b, c: rnea(m, a, b, c))(x, x, x))
 print(ref, time.perf_counter() - t)
 """
     with tempfile.TemporaryDirectory() as tmp:
@@ -448,7 +357,7 @@ print(ref, time.perf_counter() - t)
         return {"error": out.stderr[-2000:]}
     ref, fast = (float(x) for x in out.stdout.split()[-2:])
     return {"robot": robot, "batch": batch, "reference_jit_vmap_rnea_s": ref,
-            "batched_rnea_cold_s": fast}
+            "kernel_rnea_cold_s": fast}
 
 
 # -- the run ------------------------------------------------------------------------------------
@@ -493,8 +402,13 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                         continue
                     args = arguments(fn, inputs)
                     cast = [x.astype(dtype) for x in args]
-                    impls = {f"ours-{b}": ours(fn, model, b, cast) for b in cfg["backends"]
+                    mcast = model.astype(dtype)
+                    impls = {f"ours-{b}": ours(fn, mcast, b, cast) for b in cfg["impls"]
                              if not _skipped(cfg, f"ours-{b}", robot, fn, dtype_name, B)}
+                    if cfg.get("vmap_rows"):
+                        impls.update({f"ours-{b}-vmap": ours(fn, mcast, b, cast, vmapped=True)
+                                      for b in cfg["impls"]
+                                      if not _skipped(cfg, f"ours-{b}-vmap", robot, fn, dtype_name, B)})
                     if cfg.get("dispatch_floor"):
                         impls[FLOOR] = dispatch_floor(cast)
                     for p in peers:
@@ -593,9 +507,9 @@ def targets(res: dict) -> list[dict]:
                 add(f"{'/'.join(map(str, key))}: analytical kernels / AD (jacfwd)", f"{r:.3g}",
                     "< 1 (custom rule beats AD)", r < 1)
     for c in res.get("compile", []):
-        if "batched_rnea_cold_s" in c and c["robot"] == "talos":
-            add("CPU compile of batched rnea, Talos, empty kernel cache (s)",
-                round(c["batched_rnea_cold_s"], 2), "< 10", c["batched_rnea_cold_s"] < 10)
+        if "kernel_rnea_cold_s" in c and c["robot"] == "talos":
+            add("CPU compile of rnea on the kernels, Talos, empty kernel cache (s)",
+                round(c["kernel_rnea_cold_s"], 2), "< 10", c["kernel_rnea_cold_s"] < 10)
             add("CPU compile of jit(vmap(reference rnea)), Talos (s)",
                 round(c["reference_jit_vmap_rnea_s"], 2), "< 10", c["reference_jit_vmap_rnea_s"] < 10)
     return out
@@ -609,7 +523,7 @@ def markdown(res: dict) -> str:
                   key=lambda k: (k[0], FUNCTIONS.index(k[1]), k[2], k[3]))
     peers = sorted({i.split("-")[0] if i.startswith("pinocchio") else i for i in impls
                     if not i.startswith("ours") and i != FLOOR})
-    lines = [f"# Batched dynamics benchmark\n",
+    lines = ["# Batched dynamics benchmark\n",
              f"Machine: {m['cpu']}, {m['cores']} cores; JAX {m['jax']} on `{m['device']}`; "
              f"load average {m['loadavg_start'][0]:.1f} at the start, "
              f"{m['loadavg_end'][0]:.1f} at the end.\n"]
@@ -670,10 +584,10 @@ def markdown(res: dict) -> str:
                                  f"{gops:.0f} ({gops / c['fp32_GFLOPs_elementwise']:.0%}) |")
     if res.get("compile"):
         lines += ["\nFirst-call times (fresh process, empty kernel cache), batch 64:\n",
-                  "| robot | jit(vmap(reference rnea)) s | batched rnea (native: incl. C++ build) s |",
+                  "| robot | jit(rnea, impl='reference') s | jit(rnea) on the kernels (native: incl. C++ build) s |",
                   "|---|---|---|"]
         lines += [f"| {c.get('robot')} | {c.get('reference_jit_vmap_rnea_s', float('nan')):.2f} | "
-                  f"{c.get('batched_rnea_cold_s', float('nan')):.2f} |" for c in res["compile"]]
+                  f"{c.get('kernel_rnea_cold_s', float('nan')):.2f} |" for c in res["compile"]]
     tg = targets(res)
     if tg:
         lines += ["\nTargets (issue 4):\n", "| target | value | goal | met |", "|---|---|---|---|"]

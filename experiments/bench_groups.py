@@ -2,10 +2,10 @@
 
 Usage: python experiments/bench_groups.py [configs/bench_groups.yaml] [--batches 1 100 ...]
 
-For every (operation, batch, library): jit, time the first call (compile, reported apart),
-then `repeats` timed runs, each looping the call with `block_until_ready` for at least
-`min_seconds`; the minimum over runs is the per-call time. The two libraries are timed in
-alternation so that load on the machine hits both alike. Writes JSON and a Markdown table
+For every (operation, batch, library): `lietorch_cartan.benchmark.measure` — the first call
+timed apart (compile + run), then `repeats` rounds in which each library loops its call for
+`min_seconds`, in alternation so that load on the machine hits both alike; the minimum over
+rounds is the per-call time. Writes JSON and a Markdown table
 (ns/sample, and the throughput ratio ours/jaxlie) to `out_dir`.
 """
 
@@ -15,15 +15,14 @@ import argparse
 import json
 import pathlib
 import platform
-import time
 
 import jax
 import jax.numpy as jnp
 import jaxlie
-import numpy as np
 import yaml
 
 from lietorch_cartan import SE3, SO3
+from lietorch_cartan.benchmark import bind, measure
 
 
 def _inputs(key, n, dtype):
@@ -59,33 +58,16 @@ def _ops():
     }
 
 
-def _time(fn, data, min_seconds):
-    n, start = 0, time.perf_counter()
-    while True:
-        jax.block_until_ready(fn(data))
-        n += 1
-        elapsed = time.perf_counter() - start
-        if elapsed >= min_seconds:
-            return elapsed / n
-
-
 def run(cfg: dict) -> dict:
     dtype = jnp.dtype(cfg.get("dtype", "float32"))
     rows = []
     for op in cfg["ops"]:
         for n in cfg["batches"]:
             data = _inputs(jax.random.PRNGKey(cfg.get("seed", 0)), int(n), dtype)
-            fns, compile_s = [], []
-            for lib in (0, 1):
-                f = jax.jit(_ops()[op][lib])
-                t0 = time.perf_counter()
-                jax.block_until_ready(f(data))
-                compile_s.append(time.perf_counter() - t0)
-                fns.append(f)
-            best = [np.inf, np.inf]
-            for _ in range(int(cfg["repeats"])):
-                for lib in (0, 1):
-                    best[lib] = min(best[lib], _time(fns[lib], data, cfg["min_seconds"]))
+            calls = {lib: bind(_ops()[op][k], [data]) for k, lib in enumerate(("ours", "jaxlie"))}
+            res = measure(calls, int(cfg["repeats"]), float(cfg["min_seconds"]))
+            best = [min(res[lib][1]) for lib in ("ours", "jaxlie")]
+            compile_s = [res[lib][0] for lib in ("ours", "jaxlie")]
             rows.append({
                 "op": op, "batch": int(n),
                 "ours_ns_per_sample": 1e9 * best[0] / n, "jaxlie_ns_per_sample": 1e9 * best[1] / n,

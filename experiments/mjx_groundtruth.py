@@ -120,8 +120,8 @@ def plot_energy(energy: dict, path) -> None:
 
 def _batched_table(results: list[dict]) -> str:
     lines = ["| robot | integrator | batch × steps | simulator | first call s (compile + run) "
-             "| run s | µs per rollout step | × MuJoCo C | final q err |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| run s | µs per rollout step | × MuJoCo C | final q err | non-finite samples |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in results:
         m = r["meta"]
         ref = r["times"][G.REFERENCE]["run_s"]
@@ -130,7 +130,7 @@ def _batched_table(results: list[dict]) -> str:
             per = 1e6 * t["run_s"] / (m["batch"] * m["steps"])
             lines.append(f"| {m['robot']} | {m['integrator']} | {m['batch']} × {m['steps']} | "
                          f"{sim} | {t['first_s']:.3g} | {t['run_s']:.3g} | {per:.3g} | "
-                         f"{t['run_s'] / ref:.3g} | {err} |")
+                         f"{t['run_s'] / ref:.3g} | {err} | {G.nonfinite_summary(r, sim)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -3,7 +3,7 @@ runs, and the host's runtime and driver events, from a profiler trace of pipelin
 
 Usage (on the GPU machine):
     python experiments/profile_call.py --robot panda --function forward_dynamics_derivatives \\
-        --backend xla --batch 65536 --dtype float32 [--lmem-resize-to-max] [--out DIR]
+        --impl xla --batch 65536 --dtype float32 [--lmem-resize-to-max] [--out DIR]
 
 Prints, per call: wall time (``--depth`` calls in flight per wait, as the benchmark), device-busy
 time, XLA's buffer sizes, the kernels by device time (with the launch statistics the profiler
@@ -63,7 +63,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robot", default="panda")
     parser.add_argument("--function", default="forward_dynamics_derivatives")
-    parser.add_argument("--backend", default="xla")
+    parser.add_argument("--impl", default="xla")
     parser.add_argument("--batch", type=int, default=65536)
     parser.add_argument("--dtype", default="float32")
     parser.add_argument("--depth", type=int, default=16, help="calls in flight per wait")
@@ -80,13 +80,14 @@ def main(argv=None) -> int:
 
     sys.path.insert(0, str(pathlib.Path(__file__).parent))
     import bench_dynamics as bench
+    from lietorch_cartan import benchmark as timing
     from lietorch_cartan.models import load_example_robot
 
     model = load_example_robot(args.robot)
     cast = [x.astype(np.dtype(args.dtype)) for x in
             bench.arguments(args.function, bench.sample_inputs(model, args.batch))]
-    dev = [jax.device_put(x) for x in cast]
-    compiled = jax.jit(bench.ours_function(args.function, model, args.backend)).lower(*dev).compile()
+    dev = [jax.device_put(np.ascontiguousarray(x.T)) for x in cast]  # (batch, n)
+    compiled = jax.jit(bench.ours_function(args.function, model.astype(args.dtype), args.impl)).lower(*dev).compile()
     floor = jax.jit(bench.floor_map).lower(*dev).compile()
     mem = compiled.memory_analysis()
     report = {"device": jax.devices()[0].device_kind, "jax": jax.__version__, "args": vars(args),
@@ -95,14 +96,14 @@ def main(argv=None) -> int:
     traces = {}
     for name, c in (("ours", compiled), ("floor", floor)):
         call = lambda c=c: c(*dev)  # noqa: E731
-        timed = bench.measure({name: call}, 3, 0.05, args.depth)[name][1]
-        traces[name] = bench.trace_events(call, args.calls)
-        busy, ops = bench.device_busy(traces[name], args.calls)
+        timed = timing.measure({name: call}, 3, 0.05, args.depth)[name][1]
+        traces[name] = timing.trace_events(call, args.calls)
+        busy, ops = timing.device_busy(traces[name], args.calls)
         report[name] = {"wall_us_per_call": min(timed) * 1e6, "device_us_per_call": busy * 1e6,
                         "device_ops_per_call": ops}
         print(f"[profile] {name:5s} wall {min(timed) * 1e6:9.1f} µs/call  device {busy * 1e6:9.1f} µs/call"
               f"  {ops:5.0f} device ops/call", flush=True)
-    gpu = bench.on_device_streams(traces["ours"])
+    gpu = timing.on_device_streams(traces["ours"])
     host = [e for e in traces["ours"] if e[0].startswith("/host") and e[1] != "python"]  # not the Python tracer
     report["kernels"] = by_name(gpu, args.calls, args.top)
     report["host"] = by_name(host, args.calls, args.top)

@@ -78,18 +78,20 @@ def mujoco_reference(model, mj_model, q, qd, qdd):
     return {"rnea": out["rnea"], "M": out["mass_matrix"], "fd": out["forward_dynamics"]}
 
 
-def our_results(model, q, qd, qdd, representation="so3"):
-    return {"rnea": batched(lambda m, *s: rnea(m, *s, representation=representation), model,
-                            q, qd, qdd),
-            "M": batched(mass_matrix, model, q),
-            "fd": batched(forward_dynamics, model, q, qd, qdd)}
+def our_results(model, q, qd, qdd, representation="so3", impl="reference"):
+    """jax.vmap of the per-sample functions (through ``impl``: "auto" takes the kernels)."""
+    return {"rnea": batched(lambda m, *s: rnea(m, *s, representation=representation, impl=impl),
+                            model, q, qd, qdd),
+            "M": batched(lambda m, q: mass_matrix(m, q, impl=impl), model, q),
+            "fd": batched(lambda m, *s: forward_dynamics(m, *s, impl=impl), model, q, qd, qdd)}
 
 
+@pytest.mark.parametrize("impl", ["reference", "auto"])
 @pytest.mark.parametrize("name", ROBOTS)
-def test_robots_vs_pinocchio_and_mujoco(robot_zoo, name):
+def test_robots_vs_pinocchio_and_mujoco(robot_zoo, name, impl):
     case = robot_zoo(name)
     q, qd, qdd = states(case.model, 4)
-    ours = our_results(case.model, q, qd, qdd)
+    ours = our_results(case.model, q, qd, qdd, impl=impl)
     for peer, ref in (("pinocchio", pinocchio_reference(case.model, case.pin_model, q, qd, qdd)),
                       ("mujoco", mujoco_reference(case.model, case.mj_model, q, qd, qdd))):
         for key in ours:
@@ -106,20 +108,21 @@ def test_robots_su2_representation(robot_zoo, name):
     assert max(rel(a, b) for a, b in zip(tau, ref)) < RTOL
 
 
+@pytest.mark.parametrize("impl", ["reference", "auto"])
 @pytest.mark.parametrize("seed", [0, 1])
-def test_random_trees_urdf_and_mjcf(seed):
+def test_random_trees_urdf_and_mjcf(seed, impl):
     """Random trees written as URDF (Pinocchio reads it) and MJCF (MuJoCo reads it)."""
     model = random_tree(seed, 9)
     pm = pin.buildModelFromXML(to_urdf(model))
     mj_model = mujoco.MjModel.from_xml_string(to_mjcf(model))
     q, qd, qdd = states(model, 3, seed)
-    ours = our_results(model, q, qd, qdd)
+    ours = our_results(model, q, qd, qdd, impl=impl)
     for ref in (pinocchio_reference(model, pm, q, qd, qdd),
                 mujoco_reference(model, mj_model, q, qd, qdd)):
         for key in ours:
             assert max(rel(a, b) for a, b in zip(ours[key], ref[key])) < RTOL, key
     # and our own URDF reader of the written URDF gives the same dynamics
-    again = our_results(from_urdf(to_urdf(model)), q, qd, qdd)
+    again = our_results(from_urdf(to_urdf(model)), q, qd, qdd, impl=impl)
     for key in ours:
         np.testing.assert_allclose(again[key], ours[key], rtol=1e-13, atol=1e-13)
 
@@ -274,8 +277,9 @@ def test_inertial_gradient_equals_pinocchio_regressor(robot_zoo):
     assert np.max(np.abs(J - ref)) < 1e-10 * np.max(np.abs(ref))
 
 
+@pytest.mark.parametrize("impl", ["reference", "auto"])
 @pytest.mark.parametrize("at_rest", [False, True])
-def test_derivatives_vs_pinocchio(robot_zoo, at_rest):
+def test_derivatives_vs_pinocchio(robot_zoo, at_rest, impl):
     """∂rnea/∂(q, qd, qdd) (forward mode) and ∂fd/∂(q, qd, tau) (reverse mode) equal
     Pinocchio's analytical derivatives, at a random state and at rest (q = qd = 0, where
     the gradients must stay finite)."""
@@ -291,13 +295,13 @@ def test_derivatives_vs_pinocchio(robot_zoo, at_rest):
     pq = pinocchio_configuration(model, pm, q)
     dq, dv, da = pin.computeRNEADerivatives(pm, pd, pq, P.T @ qd, P.T @ qdd)
     da = np.triu(da) + np.triu(da, 1).T
-    ours = jax.jacfwd(lambda *s: rnea(model, *s), argnums=(0, 1, 2))(q, qd, qdd)
+    ours = jax.jacfwd(lambda *s: rnea(model, *s, impl=impl), argnums=(0, 1, 2))(q, qd, qdd)
     for a, b in zip(ours, (dq, dv, da)):
         assert np.all(np.isfinite(a)) and rel(a, P @ b @ P.T) < RTOL
     tau = np.random.default_rng(13).normal(size=model.nv)
     pin.computeABADerivatives(pm, pd, pq, P.T @ qd, P.T @ tau)
     minv = np.triu(pd.Minv) + np.triu(pd.Minv, 1).T
-    ours = jax.jacrev(lambda *s: forward_dynamics(model, *s), argnums=(0, 1, 2))(q, qd, tau)
+    ours = jax.jacrev(lambda *s: forward_dynamics(model, *s, impl=impl), argnums=(0, 1, 2))(q, qd, tau)
     for a, b in zip(ours, (pd.ddq_dq, pd.ddq_dv, minv)):
         assert np.all(np.isfinite(a)) and rel(a, P @ b @ P.T) < RTOL
 

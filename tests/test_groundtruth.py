@@ -260,3 +260,26 @@ def test_reproduce_section(tmp_path):
     md = section.run(tmp_path, lambda _msg: None)
     assert "groundtruth_errors.png" in md and (tmp_path / "groundtruth_errors.png").exists()
     assert "| panda | rk4 |" in md and "fitted order" in md
+
+
+def test_compare_reports_nonfinite_samples_instead_of_folding_them_in(monkeypatch):
+    """A simulator that returns NaN for one sample: the comparison names the sample, its
+    first bad step and initial state, and computes the errors over the others."""
+    gt = G.ground_truth("double_pendulum", dt=1e-3, integrator="semi_implicit_euler")
+    q0, qd0, tau = G.random_inputs(gt, 3, 20, seed=7)
+    honest = G.peers.toolkit_rollouts
+
+    def broken(gt, q0, qd0, tau, dtype=None, impl="reference"):
+        q, qd = (np.array(x) for x in honest(gt, q0, qd0, tau, dtype, impl))
+        q[1, 7:] = np.nan
+        return q, qd
+
+    monkeypatch.setattr(G.peers, "toolkit_rollouts", broken)
+    r = G.compare(gt, q0, qd0, tau, simulators=("toolkit_float64",), dynamics_every=0)
+    bad = r["nonfinite"]["toolkit_float64"]
+    assert bad["count"] == 1 and bad["samples"] == [1]
+    assert bad["first"][0]["step"] == 7 and np.allclose(bad["first"][0]["q0"], q0[1])
+    assert "mujoco_c" not in r["nonfinite"]
+    assert np.isfinite(r["final"]["toolkit_float64"]["q_max"])
+    assert r["final"]["toolkit_float64"]["q_max"] <= 1e-12  # the other two samples
+    assert "**1** (first: sample 1 at step 7)" in G.summary_table([r])

@@ -6,7 +6,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lietorch_cartan.dynamics import batched, kinetic_energy, mass_matrix, potential_energy
+from lietorch_cartan import dynamics
+from lietorch_cartan.dynamics import kinetic_energy, mass_matrix, potential_energy
 from lietorch_cartan.dynamics.rollout import INTEGRATORS, rollout, simulate
 from lietorch_cartan.groundtruth import ground_truth, mujoco_rollouts, random_inputs
 from lietorch_cartan.models import load_example_robot
@@ -46,19 +47,19 @@ def test_rollout_matches_mj_step_1000_steps(robot, integrator):
 
 
 @pytest.mark.parametrize("integrator", INTEGRATORS)
-def test_batched_rollout_matches_mj_step_and_rollout(robot, integrator):
-    """The fast path's batched.rollout (batch-minor) over 1000 steps: ≤ 1e-9 from mj_step
-    and from the per-sample rollout, for 8 random starts (those chaotic at 1 s excluded by
-    the same one-ulp floor as above)."""
+def test_kernel_rollout_matches_mj_step_and_rollout(robot, integrator):
+    """dynamics.rollout on the kernels (impl="auto"), batched, over 1000 steps: ≤ 1e-9 from
+    mj_step and from the reference rollout, for 8 random starts (those chaotic at 1 s
+    excluded by the same one-ulp floor as above)."""
     gt = ground_truth(robot, dt=DT, integrator=integrator)
     q0, qd0, tau = random_inputs(gt, 8, STEPS, seed=2)
     q_mj, _ = mujoco_rollouts(gt, q0, qd0, tau)
     q_ulp, _ = mujoco_rollouts(gt, np.nextafter(q0, np.inf), qd0, tau)
-    fast = jax.jit(lambda a, b, c: batched.rollout(gt.model, a, b, c, gt.dt, integrator,
-                                                   gt.gravity))
-    q, qd = fast(q0.T, qd0.T, np.moveaxis(tau, 0, 2))
-    assert q.shape == qd.shape == (STEPS + 1, gt.nv, 8)
-    q = np.moveaxis(np.asarray(q), 2, 0)
+    fast = jax.jit(lambda a, b, c: dynamics.rollout(gt.model, a, b, c, gt.dt, integrator,
+                                                    gt.gravity))
+    q, qd = fast(q0, qd0, tau)
+    assert q.shape == qd.shape == (8, STEPS + 1, gt.nv)
+    q = np.asarray(q)
     err = np.abs(q - q_mj).max(axis=(1, 2))
     floor = np.abs(q_ulp - q_mj).max(axis=(1, 2))
     assert np.all(err <= np.maximum(1e-9, 100 * floor)), (err, floor)
@@ -68,33 +69,32 @@ def test_batched_rollout_matches_mj_step_and_rollout(robot, integrator):
     np.testing.assert_allclose(q[:2], np.asarray(q_ref), rtol=0, atol=max(1e-9, 100 * floor.max()))
 
 
-def test_batched_rollout_gradients_and_errors():
-    """Reverse-mode gradients through batched.rollout equal the per-sample rollout's; bad
+def test_kernel_rollout_gradients_and_errors():
+    """Reverse-mode gradients through the kernels' rollout equal the reference rollout's; bad
     shapes and integrators raise."""
     model = load_example_robot("double_pendulum")
     rng = np.random.default_rng(3)
-    q0, qd0 = rng.normal(size=(2, 2, 4))
-    tau = rng.normal(size=(50, 2, 4))
+    q0, qd0 = rng.normal(size=(2, 4, 2))
+    tau = rng.normal(size=(4, 50, 2))
 
-    def loss_fast(q0, qd0, tau):
-        q, qd = batched.rollout(model, q0, qd0, tau, 0.002, "rk4")
-        return jnp.sum(jnp.sin(q[-1])) + jnp.sum(qd[-1] ** 2)
+    def loss(impl):
+        def f(q0, qd0, tau):
+            q, qd = dynamics.rollout(model, q0, qd0, tau, 0.002, "rk4", impl=impl)
+            return jnp.sum(jnp.sin(q[:, -1])) + jnp.sum(qd[:, -1] ** 2)
+        return f
 
-    def loss_ref(q0, qd0, tau):
-        q, qd = jax.vmap(lambda a, b, c: rollout(model, a, b, c, 0.002, "rk4"),
-                         in_axes=(1, 1, 2))(q0, qd0, tau)
-        return jnp.sum(jnp.sin(q[:, -1])) + jnp.sum(qd[:, -1] ** 2)
+    loss_fast, loss_ref = loss("auto"), loss("reference")
 
     g_fast = jax.jit(jax.grad(loss_fast, argnums=(0, 1, 2)))(q0, qd0, tau)
     g_ref = jax.grad(loss_ref, argnums=(0, 1, 2))(q0, qd0, tau)
     for a, b in zip(g_fast, g_ref):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-10, atol=1e-12)
     with pytest.raises(ValueError, match="integrator"):
-        batched.rollout(model, q0, qd0, tau, 0.002, "leapfrog")
+        dynamics.rollout(model, q0, qd0, tau, 0.002, "leapfrog")
     with pytest.raises(ValueError, match="tau must have shape"):
-        batched.rollout(model, q0, qd0, tau[:, :, :3], 0.002)
+        dynamics.rollout(model, q0, qd0, tau[:, :, :1], 0.002)
     with pytest.raises(ValueError, match="q0 must have shape"):
-        batched.rollout(model, q0.T, qd0, tau, 0.002)
+        dynamics.rollout(model, q0.T, qd0, tau, 0.002)
 
 
 def _energy(model, q, qd, gravity):
@@ -247,8 +247,8 @@ def test_bad_inputs_raise():
 
 
 def test_public_names():
-    """The issue's entry points hang off the dynamics package."""
-    from lietorch_cartan import dynamics
+    """The entry points hang off the dynamics package; the batch-minor module is gone."""
+    from lietorch_cartan.dynamics import api
 
-    assert dynamics.rollout is rollout and dynamics.simulate is simulate
-    assert dynamics.batched.rollout is batched.rollout
+    assert dynamics.rollout is api.rollout and dynamics.simulate is simulate
+    assert not hasattr(dynamics, "batched")

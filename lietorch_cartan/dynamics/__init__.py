@@ -1,17 +1,21 @@
-"""Rigid-body dynamics of kinematic trees: RNEA (Colón's Cartan-connection recursion),
-CRBA mass matrix, ABA forward dynamics, gravity/bias/Coriolis terms, energies, rollouts
-(``rollout``: MuJoCo's Euler and RK4; ``simulate``: adaptive diffrax), and the batched fast
-path ``batched`` (with its analytical ``derivatives``)."""
+"""Rigid-body dynamics of kinematic trees, one function per quantity (`api`): ``rnea``
+(Colón's Cartan-connection recursion), ``mass_matrix`` (CRBA), ``forward_dynamics`` (ABA),
+``bias_forces``, ``gravity_torques``, their analytical derivatives, ``rollout`` (MuJoCo's
+Euler and RK4); per-sample shapes with leading batch axes, the implementation chosen by
+capability (``impl=``: the reference recursion or the native / xla / pallas kernels).
+``simulate`` (adaptive diffrax), energies and the Coriolis matrix are reference-only."""
 
-from lietorch_cartan.dynamics.aba import forward_dynamics
+from lietorch_cartan.dynamics.api import (DEFAULT_GRAVITY, IMPLS, INTEGRATORS, bias_forces,
+                                          forward_dynamics, forward_dynamics_derivatives,
+                                          gravity_torques, mass_matrix, rnea, rnea_derivatives,
+                                          rollout)
 from lietorch_cartan.dynamics.crba import (composite_inertial_parameters, coriolis_matrix,
-                                           gravity_torques, mass_matrix, spatial_inertia)
+                                           spatial_inertia)
 from lietorch_cartan.dynamics.energy import kinetic_energy, potential_energy
-from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY, bias_forces, rnea
-from lietorch_cartan.dynamics.rollout import INTEGRATORS, rollout, simulate
-from lietorch_cartan.dynamics import batched, derivatives
+from lietorch_cartan.dynamics.rollout import simulate
 
-__all__ = ["DEFAULT_GRAVITY", "INTEGRATORS", "batched", "bias_forces",
-           "composite_inertial_parameters", "coriolis_matrix", "derivatives", "forward_dynamics",
-           "gravity_torques", "kinetic_energy", "mass_matrix", "potential_energy", "rnea",
-           "rollout", "simulate", "spatial_inertia"]
+__all__ = ["DEFAULT_GRAVITY", "IMPLS", "INTEGRATORS", "bias_forces",
+           "composite_inertial_parameters", "coriolis_matrix", "forward_dynamics",
+           "forward_dynamics_derivatives", "gravity_torques", "kinetic_energy", "mass_matrix",
+           "potential_energy", "rnea", "rnea_derivatives", "rollout", "simulate",
+           "spatial_inertia"]

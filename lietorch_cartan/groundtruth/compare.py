@@ -100,14 +100,10 @@ def _run(gt: GroundTruth, sim: str, q0, qd0, tau, nthread):
     if sim == "mujoco_c_ulp":
         return timed(peers.mujoco_rollouts, gt, np.nextafter(q0, np.inf), qd0, tau, nthread,
                      repeat=False)
-    if sim.startswith("toolkit_fast_"):
-        dtype = sim.rsplit("_", 1)[1]
-        return timed(lambda: tuple(np.asarray(x) for x in
-                                   peers.toolkit_fast_rollouts(gt, q0, qd0, tau, dtype)))
     if sim.startswith("toolkit_"):
-        dtype = sim.split("_")[1]
+        dtype, impl = _toolkit(sim)
         return timed(lambda: tuple(np.asarray(x) for x in
-                                   peers.toolkit_rollouts(gt, q0, qd0, tau, dtype)))
+                                   peers.toolkit_rollouts(gt, q0, qd0, tau, dtype, impl)))
     if sim.startswith("mjx_"):
         dtype = sim.split("_")[1]
         with peers.mjx_precision(dtype):  # one precision switch around compile and run
@@ -115,13 +111,16 @@ def _run(gt: GroundTruth, sim: str, q0, qd0, tau, nthread):
     raise ValueError(f"unknown simulator {sim!r}; choose from {SIMULATORS}")
 
 
+def _toolkit(sim: str) -> tuple[str, str]:
+    """(dtype, impl) of a toolkit simulator: ``toolkit_<dtype>`` runs the reference
+    recursion, ``toolkit_fast_<dtype>`` the kernels (``impl="auto"``)."""
+    return sim.rsplit("_", 1)[1], "auto" if sim.startswith("toolkit_fast_") else "reference"
+
+
 def _dynamics(gt: GroundTruth, sim: str, states):
-    if sim.startswith("toolkit_fast_"):
-        return tuple(np.asarray(x) for x in peers.toolkit_fast_dynamics(
-            gt, *states, dtype=sim.rsplit("_", 1)[1]))
     if sim.startswith("toolkit_"):
-        return tuple(np.asarray(x) for x in peers.toolkit_dynamics(gt, *states,
-                                                                   dtype=sim.split("_")[1]))
+        dtype, impl = _toolkit(sim)
+        return tuple(np.asarray(x) for x in peers.toolkit_dynamics(gt, *states, dtype, impl))
     return peers.mjx_dynamics(gt, *states, dtype=sim.split("_")[1])
 
 
@@ -159,8 +158,14 @@ def compare(gt: GroundTruth, q0, qd0, tau, simulators: Sequence[str] = SIMULATOR
                 continue
             for name, x, ref in zip(QUANTITIES, _dynamics(gt, sim, states), ref_dyn):
                 dyn[name][sim] = _errors(x, ref)
-    q_err = {s: per_step_max(traj[s][0], q_ref) for s in sims[1:]}
-    qd_err = {s: per_step_max(traj[s][1], qd_ref) for s in sims[1:]}
+    bad = {s: nonfinite_samples(*traj[s], q0, qd0) for s in sims}
+    keep = ~np.isin(np.arange(q0.shape[0]), [b for r in bad.values() for b in r["samples"]])
+    if not keep.any():
+        raise ValueError(f"{gt.name}: every sample's trajectory is non-finite in some "
+                         f"simulator: {[s for s in sims if bad[s]['count']]}")
+    # errors over the samples every simulator kept finite; the others are reported, not folded in
+    q_err = {s: per_step_max(traj[s][0][keep], q_ref[keep]) for s in sims[1:]}
+    qd_err = {s: per_step_max(traj[s][1][keep], qd_ref[keep]) for s in sims[1:]}
     return {
         "meta": {"robot": gt.name, "nv": gt.nv, "batch": int(q0.shape[0]), "steps": steps,
                  "dt": gt.dt, "integrator": gt.integrator, "gravity": list(gt.gravity),
@@ -174,30 +179,54 @@ def compare(gt: GroundTruth, q0, qd0, tau, simulators: Sequence[str] = SIMULATOR
                       "q_max": float(q_err[s].max())} for s in sims[1:]},
         "dynamics": dyn,
         "dynamics_steps": ks.tolist(),
+        "nonfinite": {s: r for s, r in bad.items() if r["count"]},
     }
+
+
+def nonfinite_samples(q, qd, q0, qd0, show: int = 5) -> dict:
+    """The samples of trajectories q, qd (B, T+1, nv) with a non-finite value: ``count``,
+    their indices ``samples``, and for the first ``show`` of them the first bad step and the
+    initial state (``q0``, ``qd0`` (B, nv)) that reproduces it."""
+    finite = np.isfinite(np.asarray(q)).all(axis=2) & np.isfinite(np.asarray(qd)).all(axis=2)
+    idx = np.flatnonzero(~finite.all(axis=1))
+    first = [{"sample": int(b), "step": int(np.argmin(finite[b])),
+              "q0": np.asarray(q0[b]).tolist(), "qd0": np.asarray(qd0[b]).tolist()}
+             for b in idx[:show]]
+    return {"count": int(idx.size), "samples": idx.tolist(), "first": first}
 
 
 def summary_table(results: Sequence[dict]) -> str:
     """Markdown table of a list of ``compare`` results: per robot and simulator, the error
     in q and q̇ at the last step, the worst relative error of q̈, M and inverse dynamics, and
     the run time (and its ratio to MuJoCo C's)."""
-    head = ("| robot | integrator | batch × steps | simulator | q err (final) | q̇ err (final) "
-            "| q̈ rel | M rel | ID rel | run s | × MuJoCo C |\n"
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
+    head = ("| robot | integrator | batch × steps | simulator | non-finite samples | q err (final) "
+            "| q̇ err (final) | q̈ rel | M rel | ID rel | run s | × MuJoCo C |\n"
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
     rows = []
     for r in results:
         m = r["meta"]
         ref_t = r["times"][REFERENCE]["run_s"]
         rows.append(f"| {m['robot']} | {m['integrator']} | {m['batch']} × {m['steps']} | "
-                    f"{REFERENCE} (reference) | – | – | – | – | – | {ref_t:.3g} | 1 |")
+                    f"{REFERENCE} (reference) | {nonfinite_summary(r, REFERENCE)} | – | – | – | – | – | "
+                    f"{ref_t:.3g} | 1 |")
         for sim, fin in r["final"].items():
             rel = [f"{r['dynamics'][k][sim]['rel']:.1e}" if sim in r["dynamics"][k] else "–"
                    for k in QUANTITIES]
             t = r["times"][sim]["run_s"]
             rows.append(f"| {m['robot']} | {m['integrator']} | {m['batch']} × {m['steps']} | "
-                        f"{sim} | {fin['q']:.2e} | {fin['qd']:.2e} | {' | '.join(rel)} | "
+                        f"{sim} | {nonfinite_summary(r, sim)} | {fin['q']:.2e} | {fin['qd']:.2e} | "
+                        f"{' | '.join(rel)} | "
                         f"{t:.3g} | {t / ref_t:.3g} |")
     return head + "\n".join(rows) + "\n"
+
+
+def nonfinite_summary(result: dict, sim: str) -> str:
+    """"0", or "k (first: sample b at step s)" for a simulator's non-finite trajectories."""
+    r = result.get("nonfinite", {}).get(sim)
+    if not r:
+        return "0"
+    f = r["first"][0]
+    return f"**{r['count']}** (first: sample {f['sample']} at step {f['step']})"
 
 
 def plot_errors(results: Sequence[dict], path, quantity: str = "q_err") -> None:

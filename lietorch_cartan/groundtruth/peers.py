@@ -6,9 +6,8 @@ state. Dynamics at states ``q``, ``qd``, ``tau``, ``qdd`` (N, nv): forward accel
 (N, nv), mass matrices (N, nv, nv), inverse dynamics (N, nv) (``mj_inverse``/``mjx.inverse``:
 M q̈ + bias, the force that produces ``qdd``).
 
-* toolkit: ``jax.vmap`` of ``dynamics.rollout`` / ``forward_dynamics``, ``mass_matrix``,
-  ``rnea``; the fast path (``toolkit_fast_*``): ``dynamics.batched.rollout`` and the
-  batched kernels, batch-minor inside the jitted call;
+* toolkit: ``dynamics.rollout`` / ``forward_dynamics``, ``mass_matrix``, ``rnea`` through
+  the reference recursion (``impl="reference"``) or the kernels (``impl="auto"``);
 * MuJoCo C: ``mujoco.rollout`` (``mj_step`` on ``nthread`` threads), ``mj_forward``,
   ``mj_fullM``, ``mj_inverse``;
 * MJX: a ``lax.scan`` of ``mjx.step`` with ``qfrc_applied`` set per step, jitted with the
@@ -31,11 +30,7 @@ import numpy as np
 from mujoco import mjx
 from mujoco import rollout as mj_rollout_module
 
-from lietorch_cartan.dynamics import batched
-from lietorch_cartan.dynamics.aba import forward_dynamics
-from lietorch_cartan.dynamics.crba import mass_matrix
-from lietorch_cartan.dynamics.rnea import rnea
-from lietorch_cartan.dynamics.rollout import rollout
+from lietorch_cartan import dynamics
 from lietorch_cartan.groundtruth.harness import GroundTruth
 
 MJX_DTYPES = ("float32", "float64")
@@ -61,77 +56,38 @@ def _states(gt: GroundTruth, *xs):
 
 
 # -- toolkit ---------------------------------------------------------------------------------
-@functools.partial(jax.jit, static_argnames=("integrator",))
-def _toolkit_batch(model, q0, qd0, tau, dt, gravity, integrator):
-    return jax.vmap(lambda a, b, c: rollout(model, a, b, c, dt, integrator, gravity))(q0, qd0, tau)
-
-
-def toolkit_rollouts(gt: GroundTruth, q0, qd0, tau, dtype=None):
-    """The toolkit's rollouts (B, T+1, nv) ×2 (q, qd) in ``dtype`` (default: the model's)."""
-    q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
+@functools.lru_cache(maxsize=32)
+def _toolkit_functions(gt: GroundTruth, dtype: str | None, impl: str):
+    """The jitted rollout and dynamics of ``gt`` in ``dtype`` (default: the model's) through
+    ``impl`` (built once per gt, dtype, impl: the kernels are specialised on the model)."""
     model = gt.model if dtype is None else gt.model.astype(dtype)
-    cast = [jnp.asarray(x, model.dtype) for x in (q0, qd0, tau)]
-    return _toolkit_batch(model, *cast, jnp.asarray(gt.dt, model.dtype),
-                          jnp.asarray(gt.gravity, model.dtype), gt.integrator)
+    g = tuple(float(x) for x in gt.gravity)
+
+    @jax.jit
+    def roll(q0, qd0, tau):
+        return dynamics.rollout(model, q0, qd0, tau, gt.dt, gt.integrator, g, impl=impl)
+
+    @jax.jit
+    def dyn(q, qd, tau, qdd):
+        return (dynamics.forward_dynamics(model, q, qd, tau, g, impl=impl),
+                dynamics.mass_matrix(model, q, impl=impl),
+                dynamics.rnea(model, q, qd, qdd, g, impl=impl))
+
+    return model.dtype, roll, dyn
 
 
-@jax.jit
-def _toolkit_dyn(model, q, qd, tau, qdd, gravity):
-    def one(q, qd, tau, qdd):
-        return (forward_dynamics(model, q, qd, tau, gravity), mass_matrix(model, q),
-                rnea(model, q, qd, qdd, gravity))
-    return jax.vmap(one)(q, qd, tau, qdd)
-
-
-def toolkit_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype=None):
-    """(qacc (N, nv), M (N, nv, nv), inverse (N, nv)) by the toolkit."""
-    model = gt.model if dtype is None else gt.model.astype(dtype)
-    xs = [jnp.asarray(x, model.dtype) for x in _states(gt, q, qd, tau, qdd)]
-    return _toolkit_dyn(model, *xs, jnp.asarray(gt.gravity, model.dtype))
-
-
-_FAST: dict[tuple, tuple] = {}
-
-
-def _fast_functions(gt: GroundTruth, dtype: str, backend: str):
-    """The jitted fast-path rollout and dynamics of ``gt`` (built once per gt, dtype, backend:
-    the kernels are specialised on the model's numbers)."""
-    key = (id(gt), dtype, backend)
-    hit = _FAST.get(key)
-    if hit is None or hit[0] is not gt:
-        model = gt.model.astype(dtype)
-        g = tuple(float(x) for x in gt.gravity)
-
-        @jax.jit
-        def roll(q0, qd0, tau):  # batch-major in and out, batch-minor inside
-            q, qd = batched.rollout(model, q0.T, qd0.T, jnp.moveaxis(tau, 0, 2), gt.dt,
-                                    gt.integrator, g, backend=backend)
-            return jnp.moveaxis(q, 2, 0), jnp.moveaxis(qd, 2, 0)
-
-        @jax.jit
-        def dyn(q, qd, tau, qdd):
-            q, qd, tau, qdd = q.T, qd.T, tau.T, qdd.T
-            return (batched.forward_dynamics(model, q, qd, tau, g, backend=backend).T,
-                    jnp.moveaxis(batched.mass_matrix(model, q, backend=backend), 2, 0),
-                    batched.rnea(model, q, qd, qdd, g, backend=backend).T)
-
-        hit = _FAST[key] = (gt, roll, dyn)
-    return hit[1], hit[2]
-
-
-def toolkit_fast_rollouts(gt: GroundTruth, q0, qd0, tau, dtype: str = "float64",
-                          backend: str = "auto"):
-    """The fast path's rollouts (B, T+1, nv) ×2 (q, qd): ``dynamics.batched.rollout``."""
+def toolkit_rollouts(gt: GroundTruth, q0, qd0, tau, dtype=None, impl: str = "reference"):
+    """The toolkit's rollouts (B, T+1, nv) ×2 (q, qd) in ``dtype`` (default: the model's)
+    through ``impl`` (`lietorch_cartan.dynamics.rollout`: the reference or the kernels)."""
     q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
-    roll, _ = _fast_functions(gt, dtype, backend)
-    return roll(*(jnp.asarray(x, dtype) for x in (q0, qd0, tau)))
+    dt, roll, _ = _toolkit_functions(gt, None if dtype is None else str(jnp.dtype(dtype)), impl)
+    return roll(*(jnp.asarray(x, dt) for x in (q0, qd0, tau)))
 
 
-def toolkit_fast_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype: str = "float64",
-                          backend: str = "auto"):
-    """(qacc (N, nv), M (N, nv, nv), inverse (N, nv)) by the fast path's kernels."""
-    _, dyn = _fast_functions(gt, dtype, backend)
-    return dyn(*(jnp.asarray(x, dtype) for x in _states(gt, q, qd, tau, qdd)))
+def toolkit_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype=None, impl: str = "reference"):
+    """(qacc (N, nv), M (N, nv, nv), inverse (N, nv)) by the toolkit through ``impl``."""
+    dt, _, dyn = _toolkit_functions(gt, None if dtype is None else str(jnp.dtype(dtype)), impl)
+    return dyn(*(jnp.asarray(x, dt) for x in _states(gt, q, qd, tau, qdd)))
 
 
 # -- MuJoCo C --------------------------------------------------------------------------------

@@ -123,11 +123,12 @@ def outward(model: Model, q, qd, qdd, base_acceleration, rep) -> CartanConnectio
 
 
 @functools.partial(jax.jit, static_argnames=("representation",))
-def cartan_connections(model: Model, q, qd, qdd, representation: str = "su2"
+def cartan_connections(model: Model, q, qd, qdd, representation: str = "so3"
                        ) -> CartanConnections:
     """Ξ(i), ∂ₜΞ(i), Ω, Ω̇ and the origin velocity/acceleration of every body (Colón eqs.
-    11, 21, Lemmas 3, 6) at the state (q, qd, qdd), each (nv,). ``representation``: ``"su2"``
-    (unit quaternions, su(2) brackets) or ``"so3"`` (rotation matrices)."""
+    11, 21, Lemmas 3, 6) at the state (q, qd, qdd), each (nv,). ``representation``: ``"so3"``
+    (rotation matrices; the default, as for ``dynamics.rnea``) or ``"su2"`` (unit
+    quaternions, su(2) brackets): the same numbers."""
     rep = get_representation(representation)
     q, qd, qdd = (check_vector(model, x, n) for x, n in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
     return outward(model, q, qd, qdd, jnp.zeros(3, state_dtype(model, q)), rep)

@@ -220,17 +220,21 @@ def kernel_source(program, tree, dtype, name: str) -> tuple[str, int]:
         f"\nstatic __attribute__((noinline)) void seg{k}({args}, int64_t B, int64_t b, "
         f"V* __restrict sp) {{\n  {seg}\n}}" for k, seg in enumerate(segments))
     seg_calls = " ".join(f"seg{k}({names}, B, b, sp);" for k in range(len(segments)))
+    R_in = [max(r, 1) for r in in_rows]
+    R_out = [max(r, 1) for r in out_rows]
     pack_in = "\n    ".join(
-        f"for (int r = 0; r < {in_rows[k]}; ++r) for (int l = 0; l < W; ++l) "
-        f"b_in{k}[r * W + l] = in{k}[r * B + b0 + (l < rem ? l : rem - 1)];"
+        f"for (int l = 0; l < W; ++l) {{ const T* s = in{k} + (b0 + (l < rem ? l : rem - 1)) * {in_rows[k]}; "
+        f"for (int r = 0; r < {in_rows[k]}; ++r) p.in{k}[r * W + l] = s[r]; }}"
         for k in range(n_in))
     unpack = "\n    ".join(
-        f"for (int r = 0; r < {out_rows[k]}; ++r) for (int l = 0; l < rem; ++l) "
-        f"out{k}[r * B + b0 + l] = b_out{k}[r * W + l];"
+        f"for (int l = 0; l < rem; ++l) {{ T* d = out{k} + (b0 + l) * {out_rows[k]}; "
+        f"for (int r = 0; r < {out_rows[k]}; ++r) d[r] = p.out{k}[r * W + l]; }}"
         for k in range(n_out))
-    bufs = "\n    ".join([f"T b_in{k}[{max(in_rows[k], 1)} * W];" for k in range(n_in)]
-                         + [f"T b_out{k}[{max(out_rows[k], 1)} * W];" for k in range(n_out)])
-    bnames = ", ".join([f"b_in{k}" for k in range(n_in)] + [f"b_out{k}" for k in range(n_out)])
+    buffers = " ".join([f"T* in{k};" for k in range(n_in)] + [f"T* out{k};" for k in range(n_out)])
+    alloc = "\n    ".join(
+        [f"p.in{k} = (T*)aligned_alloc(64, sizeof(T) * W * {R_in[k]});" for k in range(n_in)]
+        + [f"p.out{k} = (T*)aligned_alloc(64, sizeof(T) * W * {R_out[k]});" for k in range(n_out)])
+    pnames = ", ".join([f"p.in{k}" for k in range(n_in)] + [f"p.out{k}" for k in range(n_out)])
     unpack_ptrs = "\n  ".join(
         [f"const T* in{k} = (const T*)((XLA_FFI_Buffer*)cf->args.args[{k}])->data;" for k in range(n_in)]
         + [f"T* out{k} = (T*)((XLA_FFI_Buffer*)cf->rets.rets[{k}])->data;" for k in range(n_out)])
@@ -244,6 +248,7 @@ def kernel_source(program, tree, dtype, name: str) -> tuple[str, int]:
 typedef {ctype} T;
 typedef T V __attribute__((vector_size(64)));
 constexpr int W = 64 / sizeof(T);
+constexpr int64_t MAX_THREADS = 64;
 static inline V ld(const T* p) {{ V v; std::memcpy(&v, p, sizeof(V)); return v; }}
 static inline void st(T* p, V v) {{ std::memcpy(p, &v, sizeof(V)); }}
 {trig_source(dtype)}
@@ -253,22 +258,29 @@ static inline void block({args}, int64_t B, int64_t b) {{
   if (!sp) sp = (V*)aligned_alloc(64, sizeof(V) * {max(n_spill, 1)});
   {seg_calls}
 }}
+// Samples are batch-major (sample s, row r at s * rows + r); each block of W samples is
+// packed row-major into per-thread buffers, computed, and unpacked (the tail: padded with
+// its last sample).
+struct Packed {{ {buffers} }};
+static void samples({args}, int64_t b0, int rem) {{
+  static thread_local Packed p{{}};
+  if (!p.in0) {{
+    {alloc}
+  }}
+  {pack_in}
+  block({pnames}, W, 0);
+  {unpack}
+}}
 struct Range {{ {" ".join(f"const T* in{k};" for k in range(n_in))} {" ".join(f"T* out{k};" for k in range(n_out))}
-  int64_t B, k0, k1; std::atomic<int64_t>* pending; }};
+  int64_t k0, k1; std::atomic<int64_t>* pending; }};
 static void blocks(void* data) {{
   const Range& r = *(const Range*)data;
-  for (int64_t k = r.k0; k < r.k1; ++k) block({", ".join(f"r.{x}" for x in names.split(", "))}, r.B, k * W);
+  for (int64_t k = r.k0; k < r.k1; ++k) samples({", ".join(f"r.{x}" for x in names.split(", "))}, k * W, W);
   if (r.pending) r.pending->fetch_sub(1);
 }}
-static void tail({args}, int64_t B) {{
-  const int64_t b0 = (B / W) * W;
-  const int rem = (int)(B - b0);
-  if (rem > 0) {{
-    {bufs}
-    {pack_in}
-    block({bnames}, W, 0);
-    {unpack}
-  }}
+static int64_t env_int(const char* name, int64_t fallback) {{
+  const char* v = std::getenv(name);
+  return v && *v ? std::strtoll(v, nullptr, 10) : fallback;
 }}
 // XLA FFI handler on the C API (the C++ wrapper header would triple the build time).
 extern "C" XLA_FFI_Error* {name}(XLA_FFI_CallFrame* cf) {{
@@ -285,7 +297,7 @@ extern "C" XLA_FFI_Error* {name}(XLA_FFI_CallFrame* cf) {{
   const XLA_FFI_Buffer* a0 = (const XLA_FFI_Buffer*)cf->args.args[0];
   int64_t B = 1;
   for (int64_t d = 0; d < a0->rank; ++d) B *= a0->dims[d];
-  B /= {in_rows[0]};
+  B /= {in_rows[0]};  // the number of samples
   const int64_t nblk = B / W;
   int64_t nt = 1;
   XLA_FFI_ThreadPool_NumThreads_Args na{{XLA_FFI_ThreadPool_NumThreads_Args_STRUCT_SIZE, nullptr, cf->ctx, &nt}};
@@ -294,13 +306,18 @@ extern "C" XLA_FFI_Error* {name}(XLA_FFI_CallFrame* cf) {{
     cf->api->XLA_FFI_Error_Destroy(&da);
     nt = 1;
   }}
+  // LIETORCH_CARTAN_NATIVE_THREADS / _MIN_WORK override the pool size and the work
+  // (samples × statements) below which one thread runs (tests of the threaded path).
+  static const int64_t forced = env_int("LIETORCH_CARTAN_NATIVE_THREADS", 0);
+  static const int64_t min_work = env_int("LIETORCH_CARTAN_NATIVE_MIN_WORK", 2000000);
+  if (forced > 0) nt = forced;
+  if (nt > MAX_THREADS) nt = MAX_THREADS;
   if (nt > nblk) nt = nblk;
-  if (nt < 1 || nblk * W * {max(e.count, 1)} < 2000000) nt = 1;
+  if (nt < 1 || nblk * W * {max(e.count, 1)} < min_work) nt = 1;
   std::atomic<int64_t> pending(nt - 1);
-  Range ranges[64];
-  if (nt > 64) nt = 64;
+  Range ranges[MAX_THREADS];
   for (int64_t t = 0; t < nt; ++t) {{
-    ranges[t] = Range{{{names}, B, nblk * t / nt, nblk * (t + 1) / nt, t ? &pending : nullptr}};
+    ranges[t] = Range{{{names}, nblk * t / nt, nblk * (t + 1) / nt, t ? &pending : nullptr}};
   }}
   for (int64_t t = 1; t < nt; ++t) {{
     XLA_FFI_ThreadPool_Schedule_Args sa{{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr, cf->ctx,
@@ -313,7 +330,8 @@ extern "C" XLA_FFI_Error* {name}(XLA_FFI_CallFrame* cf) {{
   }}
   blocks(&ranges[0]);
   while (pending.load() > 0) std::this_thread::yield();
-  tail({names}, B);
+  const int64_t b0 = nblk * W;
+  if (B > b0) samples({names}, b0, (int)(B - b0));
   return nullptr;
 }}
 """

@@ -1,15 +1,22 @@
-"""One model's kernels: the computation-frame tree, the backend, argument checks."""
+"""One model's kernels: the computation-frame tree, the backend, the programs' runners.
+
+Engines are keyed by the model's *numbers* (its `Tree`), not the model object: a second
+model with the same topology and parameters (a reload, ``eqx.tree_at`` to an equal value)
+reuses the compiled kernels, and the number of native libraries loaded into the process is
+the number of distinct models. ``gravity`` is folded into the kernels when concrete; a
+traced gravity (``None`` here) is a kernel input of 3 rows per sample.
+"""
 
 from __future__ import annotations
 
+import functools
 import weakref
 
 import jax
-import jax.numpy as jnp
 
 from lietorch_cartan.dynamics._fast import native
 from lietorch_cartan.dynamics._fast.programs import BACKENDS, Program, runner
-from lietorch_cartan.dynamics._fast.tree import tree_from_model
+from lietorch_cartan.dynamics._fast.tree import Tree, tree_from_model
 
 
 def resolve_backend(backend: str) -> str:
@@ -18,58 +25,52 @@ def resolve_backend(backend: str) -> str:
         return "native" if jax.default_backend() == "cpu" and native.available() else "xla"
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {('auto',) + BACKENDS}")
+    if backend == "native" and not native.available():
+        raise ValueError(f"impl='native' needs a C++ compiler ({native._compiler()!r} not found; "
+                         "set $CXX); use impl='xla'")
     return backend
 
 
 class Engine:
-    def __init__(self, model, gravity, backend: str):
-        g = tuple(float(x) for x in gravity)
-        if len(g) != 3:
-            raise ValueError(f"gravity must be a 3-vector, got {gravity!r}")
-        self.tree = tree_from_model(model)
-        self.gravity = g
-        self.backend = resolve_backend(backend)
-        self.names = model.joint_names
+    def __init__(self, tree: Tree, gravity: tuple[float, float, float] | None, backend: str):
+        self.tree = tree
+        self.gravity = gravity
+        self.backend = backend
         self._runners: dict[str, object] = {}
-        self.functions: dict | None = None  # batched.py's differentiable wrappers
+        self.functions: dict | None = None  # the differentiable wrappers of `functions`
 
     @property
     def n(self) -> int:
         return self.tree.n
 
-    def check(self, **xs):
-        """The inputs as arrays (n, *batch) of one float dtype (ValueError/TypeError naming
-        the offending argument)."""
-        arrays = {k: jnp.asarray(v) for k, v in xs.items()}
-        dtype = jnp.result_type(*arrays.values(), float)
-        if dtype not in (jnp.float32, jnp.float64):
-            raise TypeError(f"batched dynamics computes in float32 or float64, got {dtype}")
-        batch = None
-        for k, x in arrays.items():
-            if x.ndim < 1 or x.shape[0] != self.n:
-                raise ValueError(f"{k} must have shape ({self.n}, *batch) (batch-minor, joints "
-                                 f"{self.names}), got {x.shape}")
-            if batch is None:
-                batch = x.shape[1:]
-            elif x.shape[1:] != batch:
-                raise ValueError(f"{k} has batch shape {x.shape[1:]}, expected {batch}")
-        return [x.astype(dtype) for x in arrays.values()]
-
     def run(self, program: Program, *xs):
+        """``program``'s outputs (N, *shape) on inputs (N, rows) (gravity last if an input)."""
         if program.name not in self._runners:
             self._runners[program.name] = runner(program, self.tree, self.backend)
         return self._runners[program.name](*xs)
 
 
-_cache: dict[tuple, tuple[weakref.ref, Engine]] = {}
+_trees: dict[int, tuple[weakref.ref, Tree]] = {}
 
 
-def engine_for(model, gravity, backend: str) -> Engine:
-    """The Engine of ``model`` (cached while the model object lives)."""
-    key = (id(model), tuple(float(x) for x in gravity), resolve_backend(backend))
-    hit = _cache.get(key)
+def model_tree(model) -> Tree:
+    """The `Tree` of ``model`` (cached while the model object lives)."""
+    hit = _trees.get(id(model))
     if hit is not None and hit[0]() is model:
         return hit[1]
-    eng = Engine(model, gravity, backend)
-    _cache[key] = (weakref.ref(model, lambda _, key=key: _cache.pop(key, None)), eng)
-    return eng
+    tree = tree_from_model(model)
+    key = id(model)
+    _trees[key] = (weakref.ref(model, lambda _, key=key: _trees.pop(key, None)), tree)
+    return tree
+
+
+@functools.cache
+def _engine(tree: Tree, gravity, backend: str) -> Engine:
+    return Engine(tree, gravity, backend)
+
+
+def engine_for(model, gravity: tuple[float, float, float] | None, backend: str) -> Engine:
+    """The Engine of ``model``'s numbers, ``gravity`` (floats, or None for a kernel input)
+    and the resolved ``backend``."""
+    g = None if gravity is None else tuple(float(x) for x in gravity)
+    return _engine(model_tree(model), g, resolve_backend(backend))

@@ -47,17 +47,25 @@ def available() -> bool:
 
 @functools.cache
 def _compiler_id() -> str:
-    out = subprocess.run([_compiler(), "--version"], capture_output=True, text=True, check=True)
-    return out.stdout.splitlines()[0] if out.stdout else _compiler()
+    """The compiler's version and the target ``-march=native`` resolves to on this CPU (the
+    cc1 command line of ``-###``), so that a cache shared between machines keeps one kernel
+    per instruction set."""
+    version = subprocess.run([_compiler(), "--version"], capture_output=True, text=True, check=True)
+    target = subprocess.run([_compiler(), *FLAGS[:2], "-###", "-E", "-x", "c++", os.devnull],
+                            capture_output=True, text=True)
+    cc1 = [line for line in target.stderr.splitlines() if "cc1" in line]
+    return "\n".join([version.stdout.splitlines()[0] if version.stdout else _compiler(), *cc1])
 
 
 def build(source: str) -> pathlib.Path:
-    """Compile ``source`` into a cached shared library (keyed by source, flags, compiler)."""
+    """Compile ``source`` into a cached shared library (keyed by source, flags, compiler and
+    resolved target); concurrent builders each compile in a private directory and rename
+    atomically."""
     key = hashlib.sha256("\n".join((source, " ".join(FLAGS), _compiler_id())).encode()).hexdigest()
     lib = _cache_dir() / f"k{key[:24]}.so"
     if lib.exists():
         return lib
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:  # same file system: atomic rename
         src = pathlib.Path(tmp) / "kernel.cc"
         src.write_text(source)
         out = pathlib.Path(tmp) / "kernel.so"

@@ -4,12 +4,14 @@ The program is traced inside a Pallas kernel on (BLOCK,) vectors: every input ro
 once from device memory, every output row written once, all intermediates stay in
 registers. Inputs and outputs are the row-major (rows, N) arrays seen flat, row r of block
 i at r·N + i·BLOCK; the batch is padded to a multiple of BLOCK. Off GPU, Pallas'
-interpreter runs the kernel (slowly: for tests).
+interpreter runs the kernel (slowly; only when asked for: ``LIETORCH_CARTAN_PALLAS_INTERPRET=1``,
+for tests). The runner's batch-major arrays (N, rows) are transposed around the kernel.
 """
 
 from __future__ import annotations
 
 import math
+import os
 
 import jax
 import jax.numpy as jnp
@@ -26,12 +28,23 @@ class _RowRef:
         return self.ref[pl.ds(r * self.n + self.start, BLOCK)]
 
 
+def interpreting() -> bool:
+    """Whether Pallas runs in its interpreter (no GPU): an explicit opt-in, else an error."""
+    if jax.default_backend() == "gpu":
+        return False
+    if os.environ.get("LIETORCH_CARTAN_PALLAS_INTERPRET") == "1":
+        return True
+    raise ValueError(f"impl='pallas' needs a GPU (JAX's default backend is "
+                     f"{jax.default_backend()!r}); use impl='native' or 'xla', or set "
+                     "LIETORCH_CARTAN_PALLAS_INTERPRET=1 to run Pallas' (slow) interpreter")
+
+
 def run(program, tree, xs):
-    batch, dtype = xs[0].shape[1:], xs[0].dtype
-    N = math.prod(batch)
+    """Outputs (N, rows) of ``program`` on inputs (N, rows)."""
+    interpret = interpreting()
+    N, dtype = xs[0].shape[0], xs[0].dtype
     Np = -(-N // BLOCK) * BLOCK
-    flat = [jnp.pad(x.reshape(x.shape[0], N), ((0, 0), (0, Np - N)), mode="edge").reshape(-1)
-            for x in xs]
+    flat = [jnp.pad(x.T, ((0, 0), (0, Np - N)), mode="edge").reshape(-1) for x in xs]
     in_rows = program.in_rows(tree)
     out_rows = [math.prod(s) for s in program.out_shapes(tree)]
 
@@ -47,6 +60,6 @@ def run(program, tree, xs):
         kernel,
         out_shape=[jax.ShapeDtypeStruct((k * Np,), dtype) for k in out_rows],
         grid=(Np // BLOCK,),
-        interpret=jax.default_backend() != "gpu",  # elsewhere: Pallas' interpreter (tests)
+        interpret=interpret,
     )(*flat)
-    return [o.reshape(k, Np)[:, :N].reshape(k, *batch) for o, k in zip(res, out_rows)]
+    return [o.reshape(k, Np)[:, :N].T for o, k in zip(res, out_rows)]

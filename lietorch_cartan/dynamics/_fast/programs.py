@@ -1,12 +1,15 @@
 """Programs (a scalar function of row inputs) and the backends that run them on batches.
 
-A `Program` maps input rows (q, qd, … each (rows, *batch)) to output rows through one of
-the unrolled algorithms. Backends:
+A `Program` maps input rows (q, qd, … each ``rows`` values of a sample) to output rows
+through one of the unrolled algorithms. Runners take and return *batch-major* arrays, the
+layout of `lietorch_cartan.dynamics` (inputs (N, rows), outputs (N, *out_shape)); inside,
+each backend uses the layout it is fastest in:
 
-* ``"native"`` (CPU): `codegen` → C++ → XLA FFI kernel (`native`); one pass over the batch,
-  8 float64 / 16 float32 samples per instruction, split over XLA's intra-op threads.
-* ``"xla"`` (any device): the program traced to jax.numpy ops on (batch,) arrays. On CPU
-  with `scalar.fence` at every body (XLA:CPU would otherwise recompute shared producers).
+* ``"native"`` (CPU): `codegen` → C++ → XLA FFI kernel (`native`); blocks of 8 float64 /
+  16 float32 samples packed into registers' row-major layout in cache, split over XLA's
+  intra-op threads.
+* ``"xla"`` (any device): the program traced to jax.numpy ops on (N,) rows. On CPU with
+  `scalar.fence` at every body (XLA:CPU would otherwise recompute shared producers).
 * ``"pallas"`` (GPU): the same trace inside one Pallas kernel over blocks of the batch.
 
 Every backend is wrapped so that ``jax.vmap`` moves the mapped axis into the batch.
@@ -29,42 +32,41 @@ BACKENDS = ("native", "xla", "pallas")
 
 @dataclasses.dataclass(frozen=True)
 class Program:
-    """``build(tree, *inputs) -> [output rows, ...]``; ``inputs`` (rows per input) and
-    ``outputs`` (shape per output, in units of n = tree.n: ``(1,)`` is (n,), ``(1, 1)`` (n, n))."""
+    """``build(tree, *inputs) -> [output rows, ...]``; ``inputs`` (rows per input in units
+    of n = tree.n, then 3 rows of gravity when ``gravity_input``) and ``outputs`` (shape per
+    output in units of n: ``(1,)`` is (n,), ``(1, 1)`` (n, n))."""
 
     name: str
     inputs: tuple[int, ...]
     outputs: tuple[tuple[int, ...], ...]
     build: Callable[..., list[list]]
+    gravity_input: bool = False
 
     def in_rows(self, tree: Tree) -> list[int]:
-        return [k * tree.n for k in self.inputs]
+        return [k * tree.n for k in self.inputs] + ([3] if self.gravity_input else [])
 
     def out_shapes(self, tree: Tree) -> list[tuple[int, ...]]:
         return [tuple(k * tree.n for k in shape) for shape in self.outputs]
 
 
 def _as_arrays(rows: Sequence, batch: tuple[int, ...], dtype) -> jax.Array:
-    return jnp.stack([jnp.broadcast_to(jnp.asarray(x, dtype), batch) for x in rows])
+    return jnp.stack([jnp.broadcast_to(jnp.asarray(x, dtype), batch) for x in rows], axis=-1)
 
 
 def _run_xla(program: Program, tree: Tree, xs: list[jax.Array]) -> list[jax.Array]:
-    batch, dtype = xs[0].shape[1:], xs[0].dtype
+    batch, dtype = xs[0].shape[:1], xs[0].dtype
     with s.fencing(jax.default_backend() == "cpu"):
-        outs = program.build(tree, *xs)
+        outs = program.build(tree, *(x.T for x in xs))
     return [_as_arrays(rows, batch, dtype) for rows in outs]
 
 
 def _run_native(program: Program, tree: Tree, xs: list[jax.Array]) -> list[jax.Array]:
     from lietorch_cartan.dynamics._fast import native
 
-    batch, dtype = xs[0].shape[1:], xs[0].dtype
-    N = math.prod(batch)
+    N, dtype = xs[0].shape[0], xs[0].dtype
     target = native.target(program, tree, dtype)
-    flat = [x.reshape(x.shape[0], N) for x in xs]
-    shapes = [jax.ShapeDtypeStruct((math.prod(shape), N), dtype) for shape in program.out_shapes(tree)]
-    outs = jax.ffi.ffi_call(target, shapes)(*flat)
-    return [o.reshape(o.shape[0], *batch) for o in outs]
+    shapes = [jax.ShapeDtypeStruct((N, math.prod(shape)), dtype) for shape in program.out_shapes(tree)]
+    return list(jax.ffi.ffi_call(target, shapes)(*xs))
 
 
 def _run_pallas(program: Program, tree: Tree, xs: list[jax.Array]) -> list[jax.Array]:
@@ -77,14 +79,14 @@ _RUNNERS = {"native": _run_native, "xla": _run_xla, "pallas": _run_pallas}
 
 
 def runner(program: Program, tree: Tree, backend: str):
-    """``f(*xs) -> outputs``, xs each (rows, *batch) of one float dtype, outputs each
-    (*out_shape, *batch); vmappable (the mapped axis joins the batch)."""
+    """``f(*xs) -> outputs``: xs each (N, rows) of one float dtype, outputs each
+    (N, *out_shape); vmappable (the mapped axis joins the batch)."""
     run = _RUNNERS[backend]
     shapes = program.out_shapes(tree)
 
     def raw(*xs):
         outs = run(program, tree, list(xs))
-        return tuple(o.reshape(shape + o.shape[1:]) for o, shape in zip(outs, shapes))
+        return tuple(o.reshape(o.shape[:1] + shape) for o, shape in zip(outs, shapes))
 
     if backend == "xla":
         return raw  # plain jax.numpy: vmaps by itself
@@ -92,9 +94,8 @@ def runner(program: Program, tree: Tree, backend: str):
 
     @f.def_vmap
     def _rule(axis_size, in_batched, *xs):
-        xs = [jnp.moveaxis(x, 0, -1) if b else jnp.broadcast_to(x[..., None], x.shape + (axis_size,))
-              for x, b in zip(xs, in_batched)]
-        outs = f(*xs)
-        return tuple(jnp.moveaxis(o, -1, 0) for o in outs), tuple(True for _ in outs)
+        xs = [x if b else jnp.broadcast_to(x, (axis_size,) + x.shape) for x, b in zip(xs, in_batched)]
+        outs = f(*(x.reshape((-1,) + x.shape[2:]) for x in xs))
+        return tuple(o.reshape((axis_size, -1) + o.shape[1:]) for o in outs), tuple(True for _ in outs)
 
     return f

@@ -26,7 +26,7 @@ PRISMATIC = "prismatic"  # along z
 _SNAP = 1e-14
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True)
 class Body:
     parent: int  # index of the parent body, -1 for the fixed base
     kind: str  # ROTATIONAL or PRISMATIC
@@ -37,7 +37,7 @@ class Body:
     Io: tuple[float, ...]  # rotational inertia about the origin (xx, yy, zz, xy, xz, yz)
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True)
 class Tree:
     """Bodies in topological order; body i has coordinate q_i, velocity qd_i."""
 

@@ -1,0 +1,334 @@
+"""The dynamics front door: one function per quantity, the implementation chosen by capability.
+
+Every function takes per-sample shapes with any number of leading batch axes
+(``q (*batch, nv)`` → ``tau (*batch, nv)``, ``M (*batch, nv, nv)``), composes with ``jit``,
+``vmap``, ``grad``, ``jacfwd`` and ``jacrev``, and ``jax.vmap`` of a per-sample call reaches
+the same kernel call as the batched one (the kernels' custom batching rule moves the mapped
+axis into their batch).
+
+``impl`` picks the implementation:
+
+* ``"reference"``: Colón's Cartan-connection recursions (``rnea``; ``representation`` "so3" or
+  "su2"), CRBA and ABA in jax.numpy, per sample (`lietorch_cartan.dynamics.rnea` etc.);
+* ``"native"`` (CPU, C++ through XLA FFI), ``"xla"`` (jax.numpy on any device), ``"pallas"``
+  (one GPU kernel): the recursions unrolled over the model's topology with its numbers
+  folded in (`lietorch_cartan.dynamics._fast`);
+* ``"auto"`` (default): a kernel (native on CPU with a compiler, else xla) when the model is
+  concrete and every option of the call is one the kernels support, else the reference.
+
+What each implementation supports (an explicit kernel asked for something it cannot do
+raises a ValueError naming the option and ``impl='reference'``):
+
+=====================================  =========  ======  ======  ======
+option                                 reference  native  xla     pallas
+=====================================  =========  ======  ======  ======
+traced model (∂/∂ inertial parameters) yes        no      no      no
+``external_forces``                    yes        no      no      no
+``representation="su2"``               yes        no      no      no
+``forward_dynamics(method="crba")``    yes        no      no      no
+traced / per-sample gravity            yes        yes¹    yes¹    yes¹
+float32, float64                       yes        yes     yes     yes
+devices                                any        CPU     any     GPU²
+derivative order (q, qd, qdd/τ)        any        1³      any     1³
+=====================================  =========  ======  ======  ======
+
+¹ values only: differentiating w.r.t. gravity needs the reference. ² off GPU only with
+``LIETORCH_CARTAN_PALLAS_INTERPRET=1`` (Pallas' interpreter, for tests). ³ ``rnea`` and
+``forward_dynamics`` by their analytical derivative kernels (a second derivative raises a
+TypeError naming xla and the reference); ``mass_matrix``'s derivatives, of any order, are the
+reference's.
+Computation happens in the promoted dtype of the model and the inputs (a float32 state on a
+float64 model computes in float64: ``model.astype(jnp.float32)`` for float32 kernels).
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from lietorch_cartan.dynamics import aba as _aba
+from lietorch_cartan.dynamics import crba as _crba
+from lietorch_cartan.dynamics import rnea as _rnea
+from lietorch_cartan.dynamics import rollout as _rollout
+from lietorch_cartan.dynamics._fast import functions as _kernels
+from lietorch_cartan.dynamics._fast.engine import engine_for
+from lietorch_cartan.dynamics._fast.programs import BACKENDS
+from lietorch_cartan.models.model import Model, state_dtype
+
+DEFAULT_GRAVITY = _rnea.DEFAULT_GRAVITY
+IMPLS: tuple[str, ...] = ("auto", "reference") + BACKENDS
+INTEGRATORS = _rollout.INTEGRATORS
+
+
+# -- dispatch -----------------------------------------------------------------------------
+def _traced(tree) -> bool:
+    return any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(tree))
+
+
+def _kernel_backend(name: str, model: Model, impl: str, unsupported: dict[str, bool]):
+    """The kernel backend for this call, or None for the reference recursion."""
+    if impl not in IMPLS:
+        raise ValueError(f"{name}: unknown impl {impl!r}; choose from {IMPLS}")
+    if not isinstance(model, Model):
+        raise TypeError(f"{name}: model must be a lietorch_cartan.models.Model, got "
+                        f"{type(model).__name__}")
+    if impl == "reference":
+        return None
+    reasons = [what for what, present in unsupported.items() if present]
+    if _traced(model):
+        reasons.insert(0, "a traced model (derivatives w.r.t. or vmap over model parameters)")
+    if impl == "auto":
+        return None if reasons else "auto"
+    if reasons:
+        raise ValueError(f"{name}: impl={impl!r} does not support {reasons[0]}; "
+                         "impl='reference' does")
+    return impl
+
+
+def _inputs(name: str, model: Model, **xs):
+    """The state arguments as arrays of one float dtype (integers promoted, half precision
+    refused) and their common batch shape (each (*batch, nv), broadcast against each other);
+    ValueError/TypeError naming the argument."""
+    arrays = {k: jnp.asarray(v) for k, v in xs.items()}
+    for k, x in arrays.items():
+        if x.ndim < 1 or x.shape[-1] != model.nv:
+            raise ValueError(f"{name}: {k} must have shape (*batch, {model.nv}) for joints "
+                             f"{model.joint_names}, got {x.shape}")
+        if not (jnp.issubdtype(x.dtype, jnp.floating) or jnp.issubdtype(x.dtype, jnp.integer)):
+            raise TypeError(f"{name}: {k} must be real, got dtype {x.dtype}")
+        if jnp.issubdtype(x.dtype, jnp.floating) and jnp.finfo(x.dtype).bits < 32:
+            raise TypeError(f"{name}: {k} is {x.dtype}; dynamics compute in float32 or float64 "
+                            "(integers are promoted, half precision is refused)")
+    dtype = state_dtype(model, *arrays.values())
+    if dtype not in (jnp.float32, jnp.float64):
+        raise TypeError(f"{name}: dynamics compute in float32 or float64, got {dtype} "
+                        f"(from {', '.join(f'{k}: {x.dtype}' for k, x in arrays.items())})")
+    try:
+        batch = jnp.broadcast_shapes(*(x.shape[:-1] for x in arrays.values()))
+    except ValueError:
+        raise ValueError(f"{name}: batch shapes do not broadcast: " + ", ".join(
+            f"{k} {x.shape}" for k, x in arrays.items())) from None
+    return [x.astype(dtype) for x in arrays.values()], batch, dtype
+
+
+def _gravity(name: str, gravity, batch, dtype):
+    """((folded, g), batch): ``folded`` gravity's floats when concrete and shared by all
+    samples (folded into the kernels), else None; g the gravity array (3,) or (*batch, 3);
+    the batch shape joined with gravity's."""
+    g = jnp.asarray(gravity, dtype)
+    if g.ndim < 1 or g.shape[-1] != 3:
+        raise ValueError(f"{name}: gravity must have shape (3,) or (*batch, 3), got {g.shape}")
+    try:
+        batch = jnp.broadcast_shapes(g.shape[:-1], batch)
+    except ValueError:
+        raise ValueError(f"{name}: gravity {g.shape} does not broadcast with the batch "
+                         f"{batch}") from None
+    if g.ndim == 1 and not isinstance(gravity, jax.core.Tracer):
+        try:
+            return (tuple(float(x) for x in np.asarray(gravity, np.float64)), g), batch
+        except jax.errors.TracerArrayConversionError:
+            pass
+    return (None, g), batch
+
+
+def _flat(x, batch, core: int = 1):
+    """x (*batch', *core) broadcast to (*batch, *core), as (N, *core)."""
+    shape = x.shape[x.ndim - core:]
+    return jnp.broadcast_to(x, batch + shape).reshape((math.prod(batch),) + shape)
+
+
+def _kernel_call(backend, model, gravity, batch, dtype, function: str, *xs):
+    """Run the kernel ``function`` on the states xs (*batch, nv): outputs (*batch, ...)."""
+    folded, g = gravity
+    eng = engine_for(model, folded, backend)
+    args = [_flat(x, batch) for x in xs] + ([] if folded is not None else [_flat(g, batch)])
+    out = _kernels.functions(eng)[function](*args)
+    return jax.tree.map(lambda o: o.reshape(batch + o.shape[1:]), out)
+
+
+def _reference_call(f, batch, args, cores):
+    """``f`` per sample over the leading ``batch`` axes of ``args`` (core ranks ``cores``;
+    None for an argument shared by all samples)."""
+    if not batch:
+        return f(*args)
+    flat = [a if c is None else _flat(a, batch, c) for a, c in zip(args, cores)]
+    out = jax.vmap(f, in_axes=[None if c is None else 0 for c in cores])(*flat)
+    return jax.tree.map(lambda o: o.reshape(batch + o.shape[1:]), out)
+
+
+def _per_sample_gravity(g):
+    return 1 if g.ndim > 1 else None
+
+
+# -- the quantities -----------------------------------------------------------------------
+def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None,
+         representation: str = "so3", *, impl: str = "auto"):
+    """Joint forces τ (*batch, nv) = M(q) q̈ + C(q, q̇) q̇ + g(q) − Σ Jᵀ f_ext at the states
+    (q, qd, qdd) (*batch, nv) (Colón Thms. 2–3: Cartan connections outward, Newton–Euler in
+    su(2) ⊕ su(2) inward; Featherstone Table 5.1 in the kernels). ``gravity`` (3,) or
+    (*batch, 3) in world coordinates; ``external_forces`` (*batch, nb, 6) body wrenches
+    (torque, force) or None; ``representation`` the algebra of the reference recursion."""
+    backend = _kernel_backend("rnea", model, impl, {
+        "external_forces": external_forces is not None,
+        f"representation={representation!r}": representation != "so3"})
+    (q, qd, qdd), batch, dtype = _inputs("rnea", model, q=q, qd=qd, qdd=qdd)
+    g, batch = _gravity("rnea", gravity, batch, dtype)
+    if backend is not None:
+        return _kernel_call(backend, model, g, batch, dtype, "rnea", q, qd, qdd)
+
+    def one(q, qd, qdd, g, fext):
+        return _rnea.rnea(model, q, qd, qdd, g, fext, representation=representation)
+
+    fext = None if external_forces is None else jnp.asarray(external_forces)
+    return _reference_call(one, batch, (q, qd, qdd, g[1], fext), (
+        1, 1, 1, _per_sample_gravity(g[1]), None if fext is None or fext.ndim <= 2 else 2))
+
+
+def bias_forces(model: Model, q, qd, gravity=DEFAULT_GRAVITY, external_forces=None,
+                representation: str = "so3", *, impl: str = "auto"):
+    """h(q, q̇) = C(q, q̇) q̇ + g(q) − Σ Jᵀ f_ext = rnea(q, q̇, 0), (*batch, nv)."""
+    qd = jnp.asarray(qd)
+    return rnea(model, q, qd, jnp.zeros(qd.shape[-1:], qd.dtype), gravity, external_forces,
+                representation, impl=impl)
+
+
+def gravity_torques(model: Model, q, gravity=DEFAULT_GRAVITY, *, impl: str = "auto"):
+    """g(q) (*batch, nv): the joint forces holding the robot still against ``gravity``.
+    The reference computes it from composite masses and centres of mass (independently of
+    the RNEA), the kernels as rnea(q, 0, 0)."""
+    backend = _kernel_backend("gravity_torques", model, impl, {})
+    (q,), batch, dtype = _inputs("gravity_torques", model, q=q)
+    g, batch = _gravity("gravity_torques", gravity, batch, dtype)
+    if backend is not None:
+        zero = jnp.zeros((model.nv,), dtype)
+        return _kernel_call(backend, model, g, batch, dtype, "rnea", q, zero, zero)
+    return _reference_call(lambda q, g: _crba.gravity_torques(model, q, g), batch, (q, g[1]),
+                           (1, _per_sample_gravity(g[1])))
+
+
+def mass_matrix(model: Model, q, *, impl: str = "auto"):
+    """M(q) (*batch, nv, nv), symmetric positive definite (composite rigid bodies, Featherstone
+    Table 6.2)."""
+    backend = _kernel_backend("mass_matrix", model, impl, {})
+    (q,), batch, dtype = _inputs("mass_matrix", model, q=q)
+
+    def reference(q):
+        return _reference_call(lambda q: _crba.mass_matrix(model, q), batch, (q,), (1,))
+
+    if backend is None:
+        return reference(q)
+
+    @jax.custom_jvp
+    def kernel(q):
+        return _kernel_call(backend, model, (DEFAULT_GRAVITY, None), batch, dtype,
+                            "mass_matrix", q)[0]
+
+    @kernel.defjvp
+    def _jvp(primals, tangents):  # ∂M/∂q: the kernels have none; the reference's, any order
+        return kernel(*primals), jax.jvp(reference, primals, tangents)[1]
+
+    return kernel(q)
+
+
+def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external_forces=None,
+                     method: str = "aba", *, impl: str = "auto"):
+    """Joint accelerations q̈ (*batch, nv) = M(q)⁻¹ (τ − h(q, q̇) + Σ Jᵀ f_ext) (articulated
+    bodies, Featherstone Table 7.1); ``method`` of the reference: ``"aba"`` or ``"crba"``
+    (Cholesky solve with the CRBA mass matrix and the RNEA bias)."""
+    if method not in _aba.METHODS:
+        raise ValueError(f"forward_dynamics: method must be one of {_aba.METHODS}, got {method!r}")
+    backend = _kernel_backend("forward_dynamics", model, impl, {
+        "external_forces": external_forces is not None, f"method={method!r}": method != "aba"})
+    (q, qd, tau), batch, dtype = _inputs("forward_dynamics", model, q=q, qd=qd, tau=tau)
+    g, batch = _gravity("forward_dynamics", gravity, batch, dtype)
+    if backend is not None:
+        return _kernel_call(backend, model, g, batch, dtype, "forward_dynamics", q, qd, tau)
+
+    def one(q, qd, tau, g, fext):
+        return _aba.forward_dynamics(model, q, qd, tau, g, fext, method=method)
+
+    fext = None if external_forces is None else jnp.asarray(external_forces)
+    return _reference_call(one, batch, (q, qd, tau, g[1], fext), (
+        1, 1, 1, _per_sample_gravity(g[1]), None if fext is None or fext.ndim <= 2 else 2))
+
+
+def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl: str = "auto"):
+    """(∂τ/∂q, ∂τ/∂qd, M), each (*batch, nv, nv) with J[..., i, j] = ∂τ_i/∂x_j, at the
+    states (q, qd, qdd) (*batch, nv): Pinocchio's ``computeRNEADerivatives``. The kernels
+    compute them analytically (sparse forward mode, `_fast.functions`), the reference by
+    ``jax.jacfwd``."""
+    backend = _kernel_backend("rnea_derivatives", model, impl, {})
+    (q, qd, qdd), batch, dtype = _inputs("rnea_derivatives", model, q=q, qd=qd, qdd=qdd)
+    g, batch = _gravity("rnea_derivatives", gravity, batch, dtype)
+    if backend is not None:
+        return _kernel_call(backend, model, g, batch, dtype, "rnea_jacobians", q, qd, qdd)[1:]
+
+    def one(q, qd, qdd, g):
+        dq, dv = jax.jacfwd(lambda a, b: _rnea.rnea(model, a, b, qdd, g), (0, 1))(q, qd)
+        return dq, dv, _crba.mass_matrix(model, q)
+
+    return _reference_call(one, batch, (q, qd, qdd, g[1]), (1, 1, 1, _per_sample_gravity(g[1])))
+
+
+def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, *,
+                                 impl: str = "auto"):
+    """(∂q̈/∂q, ∂q̈/∂qd, M⁻¹), each (*batch, nv, nv), at (q, qd, τ) (*batch, nv): Pinocchio's
+    ``computeABADerivatives`` (Carpentier & Mansard §IV: ∂q̈/∂x = −M⁻¹ ∂τ/∂x)."""
+    backend = _kernel_backend("forward_dynamics_derivatives", model, impl, {})
+    (q, qd, tau), batch, dtype = _inputs("forward_dynamics_derivatives", model, q=q, qd=qd,
+                                         tau=tau)
+    g, batch = _gravity("forward_dynamics_derivatives", gravity, batch, dtype)
+    if backend is not None:
+        return _kernel_call(backend, model, g, batch, dtype, "forward_dynamics_jacobians",
+                            q, qd, tau)[1:]
+
+    def one(q, qd, tau, g):
+        f = lambda a, b: _aba.forward_dynamics(model, a, b, tau, g)  # noqa: E731
+        dq, dv = jax.jacfwd(f, (0, 1))(q, qd)
+        return dq, dv, jnp.linalg.inv(_crba.mass_matrix(model, q))
+
+    return _reference_call(one, batch, (q, qd, tau, g[1]), (1, 1, 1, _per_sample_gravity(g[1])))
+
+
+def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_euler",
+            gravity=DEFAULT_GRAVITY, *, impl: str = "auto"):
+    """Fixed-step simulation from (q0, qd0) (*batch, nv) under torques ``tau`` (*batch, T, nv),
+    ``tau[..., k, :]`` held over [k·dt, (k+1)·dt]: (q, qd), each (*batch, T+1, nv), row 0
+    the start. ``integrator`` ``"semi_implicit_euler"`` or ``"rk4"``: MuJoCo's ``mjINT_EULER``
+    and ``mjINT_RK4`` operation for operation (`lietorch_cartan.dynamics.rollout`).
+    Differentiable in (q0, qd0, tau), and on the reference in dt, gravity and the model."""
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"rollout: integrator must be one of {INTEGRATORS}, got {integrator!r}")
+    backend = _kernel_backend("rollout", model, impl, {})
+    tau = jnp.asarray(tau)
+    if tau.ndim < 2 or tau.shape[-1] != model.nv:
+        raise ValueError(f"rollout: tau must have shape (*batch, T, {model.nv}) (one torque "
+                         f"per step, joints {model.joint_names}), got {tau.shape}")
+    (q0, qd0), batch, dtype = _inputs("rollout", model, q0=q0, qd0=qd0)
+    try:
+        batch = jnp.broadcast_shapes(batch, tau.shape[:-2])
+    except ValueError:
+        raise ValueError(f"rollout: tau's batch shape {tau.shape[:-2]} does not broadcast with "
+                         f"the states' {batch}") from None
+    tau = tau.astype(dtype)
+    g, batch = _gravity("rollout", gravity, batch, dtype)
+    if backend is None:
+        def one(q0, qd0, tau, g):
+            return _rollout.rollout(model, q0, qd0, tau, dt, integrator, g)
+
+        return _reference_call(one, batch, (q0, qd0, tau, g[1]),
+                               (1, 1, 2, _per_sample_gravity(g[1])))
+    folded, gv = g
+    eng = engine_for(model, folded, backend)
+    fd_kernel = _kernels.functions(eng)["forward_dynamics"]
+    extra = [] if folded is not None else [_flat(gv, batch)]
+    steps = jnp.moveaxis(jnp.broadcast_to(tau, batch + tau.shape[-2:]).reshape(
+        (-1,) + tau.shape[-2:]), 1, 0)  # (T, N, nv)
+    qs, qds = _rollout.scan_steps(integrator, lambda q, qd, t: fd_kernel(q, qd, t, *extra),
+                                  _flat(q0, batch), _flat(qd0, batch), steps,
+                                  jnp.asarray(dt, dtype))
+    return tuple(jnp.moveaxis(x, 0, 1).reshape(batch + x.shape[:1] + x.shape[2:])
+                 for x in (qs, qds))
