@@ -81,6 +81,27 @@ def ik_study(n: int = 2000, seed: int = 0) -> str:
             "x_C) is needed for the true configuration in about a third of the cases.")
 
 
+def eq30_erratum(n: int = 1000, seed: int = 3) -> None:
+    """Eq. 30: the knee-to-ankle circle intersection x_C = x_B + x_∥e_∥ + x_⊥e_⊥ with
+    x_⊥² = [d² − (l₂ − l₃)²][(l₂ + l₃)² − d²]/(4d²), d = |x_P − x_B| (the notes print
+    4|x_P − x_B|, the square lost). Both evaluated on reachable (l₂, l₃, d); the test is
+    |x_C − x_B| = l₂ and |x_C − x_P| = l₃ (O(1) lengths: tolerance 1e-12)."""
+    rng = np.random.default_rng(seed)
+    l2, l3 = rng.uniform(0.2, 1.5, (2, n))
+    d = rng.uniform(np.abs(l2 - l3), l2 + l3)
+    x_par = (l2**2 - l3**2 + d**2) / (2 * d)  # eq. 29
+    num = (d**2 - (l2 - l3) ** 2) * ((l2 + l3) ** 2 - d**2)
+
+    def residual(x_perp2):
+        x_perp = np.sqrt(np.maximum(x_perp2, 0.0))
+        return max(np.abs(np.hypot(x_par, x_perp) - l2).max(),
+                   np.abs(np.hypot(x_par - d, x_perp) - l3).max())
+
+    erratum("Lasenby", "eq. 30", "x_⊥² = […][…]/(4|x_P − x_B|)", "x_⊥² = […][…]/(4|x_P − x_B|²)",
+            f"|x_C − x_B| = l₂ and |x_C − x_P| = l₃ on {n} random reachable triangles",
+            "ik.insect_leg_ik", residual(num / (4 * d)), residual(num / (4 * d**2)), 1e-12)
+
+
 def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
     import matplotlib.pyplot as plt
     from scipy.spatial.transform import Rotation
@@ -327,6 +348,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     parts = []
     progress("geometric IK")
     parts.append("### Insect-leg IK: geometric vs arctan\n\n" + ik_study())
+    eq30_erratum()
     progress("rotor from frames")
     parts.append("### Rotors from frames\n\n" + frames_study(out_dir))
     progress("Savitzky–Golay")
