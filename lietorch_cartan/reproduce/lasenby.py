@@ -49,21 +49,21 @@ def ik_study(n: int = 2000, seed: int = 0) -> str:
     sol = jax.jit(lambda xp, a, b: insect_leg_ik(xp, a, b, LENGTHS))(x_p, ang[0], ang[1])
     valid = np.asarray(sol.valid)
     truth, reach, err = score(sol.psi, sol.alpha, sol.beta, valid)
-    found = truth.any(1)
+    found, eq28 = truth.any(1), truth[:, :2].any(1)
     check("Lasenby", "§1.4, eqs. 23–30", f"geometric IK: every candidate reaches the foot "
           f"({n} random configurations)", "ik.insect_leg_ik", "closed form", err[valid].max(),
           1e-10)
     erratum("Lasenby", "eq. 28", "x_B = x_A + l₁u/|u| (one knee)",
             "x_B = x_A ± l₁u/|u| (both knees)",
             f"fraction of {n} random configurations whose generating angles are missed "
-            "(tolerance: none missed)", "ik.insect_leg_ik", 1.0 - truth[:, :2].any(1).mean(),
+            "(tolerance: none missed)", "ik.insect_leg_ik", 1.0 - eq28.mean(),
             1.0 - found.mean(), 0.5 / n)
-    rows = [["geometric (§1.4, 4 candidates)", f"{truth.any(1).mean():.2%}",
-             f"{err[valid].max():.1e}", int((~reach.any(1)).sum()), int((~truth.any(1)).sum()),
+    rows = [["geometric (§1.4, 4 candidates)", f"{found.mean():.2%}",
+             f"{err[valid].max():.1e}", int((~reach.any(1)).sum()), int((~found).sum()),
              f"{valid.sum(1).mean():.2f}"]]
-    eq28 = truth[:, :2].any(1)
-    rows.append(["geometric, eq. 28's x_B only", f"{eq28.mean():.2%}", "", "", int((~eq28).sum()),
-                 f"{valid[:, :2].sum(1).mean():.2f}"])
+    rows.append(["geometric, eq. 28's x_B only", f"{eq28.mean():.2%}",
+                 f"{err[:, :2][valid[:, :2]].max():.1e}", int((~reach[:, :2].any(1)).sum()),
+                 int((~eq28).sum()), f"{valid[:, :2].sum(1).mean():.2f}"])
     for use_atan2, name in ((False, "eq. 16 as printed (arctan)"), (True, "eq. 16 with atan2")):
         psi, alpha, beta = insect_leg_arctan(x_p, ang[0], ang[1], LENGTHS, use_atan2=use_atan2)
         ok = np.ones(np.shape(psi), bool)
