@@ -379,6 +379,9 @@ def test_model_check_after_edits():
     bad = eqx.tree_at(lambda m: m.mass, model, model.mass.at[2].set(-1.0))
     with pytest.raises(ModelError, match=f"^body '{model.body_names[2]}' .*negative mass -1.0"):
         bad.check()
+    for writer in (to_urdf, to_mjcf):
+        with pytest.raises(ModelError, match="negative mass -1.0"):
+            writer(bad)
     nan = eqx.tree_at(lambda m: m.com, model, model.com.at[1, 0].set(jnp.nan))
     with pytest.raises(ModelError, match=f"^body '{model.body_names[1]}'.*Model.com is not "
                                          "finite"):

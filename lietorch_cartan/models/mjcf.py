@@ -191,8 +191,9 @@ def _fmt(x) -> str:
 
 def to_mjcf(model: Model, gravity=(0.0, 0.0, -9.81), name: str = "lietorch_cartan") -> str:
     """MJCF XML of the model for MuJoCo (module docstring); ``from_mjcf(to_mjcf(m))`` gives
-    m back up to rounding (MuJoCo stores inertias diagonalised)."""
-    top = model.topology
+    m back up to rounding (MuJoCo stores inertias diagonalised). ModelError if
+    ``model.check()`` fails."""
+    top = model.check().topology
     rot = np.asarray(model.joint_rotation, np.float64)
     trans = np.asarray(model.joint_translation, np.float64)
     mass, com = np.asarray(model.mass, np.float64), np.asarray(model.com, np.float64)

@@ -298,8 +298,9 @@ def to_urdf(model: Model, name: str = "robot") -> str:
     """URDF XML of the model: one link per body (inertial at the centre of mass, body axes),
     one joint per body, a massless link on a fixed joint per extra frame. Revolute and
     prismatic joints get placeholder limits ±π (URDF requires them); continuous joints none.
-    Numbers are written with full precision (``from_urdf(to_urdf(m))`` reproduces m)."""
-    top = model.topology
+    Numbers are written with full precision (``from_urdf(to_urdf(m))`` reproduces m).
+    ModelError if ``model.check()`` fails (an edited model with a negative mass, say)."""
+    top = model.check().topology
     rot = np.asarray(model.joint_rotation, dtype=np.float64)
     trans = np.asarray(model.joint_translation, dtype=np.float64)
     mass, com = np.asarray(model.mass, np.float64), np.asarray(model.com, np.float64)
