@@ -660,7 +660,7 @@ def test_axioms_hypothesis(G):
     def check(x, y, z, xi, p):
         x, y, z, xi = (jnp.asarray(v) for v in (x, y, z, xi))
         a, b, c = G.exp(x), G.exp(y), G.exp(z)
-        tol = dict(atol=1e-10)
+        tol = {"atol": 1e-10}
         np.testing.assert_allclose(matrices(G.exp(a.log())), matrices(a), **tol)
         np.testing.assert_allclose(a.log(), x, **tol)
         np.testing.assert_allclose(matrices(a @ a.inverse()), eye, **tol)

@@ -12,19 +12,18 @@ import pytest
 from lietorch_cartan import SE2, SE3, SO3, SU2, DualQuaternion, algebra, curves, groups
 
 NAN = float("nan")
-E4 = np.eye(4)
 REFLECT = np.diag([1.0, 1.0, -1.0])
 
 
-def se3_matrix(R=np.eye(3), t=(0.0, 0.0, 0.0), bottom=(0.0, 0.0, 0.0, 1.0)):
+def se3_matrix(R=None, t=(0.0, 0.0, 0.0), bottom=(0.0, 0.0, 0.0, 1.0)):
     M = np.eye(4)
-    M[:3, :3], M[:3, 3], M[3] = R, t, bottom
+    M[:3, :3], M[:3, 3], M[3] = np.eye(3) if R is None else R, t, bottom
     return M
 
 
-def se2_matrix(R=np.eye(2), bottom=(0.0, 0.0, 1.0)):
+def se2_matrix(R=None, bottom=(0.0, 0.0, 1.0)):
     M = np.eye(3)
-    M[:2, :2], M[2] = R, bottom
+    M[:2, :2], M[2] = np.eye(2) if R is None else R, bottom
     return M
 
 
@@ -35,7 +34,7 @@ TS = np.linspace(0.0, 1.0, 3)
 
 
 def isa(**kw):
-    args = dict(G0=G0, V0=V, dV0=V, ddV0=V, ts=TS) | kw
+    args = {"G0": G0, "V0": V, "dV0": V, "ddV0": V, "ts": TS} | kw
     return curves.integrate_stationary_acceleration(**args)
 
 
@@ -49,9 +48,9 @@ CASES = [
           ("scaled", 2 * Q1, {}, ValueError, "not a unit quaternion"),
           ("slightly scaled", 1.001 * Q1, {}, ValueError, "not a unit quaternion"),
           ("zero", np.zeros(4), {}, ValueError, "not a unit quaternion"),
-          ("zero normalize", np.zeros(4), dict(normalize=True), ValueError, "cannot be normalised"),
+          ("zero normalize", np.zeros(4), {"normalize": True}, ValueError, "cannot be normalised"),
           ("nan", np.array([NAN, 0, 0, 0]), {}, ValueError, "non-finite"),
-          ("inf normalize", np.array([np.inf, 0, 0, 0]), dict(normalize=True), ValueError,
+          ("inf normalize", np.array([np.inf, 0, 0, 0]), {"normalize": True}, ValueError,
            "non-finite"),
           ("batch one bad", np.stack([Q1, 3 * Q1]), {}, ValueError, r"index \(1,\)"),
           ("shape", np.ones(3), {}, ValueError, r"trailing shape \(4,\)"),

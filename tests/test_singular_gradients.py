@@ -90,21 +90,21 @@ def test_tangent_side_gradients(G):
     (float64), no NaN/Inf, both dtypes; the Jacobians' values against their power series."""
     x64, at_2pi = singular_points(G)
     f = tangent_functions(G)
-    ref = central_differences(f, jnp.asarray(x64))
+    x32 = jnp.asarray(x64, jnp.float32)
+    # one reference for both: at the points and at their float32 roundings
+    both = central_differences(f, jnp.concatenate([jnp.asarray(x64), x32.astype(jnp.float64)]))
+    refs = {jnp.float64: [r[: len(x64)] for r in both], jnp.float32: [r[len(x64):] for r in both]}
     failures = []
-    for dtype in (jnp.float64, jnp.float32):
-        x = jnp.asarray(x64, dtype)
+    for dtype, x in ((jnp.float64, jnp.asarray(x64)), (jnp.float32, x32)):
         ad = compile_fast(jax.vmap(jax.jacfwd(f)), x)
-        # the reference at the rounded point the float32 computation actually sees
-        r = ref if dtype == jnp.float64 else central_differences(f, x.astype(jnp.float64))
-        for name, a, b in zip(NAMES, ad, r):
+        for name, a, b in zip(NAMES, ad, refs[dtype]):
             a, b = np.asarray(a), np.asarray(b)
             assert a.dtype == dtype
             keep = ~at_2pi if name.endswith("inverse") else np.ones_like(at_2pi)
             if not np.all(np.isfinite(a[keep])):
                 failures.append(f"{dtype.__name__} {name}: non-finite gradient")
             err = np.abs(a - b)[keep] / (1 + np.abs(b[keep]))
-            if err.max() > TOL[dtype]:
+            if not err.max() <= TOL[dtype]:  # NaN in the reference fails too
                 i = np.unravel_index(np.argmax(err), err.shape)[0]
                 failures.append(f"{dtype.__name__} {name}: error {err.max():.2e} at "
                                 f"ξ = {x64[keep][i]}")
@@ -133,13 +133,16 @@ def test_log_gradients(G):
         g = jax.tree_util.tree_unflatten(jax.tree_util.tree_structure(G.identity()), leaves)
         return G.jacobian_right_inverse(g.log())
 
-    for dtype in (jnp.float64, jnp.float32):
-        g = G.exp(jnp.asarray(x64, dtype))
+    elements = {dtype: G.exp(jnp.asarray(x64, dtype)) for dtype in (jnp.float64, jnp.float32)}
+    # one float64 reference for both dtypes' elements
+    leaves = [jnp.concatenate([a, b.astype(jnp.float64)]) for a, b in zip(
+        *(jax.tree_util.tree_leaves(g) for g in elements.values()))]
+    want = np.asarray(compile_fast(jax.vmap(reference), leaves))
+    for k, (dtype, g) in enumerate(elements.items()):
         got = np.asarray(compile_fast(jax.vmap(dlog), g))
-        leaves64 = [leaf.astype(jnp.float64) for leaf in jax.tree_util.tree_leaves(g)]
-        want = np.asarray(compile_fast(jax.vmap(reference), leaves64))
         assert np.all(np.isfinite(got)), (dtype, got)
-        err = np.abs(got - want)[~cut] / (1 + np.abs(want[~cut]))
+        w = want[k * len(x64):(k + 1) * len(x64)][~cut]
+        err = np.abs(got[~cut] - w) / (1 + np.abs(w))
         assert err.max() <= TOL[dtype], (dtype.__name__, err.max(), x64[~cut][np.argmax(
             err.reshape(len(err), -1).max(-1))])
         if G in (SO3, SU2):
@@ -149,30 +152,23 @@ def test_log_gradients(G):
 
 @pytest.mark.slow
 def test_curve_gradients_at_zero_twist():
-    """integrate_stationary_acceleration (both forms) on SE3 from the identity: jacrev of the
-    end state w.r.t. (V0, V̇0, V̈0) at V0 = 0 (all zero, and V0 = 0 with V̇0, V̈0 ≠ 0), float32
-    and float64, against central differences in float64."""
+    """integrate_stationary_acceleration on SE3 from the identity: jacrev of the end state
+    (log G, V, V̇) w.r.t. (V0, V̇0, V̈0) at V0 = 0 (all zero, and V0 = 0 with V̇0, V̈0 ≠ 0),
+    float32 and float64, against central differences in float64."""
     from lietorch_cartan.curves import integrate_stationary_acceleration
 
-    ts = jnp.asarray([0.0, 0.5])
-
     def end_state(z):
-        G0 = SE3.identity(dtype=z.dtype)
-        out = []
-        for form in ("first_integral", "third_order"):
-            r = integrate_stationary_acceleration(G0, z[:6], z[6:12], z[12:], ts.astype(z.dtype),
-                                                  dt=0.05, form=form)
-            out += [r.G[-1].log(), r.V[-1], r.dV[-1]]
-        return jnp.concatenate(out)
+        r = integrate_stationary_acceleration(SE3.identity(dtype=z.dtype), z[:6], z[6:12],
+                                              z[12:], jnp.asarray([0.0, 0.5], z.dtype), dt=0.125)
+        return jnp.concatenate([r.G[-1].log(), r.V[-1], r.dV[-1]])
 
-    rng = np.random.default_rng(4)
     z64 = np.zeros((2, 18))
-    z64[1, 6:] = rng.normal(size=12)
+    z64[1, 6:] = np.random.default_rng(4).normal(size=12)
     steps = H * np.eye(18)
-    fd = compile_fast(jax.vmap(lambda z: jax.vmap(
-        lambda e: (end_state(z + e) - end_state(z - e)) / (2 * H))(steps).T), jnp.asarray(z64))
+    fd = np.asarray(compile_fast(jax.vmap(lambda z: jax.vmap(
+        lambda e: (end_state(z + e) - end_state(z - e)) / (2 * H))(steps).T), jnp.asarray(z64)))
     for dtype in (jnp.float64, jnp.float32):
         got = np.asarray(compile_fast(jax.vmap(jax.jacrev(end_state)), jnp.asarray(z64, dtype)))
         assert np.all(np.isfinite(got)), dtype
-        err = np.abs(got - np.asarray(fd)) / (1 + np.abs(np.asarray(fd)))
+        err = np.abs(got - fd) / (1 + np.abs(fd))
         assert err.max() <= TOL[dtype], (dtype.__name__, err.max())

@@ -9,5 +9,5 @@ from .se3 import SE3
 from .so3 import SO3
 from .su2 import SU2, pauli_basis
 
-__all__ = ["LieGroup", "SO3", "SU2", "SE3", "SE2", "DualQuaternion", "pauli_basis", "debug",
-           "debug_enabled", "set_debug"]
+__all__ = ["SE2", "SE3", "SO3", "SU2", "DualQuaternion", "LieGroup", "debug", "debug_enabled",
+           "pauli_basis", "set_debug"]

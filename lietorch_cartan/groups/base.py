@@ -25,40 +25,34 @@ import numpy as np
 from . import checks
 
 
+def _jit_keyed_on_debug(fn, static_argnums=()):
+    """``jax.jit(fn)`` whose compilation cache is also keyed on the debug flag
+    (``checks.debug``): turning it on re-traces with the checks, off costs nothing."""
+    jitted = jax.jit(lambda flag, *a, **k: fn(*a, **k),
+                     static_argnums=(0,) + tuple(i + 1 for i in static_argnums))
+
+    @functools.wraps(fn)
+    def call(*args, **kwargs):
+        return jitted(checks.debug_enabled(), *args, **kwargs)
+
+    return call
+
+
 def jit_classmethod(fn):
     """A jitted classmethod (the class is a static argument). Group operations are jitted
     so that eager calls run one compiled kernel instead of dozens of op-by-op dispatches;
-    under an outer jit/vmap/grad they inline. The compilation cache is keyed on the debug
-    flag (``checks.debug``), so turning it on re-traces with the checks."""
-    jitted = jax.jit(lambda cls, flag, *args: fn(cls, *args), static_argnums=(0, 1))
-
-    @functools.wraps(fn)
-    def call(cls, *args):
-        return jitted(cls, checks.debug_enabled(), *args)
-
-    return classmethod(call)
+    under an outer jit/vmap/grad they inline."""
+    return classmethod(_jit_keyed_on_debug(fn, (0,)))
 
 
 def jit_staticmethod(fn):
-    """A jitted staticmethod (cache keyed on the debug flag, as ``jit_classmethod``)."""
-    jitted = jax.jit(lambda flag, *args: fn(*args), static_argnums=0)
-
-    @functools.wraps(fn)
-    def call(*args):
-        return jitted(checks.debug_enabled(), *args)
-
-    return staticmethod(call)
+    """A jitted staticmethod."""
+    return staticmethod(_jit_keyed_on_debug(fn))
 
 
 def jit_method(fn):
-    """A jitted method (``self`` is a pytree argument; cache keyed on the debug flag)."""
-    jitted = jax.jit(lambda flag, *args: fn(*args), static_argnums=0)
-
-    @functools.wraps(fn)
-    def call(self, *args):
-        return jitted(checks.debug_enabled(), self, *args)
-
-    return call
+    """A jitted method (``self`` is a pytree argument)."""
+    return _jit_keyed_on_debug(fn)
 
 
 def default_dtype(dtype=None):

@@ -35,7 +35,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-__all__ = ["debug", "debug_enabled", "set_debug", "default_atol"]
+__all__ = ["debug", "debug_enabled", "default_atol", "set_debug"]
 
 _DEBUG = False
 

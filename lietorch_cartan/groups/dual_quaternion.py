@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
@@ -156,15 +155,15 @@ class DualQuaternion(LieGroup):
     @jit_staticmethod
     def hat(xi):
         """As SE3.hat: (ω, v) → 4×4 se(3) matrix."""
-        return SE3.hat(xi)
+        return SE3.hat(as_real(xi, (6,), "DualQuaternion.hat: xi"))
 
     @jit_staticmethod
     def vee(X):
-        return SE3.vee(X)
+        return SE3.vee(as_real(X, (4, 4), "DualQuaternion.vee: X"))
 
     @jit_staticmethod
     def ad(xi):
-        return SE3.ad(xi)
+        return SE3.ad(as_real(xi, (6,), "DualQuaternion.ad: xi"))
 
     @jit_classmethod
     def jacobian_left(cls, xi):

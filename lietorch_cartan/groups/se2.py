@@ -18,8 +18,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._series import rodrigues_coefficients
 from . import checks
+from ._series import rodrigues_coefficients
 from .base import (
     LieGroup,
     as_real,

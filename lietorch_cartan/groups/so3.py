@@ -17,8 +17,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from . import _quaternion as Q
-from ._series import rodrigues_coefficients
 from . import checks
+from ._series import rodrigues_coefficients
 from .base import (
     LieGroup,
     as_real,
@@ -132,10 +132,10 @@ class QuaternionGroup(LieGroup):
     def _act(self, points):
         return Q.qrotate(self.wxyz, points)
 
-    @jit_staticmethod
-    def ad(xi):
+    @jit_classmethod
+    def ad(cls, xi):
         """ad(ω) = [ω]× (..., 3, 3)."""
-        return hat3(as_real(xi, (3,), "ad: xi"))
+        return hat3(cls._tangent(xi, "ad"))
 
     @jit_classmethod
     def jacobian_left(cls, xi):
