@@ -266,9 +266,9 @@ class Model(eqx.Module):
             full = tuple(getattr(self, field).shape)
             k = len(full) - len(shape)
             if k < 0 or full[k:] != shape or (batch is not None and full[:k] != batch):
-                raise ModelError(f"Model.{field} has shape {full}, expected (*batch, "
-                                 f"{', '.join(map(str, shape))}) with one batch shape "
-                                 f"{batch if batch is not None else ''} for all fields")
+                want = (f"(*batch, {', '.join(map(str, shape))})" if batch is None
+                        else str(batch + shape))
+                raise ModelError(f"Model.{field} has shape {full}, expected {want}")
             batch = full[:k]
         values = {f: _concrete(getattr(self, f)) for f in _FIELDS}
         if any(v is None for v in values.values()):
@@ -316,7 +316,8 @@ class Model(eqx.Module):
         stuck = leaves & np.where(rotational, moment <= tol * scale, mass <= 0)
         if stuck.any():
             k = int(np.argmax(stuck))
-            what = ("is a massless leaf" if mass[k] == 0 and not np.any(inertia[k]) else
+            massless = mass[k] == 0 and (not rotational[k] or not np.any(inertia[k]))
+            what = ("is a massless leaf" if massless else
                     "is a leaf with its mass on the joint axis and no inertia about it")
             raise ModelError(f"{who('mass', k)}: Model.mass/com/inertia: the body {what}: "
                              "its joint moves no inertia (singular mass matrix)")
