@@ -10,7 +10,8 @@ Riccati backward pass with Q-function (Tassa, Mansard & Todorov 2014, eqs. 5–6
 where the control step δu = −k − K δx solves the box QP
 min ½δuᵀQᵤᵤδu + Qᵤᵀδu, lb − u ≤ δu ≤ ub − u by projected Newton (Bertsekas 1982; Tassa
 et al. §III.B, Crocoddyl's BoxQP), K = Q_ff⁻¹ Qᵤₓ on the free rows and 0 on the clamped
-ones, and V = Q(δx, −k − Kδx) (the general expressions, valid with clamped rows), V′ₓₓ + μI.
+ones (without finite bounds: k = Q_uu⁻¹Qᵤ, K = Q_uu⁻¹Qᵤₓ, no QP), and V = Q(δx, −k − Kδx)
+(the general expressions, valid with clamped rows), V′ₓₓ + μI.
 The forward pass rolls out the nonlinear step with uₖ ← clip(uₖ − αkₖ − Kₖ(x̂ₖ − xₖ)) for
 α = 1, ½, …, 2⁻⁹ and accepts the first α whose actual cost decrease is at least 0.1× the
 predicted α·d₁ + ½α²·d₂ (d₁ = Σ Qᵤ·k, d₂ = −Σ kᵀQᵤᵤk). The regularisation μ follows
@@ -19,7 +20,7 @@ d₁ < ``tol`` at the current trajectory (first-order optimality: with no active
 Qᵤ = ∂J/∂uₖ exactly).
 
 Everything is one ``lax.while_loop``: ``jax.jit`` with the problem static, and ``jax.vmap``
-over (x0, params, u_init) gives per-problem ``converged`` and ``iterations`` (a batch loops
+over (x0, params, u_init, u_lower, u_upper) gives per-problem ``converged`` and ``iterations`` (a batch loops
 until all problems have stopped; stopped ones are frozen).
 """
 
@@ -30,6 +31,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from lietorch_cartan.dynamics import gravity_torques
 from lietorch_cartan.optim import _dynamics
@@ -113,8 +115,9 @@ def _linearise(problem: Problem, xs, us, p):
     return fx, fu, run, term
 
 
-def _backward(problem: Problem, us, lin, reg, lo, hi):
-    """Riccati pass: (k, K, d₁, d₂, ok) with ok False when some Q_uu + μI is not SPD."""
+def _backward(problem: Problem, us, lin, reg, lo, hi, boxed: bool):
+    """Riccati pass: (k, K, d₁, d₂, ok) with ok False when some Q_uu + μI is not SPD;
+    ``boxed`` False (no finite bound): k = Q_uu⁻¹Q_u, K = Q_uu⁻¹Q_ux without the QP."""
     fx, fu, (_, lx, lu, lxx, lux, luu), term = lin
     _, Vx, _, Vxx, _, _ = term
     eye_x = jnp.eye(problem.nx, dtype=us.dtype)
@@ -127,9 +130,14 @@ def _backward(problem: Problem, us, lin, reg, lo, hi):
         Vxx_fx = Vxx @ fx
         Qxx, Qux = lxx + fx.T @ Vxx_fx, lux + fu.T @ Vxx_fx
         Quu = luu + fu.T @ Vxx @ fu + reg * eye_u
-        d, free, L = box_qp(Quu, Qu, lo - u, hi - u)
-        k = -d
-        K = jax.scipy.linalg.cho_solve((L, True), jnp.where(free[:, None], Qux, 0.0))
+        if boxed:
+            d, free, L = box_qp(Quu, Qu, lo - u, hi - u)
+            k = -d
+            K = jax.scipy.linalg.cho_solve((L, True), jnp.where(free[:, None], Qux, 0.0))
+        else:
+            L = jnp.linalg.cholesky(Quu)
+            k = jax.scipy.linalg.cho_solve((L, True), Qu)
+            K = jax.scipy.linalg.cho_solve((L, True), Qux)
         Vx = Qx - K.T @ Qu - Qux.T @ k + K.T @ (Quu @ k)
         Vxx = Qxx - K.T @ Qux - Qux.T @ K + K.T @ Quu @ K
         Vxx = 0.5 * (Vxx + Vxx.T) + reg * eye_x
@@ -171,6 +179,8 @@ def solve(problem: Problem, x0, params, u_init=None, *, u_lower=None, u_upper=No
         raise ValueError(f"x0 must have shape ({nx},) (q, qd), got {x0.shape}")
     lo, hi = (jnp.broadcast_to(jnp.asarray(problem_b if b is None else b, x0.dtype), (nu,))
               for b, problem_b in ((u_lower, problem.u_lower), (u_upper, problem.u_upper)))
+    boxed = (u_lower is not None or u_upper is not None
+             or bool(np.isfinite(problem.u_lower).any() or np.isfinite(problem.u_upper).any()))
     if u_init is None:
         g = gravity_torques(problem.model, x0[:nu], problem.gravity)
         u_init = jnp.broadcast_to(g, (T, nu))
@@ -188,7 +198,7 @@ def solve(problem: Problem, x0, params, u_init=None, *, u_lower=None, u_upper=No
 
     def body(s):
         lin = _linearise(problem, s["x"], s["u"], params)
-        k, K, d1, d2, ok = _backward(problem, s["u"], lin, s["reg"], lo, hi)
+        k, K, d1, d2, ok = _backward(problem, s["u"], lin, s["reg"], lo, hi, boxed)
         converged = ok & (jnp.abs(d1) < tol)
 
         def line_search(carry):

@@ -1,0 +1,182 @@
+"""Trajectory optimisation (lietorch_cartan.optim) on Craig's planar 2-link arm, T = 20:
+the step derivatives against jax.jacfwd of the reference step, the box QP against scipy, the
+DDP solution against first-order optimality computed independently (jax.grad through the
+reference rollout), exact torque boxes with KKT signs, and vmap against one-by-one solves."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.optimize
+
+from lietorch_cartan import dynamics, models, optim
+from lietorch_cartan.dynamics.rollout import euler_step, rk4_step
+from lietorch_cartan.kinematics import frame_pose
+from lietorch_cartan.optim import _dynamics
+
+GRAVITY = (0.0, -9.81, 0.0)
+T, DT = 20, 0.02
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return models.planar_2link()
+
+
+def _problem(arm, **kw):
+    tip = optim.frame_placement(arm, "tip")
+    return optim.Problem(arm, T, DT, gravity=GRAVITY,
+                         running=[optim.Residual(tip, 1.0), optim.Residual(optim.state_error(), 0.1),
+                                  optim.Residual(optim.control_error(), 0.01)],
+                         terminal=[optim.Residual(tip, 100.0)], **kw)
+
+
+def _params(q1, q2, x0):
+    """The target: the tip's pose at joint angles (q1, q2) (reachable in the plane)."""
+    return dict(target=frame_pose(models.planar_2link(), jnp.array([q1, q2]), "tip"), x_ref=x0)
+
+
+TARGET = (0.6, 0.9)
+
+
+X0 = jnp.array([-1.2, 0.4, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def problem(arm):
+    return _problem(arm)
+
+
+@pytest.fixture(scope="module")
+def solution(problem):
+    return optim.solve(problem, X0, _params(*TARGET, X0))
+
+
+@pytest.fixture(scope="module")
+def reference_gradient(problem):
+    """∂J/∂u (T, nu) of the total cost through the reference rollout (independent of the
+    solver's step and derivatives), jitted once."""
+    params = _params(*TARGET, X0)
+
+    def cost(us):
+        q, qd = dynamics.rollout(problem.model, X0[:2], X0[2:], us, DT, gravity=GRAVITY,
+                                 impl="reference")
+        return problem.total_cost(jnp.concatenate([q, qd], axis=1), us, params)
+
+    return jax.jit(jax.value_and_grad(cost))
+
+
+def test_step_derivatives_match_jacfwd_of_reference_step(problem):
+    def ref(x, u):
+        return jnp.concatenate(euler_step(problem.model, x[:2], x[2:], u, DT, GRAVITY))
+
+    rng = np.random.default_rng(0)
+    x, u = jnp.asarray(rng.normal(size=(3, 4))), jnp.asarray(rng.normal(size=(3, 2)))
+    ours = jax.jit(jax.vmap(lambda x, u: _dynamics.step_derivatives(problem, x, u)))(x, u)
+    theirs = jax.jit(jax.vmap(lambda x, u: (ref(x, u),) + jax.jacfwd(ref, (0, 1))(x, u)))(x, u)
+    for (f, fx, fu), (r, rx, ru) in zip(zip(*ours), zip(*theirs)):
+        np.testing.assert_allclose(f, r, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fx, rx, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(fu, ru, rtol=1e-10, atol=1e-10)
+
+
+def test_rk4_step_derivatives_match_central_differences(arm):
+    problem = _problem(arm, integrator="rk4")
+    x, u = np.array([0.3, -0.2, 0.5, 1.0]), np.array([0.4, -0.7])
+    f, fx, fu = jax.jit(lambda x, u: _dynamics.step_derivatives(problem, x, u))(x, u)
+    np.testing.assert_allclose(f, np.concatenate(rk4_step(arm, x[:2], x[2:], u, DT, GRAVITY)),
+                               rtol=1e-14, atol=1e-14)
+    step = jax.jit(lambda z: _dynamics.step(problem, z[:4], z[4:]))
+    z, h = np.concatenate([x, u]), 1e-6
+    fd = np.stack([(step(z + h * e) - step(z - h * e)) / (2 * h) for e in np.eye(6)], axis=1)
+    np.testing.assert_allclose(np.concatenate([fx, fu], axis=1), fd, atol=1e-8)
+
+
+def test_frame_placement_is_the_matrix_log_of_the_pose_error(arm):
+    p = _params(*TARGET, X0)
+    q = jnp.array([0.3, -0.7])
+    r = optim.frame_placement(arm, "tip")(jnp.concatenate([q, jnp.zeros(2)]), None, p)
+    E = np.linalg.inv(np.asarray(p["target"].as_matrix())) @ np.asarray(
+        frame_pose(arm, q, "tip").as_matrix())
+    L = np.real(scipy.linalg.logm(E))
+    np.testing.assert_allclose(r, [L[2, 1], L[0, 2], L[1, 0], *L[:3, 3]], atol=1e-10)
+
+
+def test_box_qp_matches_scipy():
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        A = rng.normal(size=(5, 5))
+        H, g = A @ A.T + 0.1 * np.eye(5), 3 * rng.normal(size=5)
+        lo, hi = -rng.uniform(0.1, 1, 5), rng.uniform(0.1, 1, 5)
+        d, free, _ = optim.box_qp(jnp.asarray(H), jnp.asarray(g), jnp.asarray(lo), jnp.asarray(hi))
+        ref = scipy.optimize.minimize(lambda z: 0.5 * z @ H @ z + g @ z, np.zeros(5),
+                                      jac=lambda z: H @ z + g, bounds=list(zip(lo, hi)),
+                                      method="L-BFGS-B", options=dict(ftol=1e-15, gtol=1e-12))
+        np.testing.assert_allclose(d, ref.x, atol=1e-6)
+        assert np.all((np.asarray(d) >= lo) & (np.asarray(d) <= hi))
+        np.testing.assert_array_equal(free, (np.asarray(d) > lo) & (np.asarray(d) < hi))
+
+
+def test_ddp_converges_to_a_first_order_optimum(problem, solution, reference_gradient):
+    s = solution
+    assert bool(s.converged) and not bool(s.failed) and 0 < int(s.iterations) < 100
+    cost, grad = reference_gradient(s.u)
+    np.testing.assert_allclose(cost, s.cost, rtol=1e-12)
+    g0 = reference_gradient(jnp.zeros_like(s.u))[1]
+    assert np.max(np.abs(grad)) < 1e-6 * np.max(np.abs(g0))
+    # the trajectory is the reference rollout of the controls
+    q, qd = dynamics.rollout(problem.model, X0[:2], X0[2:], s.u, DT, gravity=GRAVITY,
+                             impl="reference")
+    np.testing.assert_allclose(s.x, jnp.concatenate([q, qd], axis=1), atol=1e-12)
+
+
+def test_torque_box_holds_exactly_with_kkt_signs(problem, solution, reference_gradient):
+    bound = 0.5 * float(np.max(np.abs(solution.u)))
+    params = _params(*TARGET, X0)
+    s = optim.solve(problem, X0, params, u_lower=jnp.full(2, -bound),
+                    u_upper=jnp.full(2, bound))
+    assert bool(s.converged)
+    u = np.asarray(s.u)
+    assert np.all(np.abs(u) <= bound)
+    at_lo, at_hi = u == -bound, u == bound
+    assert at_lo.any() or at_hi.any()
+    grad = np.asarray(reference_gradient(s.u)[1])
+    scale = np.max(np.abs(grad))
+    free = ~(at_lo | at_hi)
+    assert np.max(np.abs(grad[free])) < 1e-5 * scale
+    assert np.all(grad[at_lo] >= -1e-8 * scale) and np.all(grad[at_hi] <= 1e-8 * scale)
+    assert s.cost > solution.cost  # the box is active
+
+
+def test_vmap_over_problems_matches_one_by_one(problem):
+    targets = [TARGET, (1.5, -0.4), (-0.3, 2.0)]
+    x0s = jnp.stack([X0, X0 + 0.1, X0 - 0.1])
+    bounds = jnp.array([[3.0, 8.0], [2.0, 2.0], [50.0, 50.0]])
+    params = [_params(*t, x0) for t, x0 in zip(targets, x0s)]
+    batched = jax.vmap(lambda x0, p, b: optim.solve(problem, x0, p, u_lower=-b, u_upper=b))(
+        x0s, jax.tree.map(lambda *a: jnp.stack(a), *params), bounds)
+    for i, (x0, p, b) in enumerate(zip(x0s, params, bounds)):
+        one = optim.solve(problem, x0, p, u_lower=-b, u_upper=b)
+        assert bool(one.converged)
+        assert int(batched.iterations[i]) == int(one.iterations)
+        assert bool(batched.converged[i]) == bool(one.converged)
+        np.testing.assert_allclose(batched.cost[i], one.cost, rtol=1e-9)
+        np.testing.assert_allclose(batched.u[i], one.u, atol=1e-7)
+        assert np.all(np.abs(np.asarray(batched.u[i])) <= np.asarray(b))
+
+
+def test_bad_inputs_raise(arm, problem):
+    tip = optim.frame_placement(arm, "tip")
+    with pytest.raises(ValueError, match="integrator"):
+        optim.Problem(arm, T, DT, [optim.Residual(tip)], [], integrator="euler")
+    with pytest.raises(ValueError, match="horizon"):
+        optim.Problem(arm, 0, DT, [optim.Residual(tip)], [])
+    with pytest.raises(ValueError, match="u_lower"):
+        optim.Problem(arm, T, DT, [], [], u_lower=1.0, u_upper=-1.0)
+    with pytest.raises(TypeError, match="Residual or Cost"):
+        optim.Problem(arm, T, DT, [tip], [])
+    with pytest.raises(ValueError, match="x0"):
+        optim.solve(problem, jnp.zeros(3), _params(*TARGET, X0))
+    with pytest.raises(ValueError, match="u_init"):
+        optim.solve(problem, X0, _params(*TARGET, X0), jnp.zeros((T, 3)))
