@@ -552,7 +552,8 @@ def outcome(case: Case, path, rng, base_topologies, budget: Counter):
             budget["compiles"] -= 1
             base_topologies.add(key)
         q, qd, qdd = _state(rng, model.nv)
-        ours = np.asarray(rnea(model, q, qd, qdd))
+        # the reference recursion: one jit per topology (a kernel is built per model's numbers)
+        ours = np.asarray(rnea(model, q, qd, qdd, impl="reference"))
         if case.kind == "urdf":
             ref = robots.pinocchio_dynamics(model, judge, q, qd, qdd, qdd)["rnea"][0]
         else:

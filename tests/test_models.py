@@ -393,11 +393,12 @@ def test_model_check_after_edits():
     good = jax.tree.map(lambda *xs: jnp.stack(xs), model, heavy)
     assert good.check() is good
     q, qd, qdd = np.random.default_rng(0).normal(size=(3, model.nv))
-    taus = jax.vmap(lambda m: rnea(m.check(), q, qd, qdd))(good)
-    np.testing.assert_allclose(taus[1], rnea(heavy, q, qd, qdd), rtol=1e-13)
+    taus = jax.vmap(lambda m: rnea(m.check(), q, qd, qdd, impl="reference"))(good)
+    np.testing.assert_allclose(taus[1], rnea(heavy, q, qd, qdd, impl="reference"), rtol=1e-13)
 
     def total(mass):
-        return rnea(eqx.tree_at(lambda m: m.mass, model, mass).check(), q, qd, qdd).sum()
+        return rnea(eqx.tree_at(lambda m: m.mass, model, mass).check(), q, qd, qdd,
+                    impl="reference").sum()
 
     grad = jax.grad(total)(model.mass)
     # rnea is affine in the masses (centres and inertias about them fixed): central
@@ -408,7 +409,7 @@ def test_model_check_after_edits():
     np.testing.assert_allclose(grad, fd, rtol=1e-8)
     # the gradient w.r.t. the whole model is a Model-shaped pytree of non-physical numbers
     # (negative "masses", non-unit "quaternions"): unflattening must not check it
-    whole = jax.grad(lambda m: rnea(m, q, qd, qdd).sum())(model)
+    whole = jax.grad(lambda m: rnea(m, q, qd, qdd, impl="reference").sum())(model)
     np.testing.assert_allclose(whole.mass, grad, rtol=1e-12)
     assert str(jax.make_jaxpr(lambda m: m.check().mass * 2.0)(model)) == str(
         jax.make_jaxpr(lambda m: m.mass * 2.0)(model))
