@@ -29,9 +29,9 @@ PI = math.pi
 THETAS = np.array([0.0, 1e-8, PI - 1e-7, PI, 2 * PI])
 H = 1e-6
 #: |AD − reference| ≤ TOL (1 + |reference|): float64 is limited by the finite difference
-#: (≈1e-10 here), float32 by its rounding (eps 1.2e-7) amplified by the cancellation of the
-#: closed forms (≤ ~200 at θ = 1, see groups._series)
-TOL = {jnp.float64: 1e-7, jnp.float32: 1e-4}
+#: (≤ 2e-10 measured), float32 by its rounding (eps 1.2e-7) amplified by the cancellation of
+#: the closed forms (≤ ~200 at θ = 1, see groups._series): 200 eps ≈ 3e-5 (≤ 4e-7 measured)
+TOL = {jnp.float64: 1e-8, jnp.float32: 3e-5}
 
 
 def compile_fast(f, *args):
