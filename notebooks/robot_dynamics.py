@@ -71,10 +71,12 @@ energy = 0.5 * jnp.einsum("ti,tij,tj->t", qd, M, qd)  # kinetic energy ½ q̇ᵀ
 try:
     import pinocchio as pin
 
-    from lietorch_cartan.models import example_robot_urdf, pinocchio_dynamics
+    from lietorch_cartan.groundtruth import pinocchio_dynamics
+    from lietorch_cartan.models import example_robot_urdf
 
     pin_model = pin.buildModelFromUrdf(str(example_robot_urdf("panda")))
-    ref = pinocchio_dynamics(robot, pin_model, q[::10], qd[::10], qdd[::10], tau[::10])["rnea"]
+    ref = pinocchio_dynamics(robot, pin_model, q=q[::10], qd=qd[::10], qdd=qdd[::10],
+                             tau=tau[::10])["rnea"]
     print("max |τ − τ_pinocchio| =", float(np.abs(np.asarray(tau[::10]) - ref).max()))
 except ImportError:
     print("pinocchio not installed: skipping the comparison")

@@ -16,9 +16,9 @@ from jax.test_util import check_grads
 from lietorch_cartan.dynamics import (bias_forces, coriolis_matrix, forward_dynamics,
                                       gravity_torques, kinetic_energy, mass_matrix,
                                       potential_energy, rnea)
-from lietorch_cartan.models import (from_urdf, mujoco_dynamics, pinocchio_configuration,
-                                    pinocchio_dynamics, pinocchio_indices, planar_2link,
-                                    random_tree, to_mjcf, to_urdf)
+from lietorch_cartan.groundtruth import mujoco_dynamics, pinocchio_dynamics
+from lietorch_cartan.models import (from_urdf, pinocchio_configuration, pinocchio_indices,
+                                    planar_2link, random_tree, to_mjcf, to_urdf)
 from lietorch_cartan.reproduce.colon import craig_torques
 
 ROBOTS = ["panda", "ur5", "kinova", "double_pendulum", "talos"]
@@ -69,12 +69,12 @@ def test_craig_closed_form(representation):
 
 def pinocchio_reference(model, pm, q, qd, qdd):
     """Pinocchio at the states; forward dynamics at tau := qdd (any joint forces do)."""
-    out = pinocchio_dynamics(model, pm, q, qd, qdd, qdd)
+    out = pinocchio_dynamics(model, pm, q=q, qd=qd, qdd=qdd, tau=qdd)
     return {"rnea": out["rnea"], "M": out["mass_matrix"], "fd": out["forward_dynamics"]}
 
 
 def mujoco_reference(model, mj_model, q, qd, qdd):
-    out = mujoco_dynamics(model, mj_model, q, qd, qdd, qdd)
+    out = mujoco_dynamics(model, mj_model, q=q, qd=qd, qdd=qdd, tau=qdd)
     return {"rnea": out["rnea"], "M": out["mass_matrix"], "fd": out["forward_dynamics"]}
 
 
@@ -238,10 +238,14 @@ def test_check_grads_inertial_parameters(tree):
             return f(eqx.tree_at(lambda m: (m.mass, m.com, m.inertia), tree, (mass, com, inertia)))
         return g
 
+    # impl="reference" throughout: the finite differences evaluate concrete models, which
+    # "auto" would send to the kernels, and those read only the upper triangle of an inertia
+    # (check_grads perturbs the entries one at a time, leaving the symmetric matrices)
     args = (tree.mass, tree.com, tree.inertia)
-    check_grads(with_params(lambda m: rnea(m, q, qd, qdd)), args, order=1, modes=("fwd", "rev"))
-    check_grads(with_params(lambda m: forward_dynamics(m, q, qd, qdd)), args, order=1,
-                modes=("rev",))
+    check_grads(with_params(lambda m: rnea(m, q, qd, qdd, impl="reference")), args, order=1,
+                modes=("fwd", "rev"))
+    check_grads(with_params(lambda m: forward_dynamics(m, q, qd, qdd, impl="reference")), args,
+                order=1, modes=("rev",))
 
 
 def test_inertial_gradient_equals_pinocchio_regressor(robot_zoo):

@@ -390,3 +390,21 @@ def test_profile_call_smoke(tmp_path):
     events = [("/host:CPU", "pool/1", "k", 0, 3000.0, {}), ("/host:CPU", "pool/-2", "k", 5, 1000.0, {})]
     assert prof.by_name(events, calls=2, top=5) == [
         {"line": "pool", "name": "k", "per_call": 1.0, "us_per_call": 2.0, "stats": {}}]
+
+
+def test_edited_models_are_checked_before_the_recursions(robot_zoo):
+    """A mass set to −1 or NaN by eqx.tree_at raises a ModelError naming the body in every
+    implementation (checked once per model object, not under tracing)."""
+    from lietorch_cartan.models import ModelError
+
+    model = robot_zoo("ur5").model
+    q = np.zeros((2, model.nv))
+    for bad in (-1.0, np.nan):
+        edited = eqx.tree_at(lambda m: m.mass, model, model.mass.at[2].set(bad))
+        for impl in ("reference", "xla"):
+            with pytest.raises(ModelError, match=model.body_names[2]):
+                rnea(edited, q, q, q, impl=impl)
+            with pytest.raises(ModelError, match=model.body_names[2]):
+                dynamics.rollout(edited, q, q, q[:, None], 0.01, impl=impl)
+    grads = jax.grad(lambda m: rnea(m, q, q, q).sum())(model)  # gradients are not checked
+    assert np.all(np.isfinite(grads.mass))

@@ -59,9 +59,15 @@ def _random_states(gt, n, seed=0):
     return tuple(rng.normal(size=(n, gt.nv)) for _ in range(4))
 
 
+def _mujoco(gt, q, qd, tau, qdd):
+    """MuJoCo C's (qacc, M, inverse) at the states, in toolkit_dynamics' order."""
+    out = G.mujoco_dynamics(gt.model, gt.mj_model, q=q, qd=qd, qdd=qdd, tau=tau)
+    return out["forward_dynamics"], out["mass_matrix"], out["rnea"]
+
+
 def _dynamics_agree(gt, n=20, tol=1e-12):
     states = _random_states(gt, n)
-    for a, b in zip(G.toolkit_dynamics(gt, *states), G.mujoco_dynamics(gt, *states)):
+    for a, b in zip(G.toolkit_dynamics(gt, *states), _mujoco(gt, *states)):
         a, b = np.asarray(a), np.asarray(b)
         assert np.max(np.abs(a - b)) <= tol * max(1.0, np.max(np.abs(b)))
 
@@ -84,7 +90,7 @@ def test_fair_options_and_switched_off_terms():
     # ... which the untouched model does not (armature, damping, servo, springs, fluid)
     raw = dataclasses.replace(gt, mj_model=mujoco.MjModel.from_xml_string(NOISY_MJCF))
     states = _random_states(gt, 5)
-    qacc_raw = G.mujoco_dynamics(raw, *states)[0]
+    qacc_raw = _mujoco(raw, *states)[0]
     assert np.max(np.abs(qacc_raw - np.asarray(G.toolkit_dynamics(gt, *states)[0]))) > 1e-2
 
 
@@ -255,11 +261,14 @@ def test_notebook_runs(tmp_path):
 
 @pytest.mark.slow
 def test_reproduce_section(tmp_path):
+    from lietorch_cartan.reproduce import claims
     from lietorch_cartan.reproduce import groundtruth as section
 
-    md = section.run(tmp_path, lambda _msg: None)
+    with claims.collecting() as ledger:
+        md = section.run(tmp_path, lambda _msg: None)
     assert "groundtruth_errors.png" in md and (tmp_path / "groundtruth_errors.png").exists()
     assert "| panda | rk4 |" in md and "fitted order" in md
+    assert ledger.claims and not ledger.failed, [c.label for c in ledger.failed]
 
 
 def test_compare_reports_nonfinite_samples_instead_of_folding_them_in(monkeypatch):

@@ -57,6 +57,7 @@ import pytest
 
 from lietorch_cartan import models
 from lietorch_cartan.dynamics import rnea
+from lietorch_cartan.groundtruth import mujoco_dynamics, pinocchio_dynamics
 from lietorch_cartan.models import ModelError, robots
 
 SEED = 18
@@ -555,10 +556,10 @@ def outcome(case: Case, path, rng, base_topologies, budget: Counter):
         # the reference recursion: one jit per topology (a kernel is built per model's numbers)
         ours = np.asarray(rnea(model, q, qd, qdd, impl="reference"))
         if case.kind == "urdf":
-            ref = robots.pinocchio_dynamics(model, judge, q, qd, qdd, qdd)["rnea"][0]
+            ref = pinocchio_dynamics(model, judge, q=q, qd=qd, qdd=qdd, tau=qdd)["rnea"][0]
         else:
-            ref = robots.mujoco_dynamics(model, robots.rigid_body_only(judge), q, qd, qdd,
-                                         qdd)["rnea"][0]
+            ref = mujoco_dynamics(model, robots.rigid_body_only(judge), q=q, qd=qd, qdd=qdd,
+                                  tau=qdd)["rnea"][0]
         if not _rel_err(ours, ref) < RTOL:
             return "wrong", f"rnea differs by {_rel_err(ours, ref):.2e}"
         budget["dynamics"] += 1

@@ -44,6 +44,7 @@ float64 model computes in float64: ``model.astype(jnp.float32)`` for float32 ker
 from __future__ import annotations
 
 import math
+import weakref
 
 import jax
 import jax.numpy as jnp
@@ -68,6 +69,21 @@ def _traced(tree) -> bool:
     return any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves(tree))
 
 
+_checked: dict[int, weakref.ref] = {}
+
+
+def _check_model(model: Model) -> None:
+    """``model.check()`` once per concrete model object (an ``eqx.tree_at`` edit or a
+    stack is a new object, checked again; traced models are not checked): a negative or NaN
+    mass raises a ModelError naming the body instead of reaching the recursions."""
+    ref = _checked.get(id(model))
+    if (ref is not None and ref() is model) or _traced(model):
+        return
+    model.check()
+    key = id(model)
+    _checked[key] = weakref.ref(model, lambda _, key=key: _checked.pop(key, None))
+
+
 def _kernel_backend(name: str, model: Model, impl: str, unsupported: dict[str, bool]):
     """The kernel backend for this call, or None for the reference recursion."""
     if impl not in IMPLS:
@@ -75,6 +91,7 @@ def _kernel_backend(name: str, model: Model, impl: str, unsupported: dict[str, b
     if not isinstance(model, Model):
         raise TypeError(f"{name}: model must be a lietorch_cartan.models.Model, got "
                         f"{type(model).__name__}")
+    _check_model(model)
     if impl == "reference":
         return None
     reasons = [what for what, present in unsupported.items() if present]
@@ -140,9 +157,10 @@ def _flat(x, batch, core: int = 1):
     return jnp.broadcast_to(x, batch + shape).reshape((math.prod(batch),) + shape)
 
 
-def _kernel_call(backend, model, gravity, batch, dtype, function: str, *xs):
-    """Run the kernel ``function`` on the states xs (*batch, nv): outputs (*batch, ...)."""
-    folded, g = gravity
+def _kernel_call(backend, model, gravity, batch, function: str, *xs):
+    """Run the kernel ``function`` on the states xs (*batch, nv) with ``gravity`` (folded, g)
+    of `_gravity` (None for a function without gravity): outputs (*batch, ...)."""
+    folded, g = gravity if gravity is not None else (DEFAULT_GRAVITY, None)
     eng = engine_for(model, folded, backend)
     args = [_flat(x, batch) for x in xs] + ([] if folded is not None else [_flat(g, batch)])
     out = _kernels.functions(eng)[function](*args)
@@ -177,7 +195,7 @@ def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None
     (q, qd, qdd), batch, dtype = _inputs("rnea", model, q=q, qd=qd, qdd=qdd)
     g, batch = _gravity("rnea", gravity, batch, dtype)
     if backend is not None:
-        return _kernel_call(backend, model, g, batch, dtype, "rnea", q, qd, qdd)
+        return _kernel_call(backend, model, g, batch, "rnea", q, qd, qdd)
 
     def one(q, qd, qdd, g, fext):
         return _rnea.rnea(model, q, qd, qdd, g, fext, representation=representation)
@@ -204,7 +222,7 @@ def gravity_torques(model: Model, q, gravity=DEFAULT_GRAVITY, *, impl: str = "au
     g, batch = _gravity("gravity_torques", gravity, batch, dtype)
     if backend is not None:
         zero = jnp.zeros((model.nv,), dtype)
-        return _kernel_call(backend, model, g, batch, dtype, "rnea", q, zero, zero)
+        return _kernel_call(backend, model, g, batch, "rnea", q, zero, zero)
     return _reference_call(lambda q, g: _crba.gravity_torques(model, q, g), batch, (q, g[1]),
                            (1, _per_sample_gravity(g[1])))
 
@@ -223,8 +241,7 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
 
     @jax.custom_jvp
     def kernel(q):
-        return _kernel_call(backend, model, (DEFAULT_GRAVITY, None), batch, dtype,
-                            "mass_matrix", q)[0]
+        return _kernel_call(backend, model, None, batch, "mass_matrix", q)[0]
 
     @kernel.defjvp
     def _jvp(primals, tangents):  # ∂M/∂q: the kernels have none; the reference's, any order
@@ -245,7 +262,7 @@ def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external
     (q, qd, tau), batch, dtype = _inputs("forward_dynamics", model, q=q, qd=qd, tau=tau)
     g, batch = _gravity("forward_dynamics", gravity, batch, dtype)
     if backend is not None:
-        return _kernel_call(backend, model, g, batch, dtype, "forward_dynamics", q, qd, tau)
+        return _kernel_call(backend, model, g, batch, "forward_dynamics", q, qd, tau)
 
     def one(q, qd, tau, g, fext):
         return _aba.forward_dynamics(model, q, qd, tau, g, fext, method=method)
@@ -264,7 +281,7 @@ def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl:
     (q, qd, qdd), batch, dtype = _inputs("rnea_derivatives", model, q=q, qd=qd, qdd=qdd)
     g, batch = _gravity("rnea_derivatives", gravity, batch, dtype)
     if backend is not None:
-        return _kernel_call(backend, model, g, batch, dtype, "rnea_jacobians", q, qd, qdd)[1:]
+        return _kernel_call(backend, model, g, batch, "rnea_jacobians", q, qd, qdd)[1:]
 
     def one(q, qd, qdd, g):
         dq, dv = jax.jacfwd(lambda a, b: _rnea.rnea(model, a, b, qdd, g), (0, 1))(q, qd)
@@ -282,7 +299,7 @@ def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVI
                                          tau=tau)
     g, batch = _gravity("forward_dynamics_derivatives", gravity, batch, dtype)
     if backend is not None:
-        return _kernel_call(backend, model, g, batch, dtype, "forward_dynamics_jacobians",
+        return _kernel_call(backend, model, g, batch, "forward_dynamics_jacobians",
                             q, qd, tau)[1:]
 
     def one(q, qd, tau, g):

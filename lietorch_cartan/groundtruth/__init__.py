@@ -19,7 +19,8 @@ from lietorch_cartan.groundtruth.harness import (MJ_INTEGRATORS, GroundTruth,
                                                  fair_mujoco_model, ground_truth)
 from lietorch_cartan.groundtruth.peers import (MJX_DTYPES, mjx_dynamics, mjx_precision,
                                                mjx_rollouts, mjx_trajectory, mujoco_dynamics,
-                                               mujoco_rollouts, put_mjx_model,
+                                               mujoco_rollouts, pinocchio_dynamics,
+                                               put_mjx_model,
                                                toolkit_dynamics, toolkit_rollouts)
 from lietorch_cartan.groundtruth.studies import energy_drift, gradient_comparison
 
@@ -27,6 +28,6 @@ __all__ = ["GroundTruth", "MJ_INTEGRATORS", "MJX_DTYPES", "REFERENCE", "SIMULATO
            "check_representable", "compare", "craig_arm", "energy_drift", "fair_mujoco_model",
            "gradient_comparison", "ground_truth", "mjx_dynamics", "mjx_precision",
            "mjx_rollouts", "mjx_trajectory", "mujoco_dynamics", "mujoco_rollouts",
-           "nonfinite_samples", "nonfinite_summary",
+           "nonfinite_samples", "nonfinite_summary", "pinocchio_dynamics",
            "per_step_max", "plot_errors", "put_mjx_model", "random_inputs", "summary_table",
            "timed", "toolkit_dynamics", "toolkit_rollouts"]

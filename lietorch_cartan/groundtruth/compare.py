@@ -152,7 +152,8 @@ def compare(gt: GroundTruth, q0, qd0, tau, simulators: Sequence[str] = SIMULATOR
         say(f"{gt.name}: dynamics at {len(q_s)} states")
         qdd_s = accel_scale * np.random.default_rng(seed).standard_normal(q_s.shape)
         states = (q_s, qd_s, tau_s, qdd_s)
-        ref_dyn = peers.mujoco_dynamics(gt, *states)
+        mj = peers.mujoco_dynamics(gt.model, gt.mj_model, q=q_s, qd=qd_s, qdd=qdd_s, tau=tau_s)
+        ref_dyn = (mj["forward_dynamics"], mj["mass_matrix"], mj["rnea"])  # QUANTITIES' order
         for sim in sims[1:]:
             if sim == "mujoco_c_ulp":  # same dynamics as the reference
                 continue
@@ -249,7 +250,8 @@ def plot_errors(results: Sequence[dict], path, quantity: str = "q_err") -> None:
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel(("max |q − q_MuJoCo|" if quantity == "q_err"
                            else "max |q̇ − q̇_MuJoCo|"))
-    axes[0][-1].legend(fontsize=7)
+    for ax in axes[0]:  # every panel names its own curves (the simulators differ per result)
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

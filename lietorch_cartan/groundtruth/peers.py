@@ -31,6 +31,8 @@ from mujoco import mjx
 from mujoco import rollout as mj_rollout_module
 
 from lietorch_cartan import dynamics
+from lietorch_cartan.models.robots import (mujoco_dof_index, pinocchio_configuration,
+                                           pinocchio_indices)
 from lietorch_cartan.groundtruth.harness import GroundTruth
 
 MJX_DTYPES = ("float32", "float64")
@@ -117,25 +119,55 @@ def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None):
     return q, qd
 
 
-def mujoco_dynamics(gt: GroundTruth, q, qd, tau, qdd):
-    """(qacc (N, nv), M (N, nv, nv), inverse (N, nv)) by MuJoCo C (``mj_forward`` with
-    ``qfrc_applied = tau``, ``mj_fullM``, ``mj_inverse`` at ``qdd``), float64."""
-    q, qd, tau, qdd = _states(gt, q, qd, tau, qdd)
-    m, idx = gt.mj_model, gt.dof_index
-    d = mujoco.MjData(m)
-    n, nv = q.shape
-    qacc, inv, mass = np.empty((n, nv)), np.empty((n, nv)), np.empty((n, nv, nv))
-    full = np.empty((m.nv, m.nv))
-    for i in range(n):
-        d.qpos[idx], d.qvel[idx], d.qfrc_applied[idx] = q[i], qd[i], tau[i]
-        mujoco.mj_forward(m, d)
-        qacc[i] = d.qacc[idx]
-        mujoco.mj_fullM(m, d, full)
-        mass[i] = full[np.ix_(idx, idx)]
-        d.qacc[idx] = qdd[i]
-        mujoco.mj_inverse(m, d)
-        inv[i] = d.qfrc_inverse[idx]
-    return qacc, mass, inv
+# -- Pinocchio and MuJoCo C at given states --------------------------------------------------
+def _peer_states(model, q, qd, qdd, tau):
+    xs = [np.atleast_2d(np.asarray(y, np.float64)) for y in (q, qd, qdd, tau)]
+    if any(x.shape != xs[0].shape or x.shape[1] != model.nv for x in xs):
+        raise ValueError(f"q, qd, qdd, tau must all have shape (N, {model.nv}), got "
+                         f"{[x.shape for x in xs]}")
+    return xs
+
+
+def pinocchio_dynamics(model, pin_model, *, q, qd, qdd, tau) -> dict[str, np.ndarray]:
+    """Pinocchio's ``rnea`` at (q, qd, qdd) (N, nv), ``crba`` (N, nv, nv, symmetrised) and
+    ``aba`` at (q, qd, tau) (N, nv), in ``model``'s joint order and coordinates (keys
+    ``rnea``, ``mass_matrix``, ``forward_dynamics``), float64."""
+    import pinocchio as pin
+
+    data = pin_model.createData()
+    _, _, iv = pinocchio_indices(model, pin_model)
+    out: dict[str, list] = {"rnea": [], "mass_matrix": [], "forward_dynamics": []}
+    for x, v, a, t in zip(*_peer_states(model, q, qd, qdd, tau)):
+        pq = pinocchio_configuration(model, pin_model, x)
+        pv, pa, pt = (np.zeros(pin_model.nv) for _ in range(3))
+        pv[iv], pa[iv], pt[iv] = v, a, t
+        out["rnea"].append(pin.rnea(pin_model, data, pq, pv, pa)[iv])
+        M = pin.crba(pin_model, data, pq)
+        out["mass_matrix"].append((np.triu(M) + np.triu(M, 1).T)[np.ix_(iv, iv)])
+        out["forward_dynamics"].append(pin.aba(pin_model, data, pq, pv, pt)[iv])
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def mujoco_dynamics(model, mj_model, *, q, qd, qdd, tau) -> dict[str, np.ndarray]:
+    """MuJoCo C's ``mj_inverse`` force at (q, qd, qdd), ``mj_fullM`` and ``mj_forward``'s
+    qacc with ``qfrc_applied = tau``, at states (N, nv) in ``model``'s joint order (keys as
+    `pinocchio_dynamics`), float64. Pass a model made ``rigid_body_only`` (a `GroundTruth`'s
+    ``mj_model`` is) to compare rigid-body dynamics."""
+    data = mujoco.MjData(mj_model)
+    di = mujoco_dof_index(model, mj_model)
+    out: dict[str, list] = {"rnea": [], "mass_matrix": [], "forward_dynamics": []}
+    M = np.zeros((mj_model.nv, mj_model.nv))
+    for x, v, a, t in zip(*_peer_states(model, q, qd, qdd, tau)):
+        data.qpos[:], data.qvel[:], data.qacc[:], data.qfrc_applied[:] = 0.0, 0.0, 0.0, 0.0
+        data.qpos[di], data.qvel[di], data.qacc[di] = x, v, a
+        mujoco.mj_inverse(mj_model, data)
+        out["rnea"].append(data.qfrc_inverse[di].copy())
+        mujoco.mj_fullM(mj_model, data, M)
+        out["mass_matrix"].append(M[np.ix_(di, di)].copy())
+        data.qfrc_applied[di] = t
+        mujoco.mj_forward(mj_model, data)
+        out["forward_dynamics"].append(data.qacc[di].copy())
+    return {k: np.asarray(v) for k, v in out.items()}
 
 
 # -- MJX -------------------------------------------------------------------------------------

@@ -10,8 +10,8 @@ equality constraints such as URDF mimic joints, contacts, damping, friction loss
 springs), so that ``mj_inverse``/``mj_forward``/``mj_fullM`` compute exactly what
 ``rnea``/``forward_dynamics``/``mass_matrix`` do. ``mujoco_dof_index`` and
 ``pinocchio_indices`` map a model's joint order onto the peers' (continuous joints are one
-coordinate here, (cos q, sin q) in Pinocchio); ``pinocchio_dynamics`` and ``mujoco_dynamics``
-evaluate the peers at a batch of states given in the model's order.
+coordinate here, (cos q, sin q) in Pinocchio). The peers' dynamics at a batch of states in
+the model's order: `lietorch_cartan.groundtruth.pinocchio_dynamics` and ``mujoco_dynamics``.
 """
 
 from __future__ import annotations
@@ -156,45 +156,3 @@ def pinocchio_configuration(model: Model, pin_model, q) -> np.ndarray:
         else:
             out[iq] = q[k]
     return out
-
-
-def pinocchio_dynamics(model: Model, pin_model, q, qd, qdd, tau) -> dict[str, np.ndarray]:
-    """Pinocchio's ``rnea`` (n, nv), ``crba`` (n, nv, nv, symmetrised) and ``aba`` (n, nv) at
-    the states (n, nv) of ``model`` (its order and coordinates), forward dynamics at ``tau``."""
-    import pinocchio as pin
-
-    data = pin_model.createData()
-    _, _, iv = pinocchio_indices(model, pin_model)
-    out: dict[str, list] = {"rnea": [], "mass_matrix": [], "forward_dynamics": []}
-    for x, v, a, t in zip(*(np.atleast_2d(np.asarray(y, np.float64)) for y in (q, qd, qdd, tau))):
-        pq = pinocchio_configuration(model, pin_model, x)
-        pv, pa, pt = (np.zeros(pin_model.nv) for _ in range(3))
-        pv[iv], pa[iv], pt[iv] = v, a, t
-        out["rnea"].append(pin.rnea(pin_model, data, pq, pv, pa)[iv])
-        M = pin.crba(pin_model, data, pq)
-        out["mass_matrix"].append((np.triu(M) + np.triu(M, 1).T)[np.ix_(iv, iv)])
-        out["forward_dynamics"].append(pin.aba(pin_model, data, pq, pv, pt)[iv])
-    return {k: np.asarray(v) for k, v in out.items()}
-
-
-def mujoco_dynamics(model: Model, mj_model, q, qd, qdd, tau) -> dict[str, np.ndarray]:
-    """MuJoCo C's ``mj_inverse`` force, ``mj_fullM`` mass matrix and ``mj_forward`` qacc
-    (with ``qfrc_applied = tau``) at the states (n, nv) of ``model``; pass a model made
-    ``rigid_body_only`` to compare rigid-body dynamics."""
-    import mujoco
-
-    data = mujoco.MjData(mj_model)
-    di = mujoco_dof_index(model, mj_model)
-    out: dict[str, list] = {"rnea": [], "mass_matrix": [], "forward_dynamics": []}
-    for x, v, a, t in zip(*(np.atleast_2d(np.asarray(y, np.float64)) for y in (q, qd, qdd, tau))):
-        data.qpos[:], data.qvel[:], data.qacc[:], data.qfrc_applied[:] = 0.0, 0.0, 0.0, 0.0
-        data.qpos[di], data.qvel[di], data.qacc[di] = x, v, a
-        mujoco.mj_inverse(mj_model, data)
-        out["rnea"].append(data.qfrc_inverse[di].copy())
-        M = np.zeros((mj_model.nv, mj_model.nv))
-        mujoco.mj_fullM(mj_model, data, M)
-        out["mass_matrix"].append(M[np.ix_(di, di)])
-        data.qfrc_applied[di] = t
-        mujoco.mj_forward(mj_model, data)
-        out["forward_dynamics"].append(data.qacc[di].copy())
-    return {k: np.asarray(v) for k, v in out.items()}

@@ -20,9 +20,8 @@ import numpy as np
 from ..dynamics import forward_dynamics, mass_matrix, rnea
 from ..groups import SU2
 from ..kinematics import cartan_connections
-from ..models import (load_example_robot, mujoco_dynamics, mujoco_from_urdf, planar_2link,
-                      pinocchio_dynamics)
-from ..models.robots import example_robot_urdf
+from ..groundtruth import mujoco_dynamics, pinocchio_dynamics
+from ..models import example_robot_urdf, load_example_robot, mujoco_from_urdf, planar_2link
 from .claims import EPS32, check, erratum
 
 TITLE = "Colón: Cartan connections and the recursive dynamics of robots"
@@ -280,9 +279,9 @@ def peer_table(n: int = 4, seed: int = 0, progress: Callable[[str], None] = lamb
         urdf = str(example_robot_urdf(name))
         q, qd, qdd, tau = _states(model, n, seed)
         ours = _ours(model, q, qd, qdd, tau)
-        peers = {"Pinocchio": pinocchio_dynamics(model, pin.buildModelFromUrdf(urdf), q, qd, qdd,
-                                                 tau),
-                 "MuJoCo": mujoco_dynamics(model, mujoco_from_urdf(urdf), q, qd, qdd, tau)}
+        states = {"q": q, "qd": qd, "qdd": qdd, "tau": tau}
+        peers = {"Pinocchio": pinocchio_dynamics(model, pin.buildModelFromUrdf(urdf), **states),
+                 "MuJoCo": mujoco_dynamics(model, mujoco_from_urdf(urdf), **states)}
         for fname, value in ours.items():
             key = fname.split(" ")[0]
             for peer, ref in peers.items():
