@@ -47,7 +47,7 @@ def _solve_from_closed_form(i):
 def test_solver_reproduces_closed_form(i):
     G, V, _, _ = _jet_samples(i)
     res = _solve_from_closed_form(i)
-    assert bool(res.ok)
+    assert bool(res.converged)
     err_G = float(np.abs((res.G @ G.inverse()).log()).max())
     err_V = float(np.abs(res.V - V).max())
     print(IDS[i], "max |log(G_num G_cf^-1)|", err_G, "max |dV|", err_V)

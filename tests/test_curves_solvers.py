@@ -96,7 +96,7 @@ def test_third_order_form_invariants():
     res = jax.jit(lambda *a: integrate_stationary_acceleration(*a, ts, dt=T_END / 10_000,
                                                                form="third_order"))(
         G0, V0_, dV0_, ddV0)
-    assert int(res.num_steps) == 10_000 and bool(res.ok)
+    assert int(res.num_steps) == 10_000 and bool(res.converged)
     Xt = first_integral(res.G, res.ddV)
     C = lie_quadratic_constant(SE3, res.V, res.dV, res.ddV)
     assert np.abs(Xt - X).max() <= 1e-10
@@ -159,7 +159,7 @@ def test_float32_path():
     r64 = integrate_stationary_acceleration(*_y0(), y32[0].adjoint().astype(jnp.float64) @ X,
                                             ts.astype(jnp.float64), dt=0.01)
     assert r32.G.translation.dtype == jnp.float32 and r32.V.dtype == jnp.float32
-    assert bool(r32.ok)
+    assert bool(r32.converged)
     q = np.asarray(r32.G.rotation.wxyz, np.float64)
     assert np.abs(np.linalg.norm(q, axis=-1) - 1).max() < 1e-6
     assert np.abs(np.asarray(r32.G.translation) - np.asarray(r64.G.translation)).max() < 1e-4
@@ -171,7 +171,7 @@ def test_failure_is_reported_and_raises_on_request():
     c = G0.adjoint() @ jnp.asarray(X)
     ts = jnp.linspace(0, 1, 3)
     res = integrate_stationary_acceleration(G0, a, b, c, ts, dt=1e-3, max_steps=16)
-    assert not bool(res.ok)
+    assert not bool(res.converged)
     assert res.result == diffrax.RESULTS.max_steps_reached
     with pytest.raises(Exception, match="max_steps"):
         integrate_stationary_acceleration(G0, a, b, c, ts, dt=1e-3, max_steps=16, throw=True)

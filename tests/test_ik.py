@@ -142,7 +142,7 @@ def test_numerical_ik_insect_leg_lands_on_a_geometric_solution():
     q0[:, 2:] += RNG.normal(size=(n, 3)) * 0.7
     runs = [solve(jnp.asarray(q0[k]), jnp.asarray(x_p[k])) for k in range(n)]  # one compile
     q = np.stack([np.asarray(r.q) for r in runs])
-    ok = np.array([bool(r.success) and np.abs(r.residual).max() < 1e-10 for r in runs])
+    ok = np.array([bool(r.converged) and np.abs(r.residual).max() < 1e-10 for r in runs])
     assert ok.mean() > 0.9
     geo = insect_leg_ik(x_p, ang[0], ang[1], LENGTHS)
     d = np.stack([wrap(q[:, 2:3] - geo.psi), wrap(q[:, 3:4] - geo.alpha),
@@ -166,7 +166,7 @@ def test_numerical_ik_full_pose_and_status():
     q0 = q_true + 0.2 * jnp.asarray(RNG.normal(size=6))
     solve = jax.jit(lambda q0, target: solve_ik(model, {"tip": target}, q0))
     res = solve(q0, target)
-    assert bool(res.success) and np.abs(res.residual).max() < 1e-10
+    assert bool(res.converged) and np.abs(res.residual).max() < 1e-10
     far = SE3.from_rotation_translation(SO3.identity(), jnp.asarray([5.0, 0.0, 0.0]))
     res = solve(q0, far)
     assert np.linalg.norm(res.residual) > 1.0

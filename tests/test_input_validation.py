@@ -192,7 +192,7 @@ def test_good_input_is_accepted():
     np.testing.assert_allclose(SU2.from_matrix(U).as_matrix(), U, atol=1e-15)
     z = SE2.from_unit_complex([0.6, 0.8], [1, 2])
     assert z.translation.dtype == jnp.float64
-    assert curves.integrate_stationary_acceleration(G0, V, V, V, np.array([0.0, 0.0])).ok
+    assert curves.integrate_stationary_acceleration(G0, V, V, V, np.array([0.0, 0.0])).converged
 
 
 def test_checked_constructors_under_jit_need_the_debug_mode():

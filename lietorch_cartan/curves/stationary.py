@@ -73,7 +73,9 @@ class StationaryAccelerationResult(eqx.Module):
     """Samples of a stationary-acceleration curve at ``ts``.
 
     ``G``: group element with leading axis len(ts); ``V``, ``dV``, ``ddV``: (len(ts), n);
-    ``result``: ``diffrax.RESULTS`` (``ok`` is its success flag); ``num_steps``: steps taken.
+    ``result``: ``diffrax.RESULTS`` and ``converged`` its success flag (the toolkit's one
+    convention for anything that iterates, as ``interpolate`` and ``ik.solve_ik``);
+    ``num_steps``: steps taken.
     """
 
     ts: Float[Array, " T"]
@@ -85,7 +87,7 @@ class StationaryAccelerationResult(eqx.Module):
     num_steps: Array
 
     @property
-    def ok(self):
+    def converged(self):
         return self.result == diffrax.RESULTS.successful
 
 

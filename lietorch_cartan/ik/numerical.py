@@ -9,7 +9,7 @@ fixed schedule, stalled on ill-conditioned chains (a 6-joint chain with σ_min(J
 no convergence in 200 steps where this one takes 8–18). Its solution
 is differentiable with respect to the targets and the model parameters by the implicit
 function theorem (optimistix's ``ImplicitAdjoint``) and never raises: the returned
-``success`` flag and ``result`` code report convergence, and the final residual norm is
+``result`` code and its ``converged`` flag report convergence, and the final residual norm is
 returned for the caller to judge (a converged but unreachable target leaves a residual).
 """
 
@@ -30,9 +30,14 @@ from lietorch_cartan.models.model import Model, check_vector
 class IKResult(NamedTuple):
     q: jnp.ndarray  # (nq,) solution (inactive joints as in q0)
     residual: jnp.ndarray  # final stacked residual
-    success: jnp.ndarray  # bool: optimistix reported success
     result: optx.RESULTS  # the solver's status code
     steps: jnp.ndarray  # iterations taken
+
+    @property
+    def converged(self):
+        """bool: optimistix reported success (the toolkit's one convention for iterations:
+        ``result`` and ``converged``, as the curves' solves)."""
+        return self.result == optx.RESULTS.successful
 
 
 def _residual(model: Model, q, targets, orientation_weight):
@@ -77,5 +82,4 @@ def solve_ik(model: Model, targets: Mapping[str, SE3 | jnp.ndarray], q0,
                              max_steps=max_steps, throw=False)
     q = q0.at[idx].set(sol.value)
     residual = _residual(model, q, targets, orientation_weight)
-    return IKResult(q, residual, sol.result == optx.RESULTS.successful, sol.result,
-                    sol.stats["num_steps"])
+    return IKResult(q, residual, sol.result, sol.stats["num_steps"])

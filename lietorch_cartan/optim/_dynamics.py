@@ -8,7 +8,8 @@ For ``"semi_implicit_euler"`` (x = (q, q̇), u = τ, q̈ = FD(q, q̇, τ)):
     ∂F/∂u = [[dt²·M⁻¹], [dt·M⁻¹]],
 
 with the analytical forward-dynamics derivatives (Carpentier & Mansard §IV; ∂q̈/∂τ = M⁻¹).
-``"rk4"`` differentiates MuJoCo's RK4 step with ``jax.jacfwd``.
+``"rk4"`` differentiates MuJoCo's RK4 step (`lietorch_cartan.dynamics.rollout`) with
+``jax.jacfwd`` through the kernels' analytical first derivatives.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ import jax
 import jax.numpy as jnp
 
 from lietorch_cartan import dynamics
-from lietorch_cartan.dynamics.rollout import rk4_step
 
 
 def _fd_derivatives(model, q, qd, tau, gravity):
@@ -29,8 +29,9 @@ def step(problem, x, u):
     """F(x, u) (nx,) for x (nx,), u (nu,)."""
     model, dt, nv = problem.model, problem.dt, problem.model.nv
     q, qd = x[:nv], x[nv:]
-    if problem.integrator == "rk4":
-        q1, qd1 = rk4_step(model, q, qd, u, dt, problem.gravity)
+    if problem.integrator == "rk4":  # one step of MuJoCo's RK4, on the kernels
+        qs, qds = dynamics.rollout(model, q, qd, u[None], dt, "rk4", problem.gravity)
+        q1, qd1 = qs[-1], qds[-1]
     else:
         qdd = dynamics.forward_dynamics(model, q, qd, u, problem.gravity)
         qd1 = qd + qdd * dt

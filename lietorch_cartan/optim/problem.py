@@ -26,9 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY
-from lietorch_cartan.dynamics.rollout import INTEGRATORS
-from lietorch_cartan.groups import SE3
+from lietorch_cartan.dynamics import DEFAULT_GRAVITY, INTEGRATORS
 from lietorch_cartan.kinematics import frame_pose
 from lietorch_cartan.models.model import Model
 
