@@ -38,7 +38,8 @@ also ``jax.vmap`` of the per-sample call (row ``ours-<impl>-vmap``: what JAX tea
 to write, which must cost what the batched call costs). Peers get their own layout
 (Pinocchio's ``*InParallel``: (n, batch)).
 Writes ``results.json`` and ``results.md`` (µs per sample, samples/s, ratio of our best
-time to each peer's, the issue's targets with met/missed) into ``out_dir``. The machine
+time to each peer's) into ``out_dir``; goals and their verdicts belong to the issues and the
+README, not to the benchmark. The machine
 (CPU model, cores, load average before and after, JAX device) is recorded with them.
 """
 
@@ -460,61 +461,6 @@ def _peer(rows, key, prefix):
     return min(cands, key=lambda r: r["us_per_sample"]) if cands else None
 
 
-def targets(res: dict) -> list[dict]:
-    rows, out = res["rows"], []
-    gpu = res["machine"]["device"].startswith("gpu")
-
-    def add(what, value, goal, ok):
-        out.append({"target": what, "value": value, "goal": goal, "met": bool(ok)})
-
-    if not gpu:
-        for fn, peer, label in (("rnea", "pinocchio", "rneaInParallel"),
-                                ("forward_dynamics", "pinocchio", "abaInParallel"),
-                                ("rnea_derivatives", "pinocchio", "computeRNEADerivatives")):
-            key = ("panda", fn, "float64", 4096)
-            o, p = _best_ours(rows, key), _peer(rows, key, peer)
-            if o and p:
-                r = o["us_per_sample"] / p["us_per_sample"]
-                add(f"CPU Panda float64 B=4096 {fn}: ours/{label}", round(r, 4), "≤ 0.5", r <= 0.5)
-    else:
-        big = [r["batch"] for r in rows if r["robot"] == "panda" and r["batch"] >= 65536]
-        for B in sorted(set(big)):
-            for fn, goal in (("rnea", 1e9), ("forward_dynamics", 3e8), ("rnea_derivatives", 1e8),
-                             ("forward_dynamics_derivatives", 1e8)):
-                o = _best_ours(rows, ("panda", fn, "float32", B))
-                if o:
-                    add(f"GPU Panda float32 B={B} {fn} samples/s", f"{o['samples_per_s']:.3g}",
-                        f"≥ {goal:.0e}", o["samples_per_s"] >= goal)
-            o = _best_ours(rows, ("panda", "rnea", "float32", B))
-            p = _peer(rows, ("panda", "rnea", "float32", B), "mjx-inverse")
-            if o and p:
-                r = p["us_per_sample"] / o["us_per_sample"]
-                add(f"GPU Panda float32 B={B} rnea speed-up over mjx.inverse", f"{r:.0f}×", "≥ 100×", r >= 100)
-                if "device_us_per_call" in o and "device_us_per_call" in p:
-                    r = p["device_us_per_call"] / o["device_us_per_call"]
-                    add(f"GPU Panda float32 B={B} rnea speed-up over mjx.inverse, device time only",
-                        f"{r:.0f}×", "(≥ 100×: wall time above is the target)", r >= 100)
-    ad = {}  # analytical vs AD, at the largest batch each (robot, function, dtype) has
-    for r in rows:
-        if r["impl"] == AutoDiff.name:
-            k = (r["robot"], r["function"], r["dtype"])
-            ad[k] = max(ad.get(k, 0), r["batch"])
-    for fn in ("rnea_derivatives", "forward_dynamics_derivatives"):
-        for key in sorted((*k, B) for k, B in ad.items() if k[1] == fn):
-            o, p = _best_ours(rows, key), _peer(rows, key, AutoDiff.name)
-            if o and p:
-                r = o["us_per_sample"] / p["us_per_sample"]
-                add(f"{'/'.join(map(str, key))}: analytical kernels / AD (jacfwd)", f"{r:.3g}",
-                    "< 1 (custom rule beats AD)", r < 1)
-    for c in res.get("compile", []):
-        if "kernel_rnea_cold_s" in c and c["robot"] == "talos":
-            add("CPU compile of rnea on the kernels, Talos, empty kernel cache (s)",
-                round(c["kernel_rnea_cold_s"], 2), "< 10", c["kernel_rnea_cold_s"] < 10)
-            add("CPU compile of jit(vmap(reference rnea)), Talos (s)",
-                round(c["reference_jit_vmap_rnea_s"], 2), "< 10", c["reference_jit_vmap_rnea_s"] < 10)
-    return out
-
-
 def markdown(res: dict) -> str:
     m = res["machine"]
     rows = res["rows"]
@@ -588,11 +534,6 @@ def markdown(res: dict) -> str:
                   "|---|---|---|"]
         lines += [f"| {c.get('robot')} | {c.get('reference_jit_vmap_rnea_s', float('nan')):.2f} | "
                   f"{c.get('kernel_rnea_cold_s', float('nan')):.2f} |" for c in res["compile"]]
-    tg = targets(res)
-    if tg:
-        lines += ["\nTargets (issue 4):\n", "| target | value | goal | met |", "|---|---|---|---|"]
-        lines += [f"| {t['target']} | {t['value']} | {t['goal']} | {'yes' if t['met'] else 'no'} |"
-                  for t in tg]
     return "\n".join(lines) + "\n"
 
 
@@ -618,7 +559,6 @@ def main(argv=None) -> int:
     out = pathlib.Path(args.out or cfg.get("out_dir", "results/bench_dynamics"))
     out.mkdir(parents=True, exist_ok=True)
     res = run(cfg, out / "partial.json")
-    res["targets"] = targets(res)
     (out / "results.json").write_text(json.dumps(res, indent=1, default=str))
     (out / "results.md").write_text(markdown(res))
     print(markdown(res))

@@ -12,7 +12,6 @@ import pytest
 import scipy.linalg as sla
 
 from lietorch_cartan import SE3, algebra
-from lietorch_cartan.groups._series import bernoulli
 
 ALGEBRAS = ["so3", "su2", "se3", "se2"]
 rng = np.random.default_rng(1)
@@ -20,12 +19,6 @@ rng = np.random.default_rng(1)
 
 def rand(name, n=16, scale=1.0):
     return jnp.asarray(scale * rng.normal(size=(n, algebra.group_of(name).tangent_dim)))
-
-
-def test_bernoulli_numbers():
-    from fractions import Fraction as F
-
-    assert [bernoulli(k) for k in range(7)] == [1, F(-1, 2), F(1, 6), 0, F(-1, 30), 0, F(1, 42)]
 
 
 @pytest.mark.parametrize("name", ALGEBRAS)

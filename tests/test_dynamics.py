@@ -86,8 +86,10 @@ def our_results(model, q, qd, qdd, representation="so3", impl="reference"):
             "fd": batched(lambda m, *s: forward_dynamics(m, *s, impl=impl), model, q, qd, qdd)}
 
 
-@pytest.mark.parametrize("impl", ["reference", "auto"])
-@pytest.mark.parametrize("name", ROBOTS)
+# Talos on the kernels: test_dynamics_impls.test_kernels_match_reference (their C++ build
+# costs CI a minute per program)
+@pytest.mark.parametrize("name, impl", [(n, "reference") for n in ROBOTS]
+                         + [(n, "auto") for n in ROBOTS if n != "talos"])
 def test_robots_vs_pinocchio_and_mujoco(robot_zoo, name, impl):
     case = robot_zoo(name)
     q, qd, qdd = states(case.model, 4)
@@ -223,25 +225,30 @@ def test_vmap_over_models():
 @pytest.mark.slow
 def test_check_grads_states(tree):
     q, qd, qdd = (jnp.asarray(x[0]) for x in states(tree, 1, seed=9))
-    check_grads(lambda *s: rnea(tree, *s), (q, qd, qdd), order=1, modes=("rev",))
+    check_grads(lambda *s: rnea(tree, *s, impl="reference"), (q, qd, qdd), order=1,
+                modes=("rev",))
     check_grads(lambda *s: rnea(tree, *s, representation="su2"), (q, qd, qdd), order=1,
                 modes=("rev",))
-    check_grads(lambda *s: forward_dynamics(tree, *s), (q, qd, qdd), order=1, modes=("fwd",))
+    check_grads(lambda *s: forward_dynamics(tree, *s, impl="reference"), (q, qd, qdd),
+                order=1, modes=("fwd",))
 
 
 @pytest.mark.slow
 def test_check_grads_inertial_parameters(tree):
     q, qd, qdd = (jnp.asarray(x[0]) for x in states(tree, 1, seed=10))
 
+    iu = np.triu_indices(3)
+
     def with_params(f):
-        def g(mass, com, inertia):
+        def g(mass, com, upper):  # the inertias by their 6 independent entries: symmetric
+            inertia = jnp.zeros((tree.nb, 3, 3), upper.dtype).at[:, iu[0], iu[1]].set(upper)
+            inertia = inertia + jnp.swapaxes(jnp.triu(inertia, 1), 1, 2)
             return f(eqx.tree_at(lambda m: (m.mass, m.com, m.inertia), tree, (mass, com, inertia)))
         return g
 
-    # impl="reference" throughout: the finite differences evaluate concrete models, which
-    # "auto" would send to the kernels, and those read only the upper triangle of an inertia
-    # (check_grads perturbs the entries one at a time, leaving the symmetric matrices)
-    args = (tree.mass, tree.com, tree.inertia)
+    # impl="reference": derivatives w.r.t. inertial parameters are the reference's (the
+    # finite differences evaluate concrete models, which "auto" would send to the kernels)
+    args = (tree.mass, tree.com, tree.inertia[:, iu[0], iu[1]])
     check_grads(with_params(lambda m: rnea(m, q, qd, qdd, impl="reference")), args, order=1,
                 modes=("fwd", "rev"))
     check_grads(with_params(lambda m: forward_dynamics(m, q, qd, qdd, impl="reference")), args,
@@ -322,8 +329,9 @@ def test_float32_error(robot_zoo, name):
     q, qd, qdd = states(model, 4)  # the states (and compiled programs) of the peer test
     q, qd, qdd = (x.astype(np.float32).astype(np.float64) for x in (q, qd, qdd))
     for f, args in ((rnea, (q, qd, qdd)), (mass_matrix, (q,)), (forward_dynamics, (q, qd, qdd))):
-        r64 = batched(f, model, *args)
-        r32 = batched(f, m32, *(a.astype(np.float32) for a in args))
+        ref = lambda m, *a, f=f: f(m, *a, impl="reference")  # noqa: E731 (kernels: test_dynamics_impls)
+        r64 = batched(ref, model, *args)
+        r32 = batched(ref, m32, *(a.astype(np.float32) for a in args))
         assert r32.dtype == np.float32
         err = max(rel(a, b) for a, b in zip(r32.astype(np.float64), r64))
         assert 0 < err < 2e-5, (f.__name__, err)

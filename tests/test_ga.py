@@ -505,8 +505,9 @@ def test_inertial_torque_eq41_against_newton_euler_and_rnea():
     """τ = R[𝓘(Ω_B)×Ω_B + 𝓘(Ω̇_B)]R̃ equals L̇ (autodiff), Euler's equations and the toolkit's
     Newton–Euler recursion (rnea) for a body on three revolute joints; the opposite sign of
     the commutator term fails."""
-    A = RNG.normal(size=(3, 3))
-    J = A @ A.T + np.eye(3)
+    r = RNG.normal(size=(5, 3))  # a rigid body's inertia: five unit point masses (+ a sphere)
+    J = np.sum(np.einsum("ki,ki->k", r, r)[:, None, None] * np.eye(3) - r[:, :, None] * r[:, None, :],
+               axis=0) + np.eye(3)
     # a body spun by z–y–x revolute joints at its centre of mass
     top = Topology(parents=(-1, 0, 1), joint_types=("revolute",) * 3,
                    axes=((0, 0, 1.0), (0, 1.0, 0), (1.0, 0, 0)), joint_names=("z", "y", "x"),

@@ -28,7 +28,9 @@ CHECKS = textwrap.dedent(
     w = jax.random.normal(jax.random.key(1), (5, 3))
     out = parallel.data_parallel(f, mesh, in_axes=(0, None))(parallel.shard_batch(x, mesh), w)
     assert len(out.sharding.device_set) == 8, out.sharding
-    np.testing.assert_array_equal(parallel.gather(out), np.asarray(jax.vmap(f, in_axes=(0, None))(x, w)))
+    # XLA compiles the per-device shapes apart: vectorised sin differs by an ulp between widths
+    np.testing.assert_allclose(parallel.gather(out), np.asarray(jax.vmap(f, in_axes=(0, None))(x, w)),
+                               rtol=1e-14, atol=1e-14)
 
     # sub-meshes and the divisibility error
     mesh2 = parallel.device_mesh(2)

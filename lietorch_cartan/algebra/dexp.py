@@ -13,7 +13,7 @@ import math
 
 import jax.numpy as jnp
 
-from ..groups._series import bernoulli
+from lietorch_cartan._internal.series import bernoulli
 from .brackets import bracket, group_of
 
 

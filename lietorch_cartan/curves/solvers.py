@@ -50,7 +50,7 @@ from jaxtyping import ArrayLike, PyTree
 from lietorch_cartan.algebra import bracket as _algebra_bracket
 from lietorch_cartan.algebra.brackets import GROUPS as _ALGEBRAS
 from lietorch_cartan.groups import LieGroup
-from lietorch_cartan.groups._series import bernoulli
+from lietorch_cartan._internal.series import bernoulli
 
 RealScalarLike = float | ArrayLike
 

@@ -26,8 +26,8 @@ from lietorch_cartan.groups.base import hat3
 from lietorch_cartan.groups import SE3, SO3
 from lietorch_cartan.kinematics._representation import SU2Representation
 from lietorch_cartan.kinematics.cartan import joint_geometry, motion_subspace
-from lietorch_cartan.models._small import matmul, matvec, transpose
-from lietorch_cartan.models._sweep import inward, outward, pad
+from lietorch_cartan._internal.small import matmul, matvec, transpose
+from lietorch_cartan._internal.sweep import inward, outward, pad
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 METHODS = ("aba", "crba")

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY, gravity_vector
 from lietorch_cartan.groups.base import hat3
 from lietorch_cartan.kinematics.forward import body_poses, spatial_motion_subspaces
-from lietorch_cartan.models._small import cross, matmul, matvec, transpose
+from lietorch_cartan._internal.small import cross, matmul, matvec, transpose
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 

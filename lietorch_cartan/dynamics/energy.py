@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY, gravity_vector
 from lietorch_cartan.kinematics.cartan import cartan_connections
 from lietorch_cartan.kinematics.forward import body_poses
-from lietorch_cartan.models._small import matvec
+from lietorch_cartan._internal.small import matvec
 from lietorch_cartan.models.model import Model, check_vector
 
 

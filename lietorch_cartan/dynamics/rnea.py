@@ -27,8 +27,8 @@ import jax.numpy as jnp
 
 from lietorch_cartan.kinematics._representation import get_representation
 from lietorch_cartan.kinematics.cartan import outward
-from lietorch_cartan.models._small import matvec
-from lietorch_cartan.models._sweep import inward, pad
+from lietorch_cartan._internal.small import matvec
+from lietorch_cartan._internal.sweep import inward, pad
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)

@@ -11,7 +11,7 @@ import math
 
 import jax.numpy as jnp
 
-from ._series import _TAN8, atan_over, cos_sinc_half
+from lietorch_cartan._internal.series import _TAN8, atan_over, cos_sinc_half
 from .base import pack, unpack
 
 

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from . import checks
-from ._series import rodrigues_coefficients
+from lietorch_cartan._internal.series import rodrigues_coefficients
 from .base import (
     LieGroup,
     as_real,

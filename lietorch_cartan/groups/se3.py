@@ -20,7 +20,7 @@ from jaxtyping import Array, Float
 
 from . import _quaternion as Q
 from . import checks
-from ._series import Angle, closed_forms, half_angle, rodrigues_coefficients
+from lietorch_cartan._internal.series import Angle, closed_forms, half_angle, rodrigues_coefficients
 from .base import (
     LieGroup,
     as_real,

@@ -23,7 +23,7 @@ import jax.numpy as jnp
 from lietorch_cartan.groups import SO3, SU2
 from lietorch_cartan.groups import _quaternion as Q
 from lietorch_cartan.groups.base import hat3
-from lietorch_cartan.models._small import matmul, matvec, rmatvec
+from lietorch_cartan._internal.small import matmul, matvec, rmatvec
 
 
 class SO3Representation:

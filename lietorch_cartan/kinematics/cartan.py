@@ -28,8 +28,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from lietorch_cartan.kinematics._representation import get_representation
-from lietorch_cartan.models._sweep import outward as sweep_outward
-from lietorch_cartan.models._sweep import pad
+from lietorch_cartan._internal.sweep import outward as sweep_outward
+from lietorch_cartan._internal.sweep import pad
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 

@@ -16,8 +16,8 @@ import jax.numpy as jnp
 from lietorch_cartan.groups import SE3, SO3
 from lietorch_cartan.kinematics._representation import get_representation
 from lietorch_cartan.kinematics.cartan import joint_geometry, motion_subspace
-from lietorch_cartan.models._small import cross, matvec
-from lietorch_cartan.models._sweep import outward, pad
+from lietorch_cartan._internal.small import cross, matvec
+from lietorch_cartan._internal.sweep import outward, pad
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 VELOCITIES = ("spatial", "body", "world_aligned")
