@@ -181,6 +181,14 @@ def _per_sample_gravity(g):
     return 1 if g.ndim > 1 else None
 
 
+def _reference_with_forces(one, batch, states, g, external_forces):
+    """``one(*states, g, fext)`` per sample: states (*batch, nv), gravity (3,) or (*batch, 3),
+    ``external_forces`` None, (nb, 6) shared or (*batch, nb, 6)."""
+    fext = None if external_forces is None else jnp.asarray(external_forces)
+    return _reference_call(one, batch, (*states, g, fext), (
+        1, 1, 1, _per_sample_gravity(g), None if fext is None or fext.ndim <= 2 else 2))
+
+
 # -- the quantities -----------------------------------------------------------------------
 def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None,
          representation: str = "so3", *, impl: str = "auto"):
@@ -200,9 +208,7 @@ def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None
     def one(q, qd, qdd, g, fext):
         return _rnea.rnea(model, q, qd, qdd, g, fext, representation=representation)
 
-    fext = None if external_forces is None else jnp.asarray(external_forces)
-    return _reference_call(one, batch, (q, qd, qdd, g[1], fext), (
-        1, 1, 1, _per_sample_gravity(g[1]), None if fext is None or fext.ndim <= 2 else 2))
+    return _reference_with_forces(one, batch, (q, qd, qdd), g[1], external_forces)
 
 
 def bias_forces(model: Model, q, qd, gravity=DEFAULT_GRAVITY, external_forces=None,
@@ -267,9 +273,7 @@ def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external
     def one(q, qd, tau, g, fext):
         return _aba.forward_dynamics(model, q, qd, tau, g, fext, method=method)
 
-    fext = None if external_forces is None else jnp.asarray(external_forces)
-    return _reference_call(one, batch, (q, qd, tau, g[1], fext), (
-        1, 1, 1, _per_sample_gravity(g[1]), None if fext is None or fext.ndim <= 2 else 2))
+    return _reference_with_forces(one, batch, (q, qd, tau), g[1], external_forces)
 
 
 def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl: str = "auto"):
