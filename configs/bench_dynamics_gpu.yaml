@@ -3,7 +3,7 @@
 # same card, the trivial jitted map of the same arguments (the host's per-call floor), device
 # time per call from a profiler trace, and the card's copy bandwidth and float32 FMA rate.
 #   python experiments/bench_dynamics.py configs/bench_dynamics_gpu.yaml
-robots: [panda, talos]
+robots: [panda, talos, solo12+floating, talos+floating]
 batch_sizes: [65536, 1048576]
 batch_sizes_by_function:
   rnea_derivatives: [65536]
@@ -24,7 +24,7 @@ skip:                     # fnmatch over impl/robot/function/dtype/batch
   - "ours-pallas*/*/*derivatives*/*"   # Triton compiles the derivative kernels for minutes
   - "ours-xla*/*/rnea/*"               # the xla kernels: derivative rows only
   - "ours-xla*/*/forward_dynamics/*"
-  - "*/talos/*derivatives*/*"          # 70k–100k-operation programs: minutes of compile
+  - "*/talos*/*derivatives*/*"          # 70k–100k-operation programs: minutes of compile
   - "mjx-chain*/*"
-  - "mjx-forward/talos/*"
+  - "mjx-forward/talos*/*"
 out_dir: results/bench_dynamics_gpu

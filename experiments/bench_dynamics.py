@@ -30,6 +30,9 @@ of the same inputs, the per-call cost below which no JAX function of them can go
 peer). ``device_time: true`` (GPU) records, for every row, the time the card is busy per
 call and the kernels and copies it runs per call, from a profiler trace, beside the wall time.
 ``--xla-flags`` (or ``xla_flags:``) sets XLA flags for the run; ``--skip`` adds skip patterns.
+A robot named ``<name>+floating`` is loaded with ``floating_base=True`` (a free root joint:
+Pinocchio's ``JointModelFreeFlyer``, MuJoCo's free joint; q on SE(3), random configurations
+from ``configuration.random_configuration``).
 
 Ours: the public functions of `lietorch_cartan.dynamics` (``rnea``, ``mass_matrix``,
 ``forward_dynamics``, ``rnea_derivatives``, ``forward_dynamics_derivatives``) with each
@@ -62,7 +65,7 @@ jax.config.update("jax_enable_x64", True)  # float64 and float32 are both benchm
 
 from lietorch_cartan import dynamics  # noqa: E402
 from lietorch_cartan.benchmark import bind, device_profile, machine, measure  # noqa: E402
-from lietorch_cartan.models import load_example_robot  # noqa: E402
+from lietorch_cartan.models import configuration, load_example_robot  # noqa: E402
 
 FLOOR = "jax-dispatch-floor"  # not a peer: the cost of any jitted call with these arguments
 FUNCTIONS = ("rnea", "mass_matrix", "forward_dynamics", "rnea_derivatives",
@@ -86,11 +89,22 @@ def ours(fn: str, model, impl: str, args, vmapped: bool = False):
     return bind(jax.vmap(f) if vmapped else f, [np.ascontiguousarray(x.T) for x in args])
 
 
+def load_robot(robot: str):
+    """(model, URDF path, floating) of a config's robot name (``<name>+floating``: free root)."""
+    from lietorch_cartan.models import example_robot_urdf
+
+    name, floating = robot.removesuffix("+floating"), robot.endswith("+floating")
+    return (load_example_robot(name, floating_base=floating), str(example_robot_urdf(name)),
+            floating)
+
+
 def sample_inputs(model, batch: int, seed: int = 0):
-    """(q, qd, qdd, τ = rnea(q, qd, qdd)), float64 (n, batch): q uniform in [-π, π), qd and
-    qdd standard normal."""
+    """(q (nq, batch), qd, qdd, τ = rnea(q, qd, qdd) (nv, batch)), float64: 1-DoF coordinates
+    uniform in [-π, π), quaternions Haar-uniform (``random_configuration``), qd and qdd
+    standard normal."""
     rng = np.random.default_rng(seed)
-    q = rng.uniform(-np.pi, np.pi, (model.nv, batch))
+    keys = jax.random.split(jax.random.PRNGKey(seed), batch)
+    q = np.asarray(jax.vmap(lambda k: configuration.random_configuration(model, k))(keys)).T
     v, a = rng.normal(size=(2, model.nv, batch))
     return q, v, a, np.asarray(dynamics.rnea(model, q.T, v.T, a.T)).T
 
@@ -102,8 +116,8 @@ def arguments(fn: str, inputs):
 
 
 def floor_map(q, v, a):
-    """A trivial elementwise map of three (n, batch) arrays to one."""
-    return q * 1.0001 + v - a
+    """A trivial elementwise map of the three arrays (q (nq, batch), v, a (nv, batch))."""
+    return q * 1.0001, v - a
 
 
 def dispatch_floor(args):
@@ -151,17 +165,18 @@ class AutoDiff:
 class Pinocchio:
     name = "pinocchio"
 
-    def __init__(self, model, urdf: str, threads: int):
+    def __init__(self, model, urdf: str, threads: int, floating: bool = False):
         import pinocchio as pin
 
-        from lietorch_cartan.models import pinocchio_indices
+        from lietorch_cartan.models import pinocchio_configuration, pinocchio_indices
 
         self.pin = pin
-        self.pm = pin.buildModelFromUrdf(urdf)
+        self.pm = (pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer()) if floating
+                   else pin.buildModelFromUrdf(urdf))
         self.data = self.pm.createData()
-        _, nq_j, self.iv = pinocchio_indices(model, self.pm)
-        if np.any(nq_j != 1):
-            raise ValueError("continuous joints: Pinocchio's (cos, sin) coordinates not mapped")
+        _, _, self.iv = pinocchio_indices(model, self.pm)
+        self.config = lambda q: np.stack([pinocchio_configuration(model, self.pm, x)  # noqa: E731
+                                          for x in q.T], 1)
         self.threads = threads
         self.pool = pin.ModelPool(self.pm, threads)
 
@@ -169,7 +184,8 @@ class Pinocchio:
         if dtype != np.float64:
             return None
         pin, pm, d = self.pin, self.pm, self.data
-        q, v, a = (np.asfortranarray(self._perm(x)) for x in args)
+        q = np.asfortranarray(self.config(args[0]))
+        v, a = (np.asfortranarray(self._perm(x)) for x in args[1:])
         B = q.shape[1]
         out = np.zeros((pm.nv, B), order="F")
         cols = [(q[:, k].copy(), v[:, k].copy(), a[:, k].copy()) for k in range(B)]
@@ -195,29 +211,28 @@ class Pinocchio:
 class MuJoCo:
     name = "mujoco"
 
-    def __init__(self, model, urdf: str):
+    def __init__(self, model, urdf: str, floating: bool = False):
         import mujoco
 
-        from lietorch_cartan.models import mujoco_dof_index, mujoco_from_urdf
+        from lietorch_cartan.models import mujoco_dof_index, mujoco_from_urdf, mujoco_qpos_index
 
         self.mujoco = mujoco
-        self.m = mujoco_from_urdf(urdf)
+        self.m = mujoco_from_urdf(urdf, floating_base=floating)
         self.d = mujoco.MjData(self.m)
         self.idx = mujoco_dof_index(model, self.m)
-        if self.m.nq != self.m.nv:
-            raise ValueError("MuJoCo model with quaternion coordinates: not mapped")
+        self.iq = mujoco_qpos_index(model, self.m)
+        self.model = model
 
     def calls(self, fn, dtype, args):
         if dtype != np.float64 or fn in ("rnea_derivatives", "forward_dynamics_derivatives"):
             return None
         mj, m, d = self.mujoco, self.m, self.d
         cols = []
-        for k in range(args[0].shape[1]):
-            c = []
-            for x in args:
-                full = np.zeros(m.nv)
-                full[self.idx] = x[:, k]
-                c.append(full)
+        for k in range(args[0].shape[1]):  # MuJoCo's coordinates (world-frame free velocity)
+            mj_state = configuration.to_mujoco(self.model, args[0][:, k], args[1][:, k])
+            c = [np.zeros(m.nq), np.zeros(m.nv), np.zeros(m.nv)]
+            c[0][self.iq], c[1][self.idx] = mj_state["qpos"], mj_state["qvel"]
+            c[2][self.idx] = args[2][:, k]
             cols.append(c)
         M = np.zeros((m.nv, m.nv))
 
@@ -241,14 +256,18 @@ class MuJoCo:
 class MJX:
     name = "mjx"
 
-    def __init__(self, model, urdf: str, max_batch: int):
+    def __init__(self, model, urdf: str, max_batch: int, floating: bool = False):
         from mujoco import mjx
 
-        from lietorch_cartan.models import mujoco_dof_index, mujoco_from_urdf
+        from lietorch_cartan.models import mujoco_dof_index, mujoco_from_urdf, mujoco_qpos_index
 
         self.mjx = mjx
-        m = mujoco_from_urdf(urdf)
+        m = mujoco_from_urdf(urdf, floating_base=floating)
         self.idx = mujoco_dof_index(model, m)
+        # q is MuJoCo's qpos (identity free-joint placement); velocities are passed as they
+        # are (a free joint's linear velocity is world-frame there): the same work, timed
+        self.iq = mujoco_qpos_index(model, m)
+        self.nq = m.nq
         self.model64 = mjx.put_model(m)
         self.max_batch = max_batch
         self.nv = m.nv
@@ -263,9 +282,9 @@ class MJX:
         mx = cast(self.model64)
         d0 = cast(mjx.make_data(mx))
         full = []
-        for x in args:
-            f = np.zeros((B, self.nv), dtype)
-            f[:, self.idx] = x.T
+        for x, n, idx in zip(args, (self.nq, self.nv, self.nv), (self.iq, self.idx, self.idx)):
+            f = np.zeros((B, n), dtype)
+            f[:, idx] = x.T
             full.append(jax.device_put(f))
 
         def chain(q, v, a):
@@ -330,6 +349,10 @@ def program_cost(fn: str, model, dtype) -> dict:
             "forward_dynamics": k.forward_dynamics_program(g),
             "rnea_derivatives": k.rnea_jacobian_program(g),
             "forward_dynamics_derivatives": k.forward_dynamics_jacobian_program(g)}[fn]
+    if model.topology.multi_dof:  # the kernels run the fixed-base chart (`dynamics.api`)
+        from lietorch_cartan.dynamics.api import _kernel_model
+
+        model = _kernel_model(model)
     tree = tree_from_model(model)
     src, count = kernel_source(prog, tree, dtype, "k")
     trig = src.count("sin_v(t") + src.count("cos_v(t")
@@ -376,20 +399,18 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
     if jax.default_backend() == "gpu":
         info["card_limits"] = card_limits(float(cfg.get("min_seconds", 0.1)), bool(cfg.get("device_time")))
     for robot in cfg["robots"]:
-        model = load_example_robot(robot)
-        from lietorch_cartan.models import example_robot_urdf
-
-        urdf = str(example_robot_urdf(robot))
+        model, urdf, floating = load_robot(robot)
         peers = []
         for peer in cfg.get("peers", []):
             try:
                 if peer == "pinocchio":
-                    peers.append(Pinocchio(model, urdf, threads))
+                    peers.append(Pinocchio(model, urdf, threads, floating))
                 elif peer == "mujoco":
-                    peers.append(MuJoCo(model, urdf))
+                    peers.append(MuJoCo(model, urdf, floating))
                 elif peer == "mjx":
-                    peers.append(MJX(model, urdf, int(cfg.get("mjx_max_batch", 1 << 30))))
-                elif peer == "autodiff":
+                    peers.append(MJX(model, urdf, int(cfg.get("mjx_max_batch", 1 << 30)),
+                                     floating))
+                elif peer == "autodiff" and not floating:
                     peers.append(AutoDiff(model))
             except ImportError as err:
                 print(f"[bench] peer {peer} unavailable: {err}", flush=True)
@@ -439,7 +460,7 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                         progress_file.write_text(json.dumps({"machine": info, "rows": rows}, default=str))
     costs = {}
     for robot in cfg["robots"]:
-        model = load_example_robot(robot)
+        model = load_robot(robot)[0]
         for fn in cfg["functions"]:
             for dtype_name in cfg["dtypes"]:
                 costs[f"{robot}/{fn}/{dtype_name}"] = program_cost(fn, model, np.dtype(dtype_name))

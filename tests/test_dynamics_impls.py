@@ -354,7 +354,7 @@ def load_experiment(name: str):
 def test_benchmark_harness_smoke(tmp_path):
     """experiments/bench_dynamics.py end to end on a tiny configuration."""
     bench = load_experiment("bench_dynamics")
-    cfg = {"robots": ["ur5"], "batch_sizes": [3], "dtypes": ["float64"],
+    cfg = {"robots": ["ur5", "solo12+floating"], "batch_sizes": [3], "dtypes": ["float64"],
            "functions": ["rnea", "rnea_derivatives"], "impls": ["native"], "vmap_rows": True,
            "peers": ["pinocchio", "mujoco", "autodiff"], "rounds": 1, "min_seconds": 0.001,
            "dispatch_floor": True}

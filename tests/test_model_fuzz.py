@@ -40,6 +40,11 @@ may still count as invalid):
   loaders refuse a leaf body its joint cannot move).
 * a moving joint without ``<limit>``: urdfdom (Pinocchio) requires one; the loaders read no
   limits, so the corpus never deletes a ``<limit>``.
+* a joint renamed to ``floating`` (URDF) or ``free``/``ball`` (MJCF): supported where the
+  loaders support it (a URDF floating joint hanging from the fixed base, Pinocchio's free
+  flyer under the universe; MuJoCo's compiler allows free joints on top-level bodies only),
+  one joint per body; such files are valid on matching parameters (URDF) without the rnea
+  comparison (multi-DoF dynamics are compared in their own tests).
 """
 
 from __future__ import annotations
@@ -433,8 +438,14 @@ def pin_judge(data: bytes | None, rng):
             if not pm.existFrame(lk.get("name") or "")]
     if lost:
         return pm, f"links {lost} not in Pinocchio's model (unreachable)"
-    if pm.nv == 0 or pm.nq != sum(pm.nqs) or any(pm.nvs[j] != 1 for j in range(1, pm.njoints)):
-        return pm, "not a chain of 1-dof joints"
+    if pm.nv == 0 or pm.nq != sum(pm.nqs):
+        return pm, "no moving joint"
+    for j in range(1, pm.njoints):
+        if pm.joints[j].shortname() == "JointModelFreeFlyer":
+            if pm.parents[j] != 0:
+                return pm, f"{pm.names[j]}: a free joint below a moving body"
+        elif pm.nvs[j] != 1:
+            return pm, "not a tree of 1-dof and free joints"
     for j in range(1, pm.njoints):
         inertia, placement = pm.inertias[j], pm.jointPlacements[j]
         if not (np.all(np.isfinite(placement.homogeneous)) and np.isfinite(inertia.mass)
@@ -474,10 +485,9 @@ def mujoco_judge(data: bytes | None, path: str):
         data.decode("utf-8")
     except UnicodeDecodeError:
         return mj, "not UTF-8"
-    if (np.any(mj.body_jntnum > 1) or np.any(mj.qpos0 != 0)
-            or not np.all(np.isin(mj.jnt_type, (mujoco.mjtJoint.mjJNT_HINGE,
-                                                mujoco.mjtJoint.mjJNT_SLIDE)))):
-        return mj, "unsupported by Model (ball/free joint, several joints, ref)"
+    one_dof = np.isin(mj.jnt_type, (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE))
+    if np.any(mj.body_jntnum > 1) or np.any(mj.qpos0[mj.jnt_qposadr[one_dof]] != 0):
+        return mj, "unsupported by Model (several joints per body, ref)"
     for field in ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass",
                   "body_inertia", "jnt_axis", "jnt_pos", "site_pos", "site_quat"):
         if not np.all(np.isfinite(getattr(mj, field))):
@@ -493,21 +503,27 @@ def _rel_err(a, b) -> float:
 
 
 def _params_match_pin(model, pm) -> bool:
-    """Joint placements and merged inertias equal Pinocchio's (as test_models checks)."""
-    if set(model.joint_names) != {pm.names[j] for j in range(1, pm.njoints)}:
+    """Joint placements and merged inertias equal Pinocchio's (as test_models checks); a
+    free joint's placement is its first virtual body's, its inertia its real body's."""
+    units = model.topology.joint_units
+    if {u[0] for u in units} != {pm.names[j] for j in range(1, pm.njoints)}:
         return False
     rot, trans, mass, com, inertias = (np.asarray(a) for a in (
         model.joint_rotation, model.joint_translation, model.mass, model.com, model.inertia))
-    for i, name in enumerate(model.joint_names):
+    for name, _, vs, _ in units:
         j = pm.getJointId(name)
+        first, i = vs.start, vs.stop - 1
+        inner = slice(first + 1, i + 1)  # a chain's other bodies sit at its first one
+        if not np.all(rot[inner] == [1.0, 0.0, 0.0, 0.0]) or np.any(trans[inner]):
+            return False
         placement, inertia = pm.jointPlacements[j], pm.inertias[j]
-        w, x, y, z = rot[i]
+        w, x, y, z = rot[first]
         R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                       [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
                       [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
         scale = max(inertia.mass, np.abs(inertia.inertia).max(), 1.0)
         ok = (_rel_err(R, placement.rotation) < 1e-12
-              and _rel_err(trans[i], placement.translation) < 1e-12
+              and _rel_err(trans[first], placement.translation) < 1e-12
               and abs(mass[i] - inertia.mass) < 1e-12 * scale
               and _rel_err(com[i], inertia.lever) < 1e-12 * scale
               and np.max(np.abs(inertias[i] - inertia.inertia)) < 1e-12 * scale)
@@ -547,6 +563,8 @@ def outcome(case: Case, path, rng, base_topologies, budget: Counter):
     if case.kind == "urdf":
         if not _params_match_pin(model, judge):
             return "wrong", "parameters differ from Pinocchio's"
+    if model.topology.multi_dof:  # the rnea comparison below is for 1-DoF trees
+        return "valid", ""
     key = (case.source, model.topology)
     if key in base_topologies or budget["compiles"] > 0:
         if key not in base_topologies:

@@ -209,8 +209,10 @@ def joint(name, jtype, parent, child, extra=""):
 @pytest.mark.parametrize("xml, message", [
     (urdf(joint("j", "screw", "base", "a") + joint("k", "fixed", "a", "b")),
      "joint 'j': unknown joint type 'screw'"),
-    (urdf(joint("j", "floating", "base", "a") + joint("k", "fixed", "a", "b")),
-     "joint 'j': unsupported joint type 'floating'"),
+    (urdf(joint("j", "revolute", "base", "a") + joint("k", "floating", "a", "b")),
+     "joint 'k': a floating joint must hang from the fixed base .* parent link 'a' moves"),
+    (urdf(joint("j", "spherical", "base", "a") + joint("k", "fixed", "a", "b")),
+     "joint 'j': unsupported joint type 'spherical'"),
     (urdf(joint("j", "planar", "base", "a") + joint("k", "fixed", "a", "b")),
      "joint 'j': unsupported joint type 'planar'"),
     (urdf(joint("j", "revolute", "base", "a") + joint("k", "revolute", "a", "b")
@@ -336,9 +338,10 @@ def test_model_and_topology_errors():
 
 
 def test_mujoco_errors():
-    ball = """<mujoco><worldbody><body name="a"><joint name="j" type="ball"/>
-      <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
-    with pytest.raises(ModelError, match="joint 'j' .body 'a'.: unsupported type mjJNT_BALL"):
+    ball = """<mujoco><worldbody><body name="a"><joint name="h" axis="1 0 0"/>
+      <joint name="j" type="ball"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      </body></worldbody></mujoco>"""
+    with pytest.raises(ModelError, match="body 'a' has 2 joints"):
         from_mjcf(ball)
     two = """<mujoco><worldbody><body name="a"><joint name="j1" axis="1 0 0"/>
       <joint name="j2" axis="0 1 0"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>

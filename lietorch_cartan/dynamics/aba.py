@@ -28,6 +28,7 @@ from lietorch_cartan.kinematics._representation import SU2Representation
 from lietorch_cartan.kinematics.cartan import joint_geometry, motion_subspace
 from lietorch_cartan._internal.small import matmul, matvec, transpose
 from lietorch_cartan._internal.sweep import inward, outward, pad
+from lietorch_cartan.models.configuration import velocity_products
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 METHODS = ("aba", "crba")
@@ -90,6 +91,8 @@ def _aba(model: Model, q, qd, tau, gravity, external_forces):
     base = (jnp.zeros(6, dtype).at[3:].set(-gravity_vector(gravity, dtype)), jnp.zeros((), dtype))
     inputs = (X_all, pad(bias_acc, 0.0), pad(U, 0.0), pad(D, 1.0), pad(u, 0.0), S_all)
     _, qdd = outward(top, acceleration, base, inputs)
+    if top.multi_dof:  # from the virtual chains' accelerations to v̇ (`configuration`)
+        qdd = qdd + velocity_products(model, qd)
     return qdd
 
 
@@ -99,7 +102,8 @@ def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external
     """Joint accelerations q̈ (nv,) = M(q)⁻¹ (τ − h(q, q̇) + Σ Jᵀ f_ext) for q, qd, tau (nv,);
     ``external_forces`` (nb, 6) as in :func:`rnea`. ``method``: ``"aba"`` (articulated body
     algorithm, O(n)) or ``"crba"`` (Cholesky solve with the CRBA mass matrix and RNEA bias)."""
-    q, qd, tau = (check_vector(model, x, n) for x, n in ((q, "q"), (qd, "qd"), (tau, "tau")))
+    q = check_vector(model, q, "q", model.nq)
+    qd, tau = (check_vector(model, x, n) for x, n in ((qd, "qd"), (tau, "tau")))
     if method == "aba":
         return _aba(model, q, qd, tau, gravity, external_forces)
     if method == "crba":

@@ -27,6 +27,8 @@ traced model (∂/∂ inertial parameters) yes        no      no      no
 ``representation="su2"``               yes        no      no      no
 ``forward_dynamics(method="crba")``    yes        no      no      no
 traced / per-sample gravity            yes        yes¹    yes¹    yes¹
+free root joint (floating base)        yes        yes⁴    yes⁴    yes⁴
+spherical joints                       yes        no      no      no
 float32, float64                       yes        yes     yes     yes
 devices                                any        CPU     any     GPU²
 derivative order (q, qd, qdd/τ)        any        1³      any     1³
@@ -36,7 +38,14 @@ derivative order (q, qd, qdd/τ)        any        1³      any     1³
 ``LIETORCH_CARTAN_PALLAS_INTERPRET=1`` (Pallas' interpreter, for tests). ³ ``rnea`` and
 ``forward_dynamics`` by their analytical derivative kernels (a second derivative raises a
 TypeError naming xla and the reference); ``mass_matrix``'s derivatives, of any order, are the
-reference's.
+reference's. ⁴ the kernels of the fixed-base chart with the root at the identity: the base
+pose enters only through gravity in the base frame, Rᵀg, which the kernels take as a base
+acceleration (so it stays differentiable), and the virtual chain's velocity products are
+added (`models.configuration`); the (q, v) derivatives' base columns are formed from M.
+
+Configurations ``q`` are (*batch, nq) (nq > nv with free or spherical joints: quaternions,
+`models.configuration`), velocities, accelerations and forces (*batch, nv); derivatives
+w.r.t. q are in tangent coordinates (nv columns: q ⊕ δ, ``configuration.integrate``).
 Computation happens in the promoted dtype of the model and the inputs (a float32 state on a
 float64 model computes in float64: ``model.astype(jnp.float32)`` for float32 kernels).
 """
@@ -57,6 +66,9 @@ from lietorch_cartan.dynamics import rollout as _rollout
 from lietorch_cartan.dynamics._fast import functions as _kernels
 from lietorch_cartan.dynamics._fast.engine import engine_for
 from lietorch_cartan.dynamics._fast.programs import BACKENDS
+from lietorch_cartan.groups import _quaternion as Q
+from lietorch_cartan.groups.base import hat3
+from lietorch_cartan.models import configuration
 from lietorch_cartan.models.model import Model, state_dtype
 
 DEFAULT_GRAVITY = _rnea.DEFAULT_GRAVITY
@@ -95,6 +107,8 @@ def _kernel_backend(name: str, model: Model, impl: str, unsupported: dict[str, b
     if impl == "reference":
         return None
     reasons = [what for what, present in unsupported.items() if present]
+    if any(kind == "spherical" for kind, _, _ in model.topology.multi_dof):
+        reasons.append("spherical joints (the kernels take a free root joint only)")
     if _traced(model):
         reasons.insert(0, "a traced model (derivatives w.r.t. or vmap over model parameters)")
     if impl == "auto":
@@ -107,13 +121,16 @@ def _kernel_backend(name: str, model: Model, impl: str, unsupported: dict[str, b
 
 def _inputs(name: str, model: Model, **xs):
     """The state arguments as arrays of one float dtype (integers promoted, half precision
-    refused) and their common batch shape (each (*batch, nv), broadcast against each other);
-    ValueError/TypeError naming the argument."""
+    refused) and their common batch shape (configurations ``q``/``q0`` (*batch, nq), the
+    others (*batch, nv), broadcast against each other); ValueError/TypeError naming the
+    argument."""
     arrays = {k: jnp.asarray(v) for k, v in xs.items()}
     for k, x in arrays.items():
-        if x.ndim < 1 or x.shape[-1] != model.nv:
-            raise ValueError(f"{name}: {k} must have shape (*batch, {model.nv}) for joints "
-                             f"{model.joint_names}, got {x.shape}")
+        n = model.nq if k in ("q", "q0") else model.nv
+        if x.ndim < 1 or x.shape[-1] != n:
+            what = "nq" if n != model.nv else "nv"
+            raise ValueError(f"{name}: {k} must have shape (*batch, {n}) ({what}) for joints "
+                             f"{[u[0] for u in model.topology.joint_units]}, got {x.shape}")
         if not (jnp.issubdtype(x.dtype, jnp.floating) or jnp.issubdtype(x.dtype, jnp.integer)):
             raise TypeError(f"{name}: {k} must be real, got dtype {x.dtype}")
         if jnp.issubdtype(x.dtype, jnp.floating) and jnp.finfo(x.dtype).bits < 32:
@@ -181,6 +198,54 @@ def _per_sample_gravity(g):
     return 1 if g.ndim > 1 else None
 
 
+# -- a free root joint on the kernels ------------------------------------------------------
+_kernel_models: dict[int, tuple[weakref.ref, Model]] = {}
+
+
+def _floating(model: Model) -> bool:
+    """Whether the model has a free root joint (its only multi-DoF joint on the kernels)."""
+    return bool(model.topology.multi_dof)
+
+
+def _kernel_model(model: Model) -> Model:
+    """The fixed-base chart of a free-root model with the root at the identity (cached per
+    model object), on which the kernels run (module docstring, ⁴)."""
+    hit = _kernel_models.get(id(model))
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    with jax.ensure_compile_time_eval():  # concrete also when first asked inside a trace
+        chart, _ = configuration.chart(model, configuration.neutral(model))
+        chart = configuration._replace(
+            chart, joint_rotation=chart.joint_rotation.at[0].set(
+                jnp.asarray([1.0, 0.0, 0.0, 0.0])),
+            joint_translation=chart.joint_translation.at[0].set(0.0))
+    key = id(model)
+    _kernel_models[key] = (weakref.ref(model, lambda _, key=key: _kernel_models.pop(key, None)),
+                           chart)
+    return chart
+
+
+_ZERO_GRAVITY = ((0.0, 0.0, 0.0), None)
+
+
+def _floating_state(model: Model, q, qd, g, batch):
+    """(chart coordinates (*batch, nb), velocities (*batch, nv), gravity in the base frame
+    Rᵀg (*batch, 3), velocity products c (*batch, nv)) for the kernels of a free root."""
+    q = jnp.broadcast_to(q, batch + q.shape[-1:])
+    qd = jnp.broadcast_to(qd, batch + qd.shape[-1:])
+    rotation = Q.qmul(model.joint_rotation[0].astype(q.dtype),
+                      q[..., 3:7] / jnp.linalg.norm(q[..., 3:7], axis=-1, keepdims=True))
+    g_base = Q.qrotate(Q.qconj(rotation), jnp.broadcast_to(g, batch + (3,)))
+    qv = jnp.concatenate([jnp.zeros(batch + (6,), q.dtype), q[..., 7:]], -1)
+    return qv, qd, g_base, configuration.velocity_products(model, qd)
+
+
+def _base_products_jacobian(model: Model, qd):
+    """∂c/∂v of the free root's block (*batch, 6, 6) at velocities qd (*batch, nv)."""
+    one = jax.jacfwd(lambda v: configuration.velocity_products(model, v)[:6])
+    return jnp.vectorize(lambda v: one(v)[:, :6], signature="(n)->(k,k)")(qd)
+
+
 def _reference_with_forces(one, batch, states, g, external_forces):
     """``one(*states, g, fext)`` per sample: states (*batch, nv), gravity (3,) or (*batch, 3),
     ``external_forces`` None, (nb, 6) shared or (*batch, nb, 6)."""
@@ -202,6 +267,11 @@ def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None
         f"representation={representation!r}": representation != "so3"})
     (q, qd, qdd), batch, dtype = _inputs("rnea", model, q=q, qd=qd, qdd=qdd)
     g, batch = _gravity("rnea", gravity, batch, dtype)
+    if backend is not None and _floating(model):
+        qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
+        qdd = (qdd - c).at[..., :3].add(-g_base)
+        return _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch, "rnea", qv, qd,
+                            qdd)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "rnea", q, qd, qdd)
 
@@ -228,6 +298,8 @@ def gravity_torques(model: Model, q, gravity=DEFAULT_GRAVITY, *, impl: str = "au
     g, batch = _gravity("gravity_torques", gravity, batch, dtype)
     if backend is not None:
         zero = jnp.zeros((model.nv,), dtype)
+        if _floating(model):
+            return rnea(model, q, zero, zero, g[1], impl=impl)
         return _kernel_call(backend, model, g, batch, "rnea", q, zero, zero)
     return _reference_call(lambda q, g: _crba.gravity_torques(model, q, g), batch, (q, g[1]),
                            (1, _per_sample_gravity(g[1])))
@@ -247,6 +319,9 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
 
     @jax.custom_jvp
     def kernel(q):
+        if _floating(model):
+            qv = jnp.concatenate([jnp.zeros(q.shape[:-1] + (6,), q.dtype), q[..., 7:]], -1)
+            return _kernel_call(backend, _kernel_model(model), None, batch, "mass_matrix", qv)[0]
         return _kernel_call(backend, model, None, batch, "mass_matrix", q)[0]
 
     @kernel.defjvp
@@ -267,6 +342,11 @@ def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external
         "external_forces": external_forces is not None, f"method={method!r}": method != "aba"})
     (q, qd, tau), batch, dtype = _inputs("forward_dynamics", model, q=q, qd=qd, tau=tau)
     g, batch = _gravity("forward_dynamics", gravity, batch, dtype)
+    if backend is not None and _floating(model):
+        qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
+        a = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch, "forward_dynamics",
+                         qv, qd, tau)
+        return (a + c).at[..., :3].add(g_base)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "forward_dynamics", q, qd, tau)
 
@@ -284,11 +364,23 @@ def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl:
     backend = _kernel_backend("rnea_derivatives", model, impl, {})
     (q, qd, qdd), batch, dtype = _inputs("rnea_derivatives", model, q=q, qd=qd, qdd=qdd)
     g, batch = _gravity("rnea_derivatives", gravity, batch, dtype)
+    if backend is not None and _floating(model):
+        qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
+        qdd = (qdd - c).at[..., :3].add(-g_base)
+        dq, dv, M = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch,
+                                 "rnea_jacobians", qv, qd, qdd)[1:]
+        # base: translation invariant; rotating it by δ turns Rᵀg by g_b × δ (a base
+        # acceleration −g_b): ∂τ/∂δ = −M[:, :3] ĝ_b; the velocity products: ∂τ/∂v −= M ∂c/∂v
+        dq = dq.at[..., :3].set(0.0).at[..., 3:6].set(-M[..., :, :3] @ hat3(g_base))
+        dv = dv.at[..., :6].add(-M[..., :, :6] @ _base_products_jacobian(model, qd))
+        return dq, dv, M
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "rnea_jacobians", q, qd, qdd)[1:]
 
     def one(q, qd, qdd, g):
-        dq, dv = jax.jacfwd(lambda a, b: _rnea.rnea(model, a, b, qdd, g), (0, 1))(q, qd)
+        tangent = jnp.zeros((model.nv,), qd.dtype)
+        dq, dv = jax.jacfwd(lambda d, b: _rnea.rnea(
+            model, configuration.integrate(model, q, d), b, qdd, g), (0, 1))(tangent, qd)
         return dq, dv, _crba.mass_matrix(model, q)
 
     return _reference_call(one, batch, (q, qd, qdd, g[1]), (1, 1, 1, _per_sample_gravity(g[1])))
@@ -302,13 +394,22 @@ def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVI
     (q, qd, tau), batch, dtype = _inputs("forward_dynamics_derivatives", model, q=q, qd=qd,
                                          tau=tau)
     g, batch = _gravity("forward_dynamics_derivatives", gravity, batch, dtype)
+    if backend is not None and _floating(model):
+        qv, qd, g_base, _ = _floating_state(model, q, qd, g[1], batch)
+        dq, dv, Minv = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch,
+                                    "forward_dynamics_jacobians", qv, qd, tau)[1:]
+        # q̈ = q̈_chart + c(v) + (g_b, 0, …) (`rnea_derivatives`)
+        dq = dq.at[..., :6].set(0.0).at[..., :3, 3:6].set(hat3(g_base))
+        dv = dv.at[..., :6, :6].add(_base_products_jacobian(model, qd))
+        return dq, dv, Minv
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "forward_dynamics_jacobians",
                             q, qd, tau)[1:]
 
     def one(q, qd, tau, g):
-        f = lambda a, b: _aba.forward_dynamics(model, a, b, tau, g)  # noqa: E731
-        dq, dv = jax.jacfwd(f, (0, 1))(q, qd)
+        f = lambda d, b: _aba.forward_dynamics(  # noqa: E731
+            model, configuration.integrate(model, q, d), b, tau, g)
+        dq, dv = jax.jacfwd(f, (0, 1))(jnp.zeros((model.nv,), qd.dtype), qd)
         return dq, dv, jnp.linalg.inv(_crba.mass_matrix(model, q))
 
     return _reference_call(one, batch, (q, qd, tau, g[1]), (1, 1, 1, _per_sample_gravity(g[1])))
@@ -316,9 +417,10 @@ def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVI
 
 def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_euler",
             gravity=DEFAULT_GRAVITY, *, impl: str = "auto"):
-    """Fixed-step simulation from (q0, qd0) (*batch, nv) under torques ``tau`` (*batch, T, nv),
-    ``tau[..., k, :]`` held over [k·dt, (k+1)·dt]: (q, qd), each (*batch, T+1, nv), row 0
-    the start. ``integrator`` ``"semi_implicit_euler"`` or ``"rk4"``: MuJoCo's ``mjINT_EULER``
+    """Fixed-step simulation from q0 (*batch, nq), qd0 (*batch, nv) under torques ``tau``
+    (*batch, T, nv), ``tau[..., k, :]`` held over [k·dt, (k+1)·dt]: (q (*batch, T+1, nq),
+    qd (*batch, T+1, nv)), row 0 the start (free and spherical joints on their groups,
+    `lietorch_cartan.dynamics.rollout`). ``integrator`` ``"semi_implicit_euler"`` or ``"rk4"``: MuJoCo's ``mjINT_EULER``
     and ``mjINT_RK4`` operation for operation (`lietorch_cartan.dynamics.rollout`).
     Differentiable in (q0, qd0, tau), and on the reference in dt, gravity and the model."""
     if integrator not in INTEGRATORS:
@@ -343,13 +445,24 @@ def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_eul
         return _reference_call(one, batch, (q0, qd0, tau, g[1]),
                                (1, 1, 2, _per_sample_gravity(g[1])))
     folded, gv = g
-    eng = engine_for(model, folded, backend)
-    fd_kernel = _kernels.functions(eng)["forward_dynamics"]
-    extra = [] if folded is not None else [_flat(gv, batch)]
     steps = jnp.moveaxis(jnp.broadcast_to(tau, batch + tau.shape[-2:]).reshape(
         (-1,) + tau.shape[-2:]), 1, 0)  # (T, N, nv)
-    qs, qds = _rollout.scan_steps(integrator, lambda q, qd, t: fd_kernel(q, qd, t, *extra),
-                                  _flat(q0, batch), _flat(qd0, batch), steps,
-                                  jnp.asarray(dt, dtype))
+    if _floating(model):
+        flat_g = _flat(gv, batch)
+        space = _rollout.manifold(model)
+        space = _rollout.Manifold(jax.vmap(space.retract), jax.vmap(space.dexpinv))
+
+        def fd(q, qd, t):
+            return forward_dynamics(model, q, qd, t, flat_g, impl=backend)
+    else:
+        space = None
+        eng = engine_for(model, folded, backend)
+        fd_kernel = _kernels.functions(eng)["forward_dynamics"]
+        extra = [] if folded is not None else [_flat(gv, batch)]
+
+        def fd(q, qd, t):
+            return fd_kernel(q, qd, t, *extra)
+    qs, qds = _rollout.scan_steps(integrator, fd, _flat(q0, batch), _flat(qd0, batch), steps,
+                                  jnp.asarray(dt, dtype), space)
     return tuple(jnp.moveaxis(x, 0, 1).reshape(batch + x.shape[:1] + x.shape[2:])
                  for x in (qs, qds))

@@ -79,6 +79,10 @@ def coriolis_matrix(model: Model, q, qd):
     """C(q, q̇) (nv, nv) from the Christoffel symbols of M (forward-mode derivatives of the
     CRBA): C_ij = ½ Σ_k (∂_k M_ij + ∂_j M_ik − ∂_i M_jk) q̇_k; then Ṁ − 2C is skew and
     C q̇ = h(q, q̇) − g(q)."""
+    if model.topology.multi_dof:
+        raise ValueError("coriolis_matrix: models with free or spherical joints are not "
+                         "supported (∂M/∂q is not a tangent derivative there); use "
+                         "dynamics.bias_forces for C(q, q̇) q̇ + g(q)")
     q = check_vector(model, q, "q", model.nq)
     qd = check_vector(model, qd, "qd").astype(state_dtype(model, q, qd))
     dM = jax.jacfwd(lambda x: mass_matrix(model, x))(q.astype(qd.dtype))  # [i, j, k] = ∂_k M_ij

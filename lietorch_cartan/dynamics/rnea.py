@@ -44,12 +44,13 @@ def gravity_vector(gravity, dtype):
 @functools.partial(jax.jit, static_argnames=("representation",))
 def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None,
          representation: str = "so3"):
-    """Joint forces τ (nv,) = M(q) q̈ + C(q, q̇) q̇ + g(q) − Σ Jᵀ f_ext at the state (q, qd,
-    qdd), each (nv,); ``gravity`` (3,) in world coordinates; ``external_forces`` (nb, 6) or
+    """Joint forces τ (nv,) = M(q) q̈ + C(q, q̇) q̇ + g(q) − Σ Jᵀ f_ext at the state q (nq,),
+    qd, qdd (nv,); ``gravity`` (3,) in world coordinates; ``external_forces`` (nb, 6) or
     None (module docstring); ``representation`` ``"so3"`` or ``"su2"`` (the algebra the
     recursions run in; same numbers)."""
     rep = get_representation(representation)
-    q, qd, qdd = (check_vector(model, x, n) for x, n in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
+    q = check_vector(model, q, "q", model.nq)
+    qd, qdd = (check_vector(model, x, n) for x, n in ((qd, "qd"), (qdd, "qdd")))
     dtype = state_dtype(model, q, qd, qdd)
     top = model.topology
     conn = outward(model, q, qd, qdd, -gravity_vector(gravity, dtype), rep)

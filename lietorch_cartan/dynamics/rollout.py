@@ -25,14 +25,21 @@ start of the step, and the final update through ``mj_advance`` with the B-weight
 ``simulate`` integrates the same zero-order-hold ODE with diffrax's adaptive solvers (the
 knots are jump times of the step-size controller), a reference for accuracy studies.
 
-All joints of a toolkit model have one coordinate (``nq == nv``), so positions integrate
-as q + dt·q̇ (MuJoCo's ``mj_integratePos`` for hinge and slide joints). Everything is
+For 1-DoF joints positions integrate as q + dt·q̇ (MuJoCo's ``mj_integratePos`` for hinge
+and slide joints). Free and spherical joints integrate on their groups
+(`models.configuration`): q ⊕ dt·q̇ with the SE(3) / SO(3) exponential, and the RK4 stages
+as Runge–Kutta–Munthe-Kaas (stage velocities mapped by ``dexp_inverse``, which is the
+identity for 1-DoF joints, so those steps are unchanged): fourth order on the manifold.
+MuJoCo integrates a free joint's position with its world-frame velocity, so floating-base
+rollouts agree with ``mj_step`` to the integrators' truncation error, not to rounding.
+``simulate`` integrates raw coordinates with ``configuration_rate``. Everything is
 differentiable (``jax.grad`` through the scan or the diffrax solve).
 """
 
 from __future__ import annotations
 
 import functools
+from typing import Callable, NamedTuple
 
 import diffrax
 import jax
@@ -41,6 +48,7 @@ from jaxtyping import Array, Float
 
 from lietorch_cartan.dynamics.aba import forward_dynamics
 from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY, gravity_vector
+from lietorch_cartan.models import configuration
 from lietorch_cartan.models.model import Model, state_dtype
 
 INTEGRATORS: tuple[str, ...] = ("semi_implicit_euler", "rk4")
@@ -55,9 +63,9 @@ def _check_inputs(model: Model, q0, qd0, tau, integrator: str | None = None):
         raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
     q0, qd0, tau = jnp.asarray(q0), jnp.asarray(qd0), jnp.asarray(tau)
     nv = model.nv
-    for name, x in (("q0", q0), ("qd0", qd0)):
-        if x.shape != (nv,):
-            raise ValueError(f"{name} must have shape ({nv},) for joints {model.joint_names}, "
+    for name, x, n in (("q0", q0, model.nq), ("qd0", qd0, nv)):
+        if x.shape != (n,):
+            raise ValueError(f"{name} must have shape ({n},) for joints {model.joint_names}, "
                              f"got {x.shape}")
     if tau.ndim != 2 or tau.shape[1] != nv:
         raise ValueError(f"tau must have shape (T, {nv}) (one torque per step), got {tau.shape}")
@@ -65,33 +73,56 @@ def _check_inputs(model: Model, q0, qd0, tau, integrator: str | None = None):
     return q0.astype(dtype), qd0.astype(dtype), tau.astype(dtype), dtype
 
 
-def _euler(fd, q, qd, tau, dt):
+class Manifold(NamedTuple):
+    """How positions move: ``retract(q, d)`` = q ⊕ d and ``dexpinv(θ, v)`` the RKMK stage
+    map (`models.configuration.integrate` / ``dexp_inverse``); None: q + d, v."""
+
+    retract: Callable
+    dexpinv: Callable
+
+
+def manifold(model: Model) -> Manifold | None:
+    """The per-sample Manifold of a model with free or spherical joints, else None."""
+    if not model.topology.multi_dof:
+        return None
+    return Manifold(lambda q, d: configuration.integrate(model, q, d),
+                    lambda t, v: configuration.dexp_inverse(model, t, v))
+
+
+def _retract(space, q, d):
+    return q + d if space is None else space.retract(q, d)
+
+
+def _euler(fd, q, qd, tau, dt, space=None):
     """Semi-implicit Euler with the accelerations ``fd(q, qd, tau)``: (q, qd) → next."""
     qdd = fd(q, qd, tau)
     qd_next = qd + qdd * dt
-    return q + dt * qd_next, qd_next
+    return _retract(space, q, dt * qd_next), qd_next
 
 
-def _rk4(fd, q, qd, tau, dt):
-    """Classical RK4 with the accelerations ``fd(q, qd, tau)``, in MuJoCo's order.
+def _rk4(fd, q, qd, tau, dt, space=None):
+    """Classical RK4 with the accelerations ``fd(q, qd, tau)``, in MuJoCo's order (on a
+    ``space`` with group-valued joints: Runge–Kutta–Munthe-Kaas, module docstring).
 
     The four stages run as one ``lax.scan`` (one forward-dynamics graph to compile instead
     of four); the first stage uses A₁ = 0 on a zero acceleration, which reproduces
     (q, q̇) exactly, and the sums start from zero (0 + x·B₁ = x·B₁ exactly). Elementwise in
-    the state, so any layout works (per sample (nv,), batch-minor (nv, B)).
+    the state (without a ``space``), so any layout works.
     """
-    ab = jnp.asarray([(0.0, _RK4_B[0])] + list(zip(_RK4_A, _RK4_B[1:])), q.dtype)
+    ab = jnp.asarray([(0.0, _RK4_B[0])] + list(zip(_RK4_A, _RK4_B[1:])), qd.dtype)
 
     def stage(carry, ab_i):
-        qd_i, qdd_i, qd_sum, qdd_sum = carry
+        k_i, qdd_i, k_sum, qdd_sum = carry
         a, b = ab_i[0], ab_i[1]
-        q_i, qd_i = q + dt * (qd_i * a), qd + (qdd_i * a) * dt
+        theta = dt * (k_i * a)
+        q_i, qd_i = _retract(space, q, theta), qd + (qdd_i * a) * dt
         qdd_i = fd(q_i, qd_i, tau)
-        return (qd_i, qdd_i, qd_sum + qd_i * b, qdd_sum + qdd_i * b), None
+        k_i = qd_i if space is None else space.dexpinv(theta, qd_i)
+        return (k_i, qdd_i, k_sum + k_i * b, qdd_sum + qdd_i * b), None
 
     zero = jnp.zeros_like(qd)
-    (_, _, qd_sum, qdd_sum), _ = jax.lax.scan(stage, (qd, zero, zero, zero), ab)
-    return q + dt * qd_sum, qd + qdd_sum * dt
+    (_, _, k_sum, qdd_sum), _ = jax.lax.scan(stage, (qd, zero, zero, zero), ab)
+    return _retract(space, q, dt * k_sum), qd + qdd_sum * dt
 
 
 #: integrator name → step(fd, q, qd, tau, dt) → (q, qd) of the next step
@@ -104,21 +135,22 @@ def _model_fd(model: Model, gravity, method: str):
 
 def euler_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
     """One semi-implicit Euler step (MuJoCo's ``mj_Euler`` without damping): (q, qd) → next."""
-    return _euler(_model_fd(model, gravity, method), q, qd, tau, dt)
+    return _euler(_model_fd(model, gravity, method), q, qd, tau, dt, manifold(model))
 
 
 def rk4_step(model: Model, q, qd, tau, dt, gravity=DEFAULT_GRAVITY, method: str = "aba"):
     """One classical RK4 step in MuJoCo's ``mj_RungeKutta`` order of operations."""
-    return _rk4(_model_fd(model, gravity, method), q, qd, tau, dt)
+    return _rk4(_model_fd(model, gravity, method), q, qd, tau, dt, manifold(model))
 
 
-def scan_steps(integrator: str, fd, q0, qd0, tau, dt):
-    """(q, qd), each (T+1, *q0.shape): the ``integrator``'s step with the accelerations
-    ``fd(q, qd, tau_k)`` applied once per row of ``tau`` (T, *q0.shape), row 0 the start."""
+def scan_steps(integrator: str, fd, q0, qd0, tau, dt, space: Manifold | None = None):
+    """(q, qd), each (T+1, ...): the ``integrator``'s step with the accelerations
+    ``fd(q, qd, tau_k)`` applied once per row of ``tau`` (T, ...), row 0 the start;
+    positions moved on ``space`` (None: q + d)."""
     step = STEPS[integrator]
 
     def body(state, tau_k):
-        nxt = step(fd, *state, tau_k, dt)
+        nxt = step(fd, *state, tau_k, dt, space)
         return nxt, nxt
 
     _, (q, qd) = jax.lax.scan(body, (q0, qd0), tau)
@@ -126,12 +158,12 @@ def scan_steps(integrator: str, fd, q0, qd0, tau, dt):
 
 
 @functools.partial(jax.jit, static_argnames=("integrator", "method"))
-def rollout(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],
+def rollout(model: Model, q0: Float[Array, " nq"], qd0: Float[Array, " nv"],
             tau: Float[Array, "T nv"], dt, integrator: str = "semi_implicit_euler",
             gravity=DEFAULT_GRAVITY, method: str = "aba"
-            ) -> tuple[Float[Array, "T+1 nv"], Float[Array, "T+1 nv"]]:
-    """Fixed-step simulation from (q0, qd0) (nv,) under torques ``tau`` (T, nv), ``tau[k]``
-    held over [k·dt, (k+1)·dt]. Returns (q, qd), each (T+1, nv), row 0 the initial state.
+            ) -> tuple[Float[Array, "T+1 nq"], Float[Array, "T+1 nv"]]:
+    """Fixed-step simulation from q0 (nq,), qd0 (nv,) under torques ``tau`` (T, nv), ``tau[k]``
+    held over [k·dt, (k+1)·dt]. Returns (q (T+1, nq), qd (T+1, nv)), row 0 the initial state.
 
     ``integrator``: ``"semi_implicit_euler"`` or ``"rk4"``, MuJoCo's ``mjINT_EULER`` and
     ``mjINT_RK4`` step for step (module docstring); ``gravity`` (3,); ``method`` the
@@ -141,14 +173,14 @@ def rollout(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],
     q0, qd0, tau, dtype = _check_inputs(model, q0, qd0, tau, integrator)
     dt = jnp.asarray(dt, dtype)
     g = gravity_vector(gravity, dtype)
-    return scan_steps(integrator, _model_fd(model, g, method), q0, qd0, tau, dt)
+    return scan_steps(integrator, _model_fd(model, g, method), q0, qd0, tau, dt, manifold(model))
 
 
-def simulate(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],
+def simulate(model: Model, q0: Float[Array, " nq"], qd0: Float[Array, " nv"],
              tau: Float[Array, "T nv"], dt, gravity=DEFAULT_GRAVITY, *, rtol: float = 1e-10,
              atol: float = 1e-10, solver: diffrax.AbstractSolver | None = None,
              max_steps: int = 100_000, adjoint: diffrax.AbstractAdjoint | None = None
-             ) -> tuple[Float[Array, "T+1 nv"], Float[Array, "T+1 nv"]]:
+             ) -> tuple[Float[Array, "T+1 nq"], Float[Array, "T+1 nv"]]:
     """Adaptive-step solution of q̈ = FD(q, q̇, τ(t)) with the zero-order-hold torque of
     :func:`rollout` (same arguments), sampled at the knots t_k = k·dt: (q, qd) (T+1, nv).
 
@@ -166,7 +198,8 @@ def simulate(model: Model, q0: Float[Array, " nv"], qd0: Float[Array, " nv"],
     def field(t, y, args):
         q, qd = y
         k = jnp.clip(jnp.searchsorted(ts, t, side="right") - 1, 0, n_steps - 1)
-        return qd, forward_dynamics(model, q, qd, tau[k], g)
+        rate = configuration.configuration_rate(model, q, qd) if model.topology.multi_dof else qd
+        return rate, forward_dynamics(model, q, qd, tau[k], g)
 
     controller = diffrax.ClipStepSizeController(diffrax.PIDController(rtol=rtol, atol=atol),
                                                 jump_ts=ts)

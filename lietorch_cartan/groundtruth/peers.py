@@ -2,9 +2,14 @@
 
 Shapes: initial states ``q0``, ``qd0`` (B, nv); torques ``tau`` (B, T, nv), ``tau[b, k]``
 held over step k (MuJoCo's ``qfrc_applied``); trajectories (B, T+1, nv), row 0 the initial
-state. Dynamics at states ``q``, ``qd``, ``tau``, ``qdd`` (N, nv): forward accelerations
-(N, nv), mass matrices (N, nv, nv), inverse dynamics (N, nv) (``mj_inverse``/``mjx.inverse``:
-M q̈ + bias, the force that produces ``qdd``).
+state. Dynamics at states ``q`` (N, nq), ``qd``, ``tau``, ``qdd`` (N, nv): forward
+accelerations (N, nv), mass matrices (N, nv, nv), inverse dynamics (N, nv) (``mj_inverse``/
+``mjx.inverse``: M q̈ + bias, the force that produces ``qdd``).
+
+Models with free or spherical joints (`lietorch_cartan.models.configuration`): the peers'
+dynamics at given states (``pinocchio_dynamics``, ``mujoco_dynamics``, ``toolkit_dynamics``)
+take q (N, nq) and return everything in the toolkit's coordinates; the rollouts and MJX take
+1-DoF models only (ValueError otherwise).
 
 * toolkit: ``dynamics.rollout`` / ``forward_dynamics``, ``mass_matrix``, ``rnea`` through
   the reference recursion (``impl="reference"``) or the kernels (``impl="auto"``);
@@ -31,8 +36,9 @@ from mujoco import mjx
 from mujoco import rollout as mj_rollout_module
 
 from lietorch_cartan import dynamics
-from lietorch_cartan.models.robots import (mujoco_dof_index, pinocchio_configuration,
-                                           pinocchio_indices)
+from lietorch_cartan.models import configuration
+from lietorch_cartan.models.robots import (mujoco_dof_index, mujoco_qpos_index,
+                                           pinocchio_configuration, pinocchio_indices)
 from lietorch_cartan.groundtruth.harness import GroundTruth
 
 MJX_DTYPES = ("float32", "float64")
@@ -49,12 +55,22 @@ def _batch_inputs(gt: GroundTruth, q0, qd0, tau):
 
 
 def _states(gt: GroundTruth, *xs):
-    nv = gt.nv
+    """(q (N, nq), the others (N, nv)) as float64 arrays; ValueError on other shapes."""
+    nq, nv = gt.model.nq, gt.model.nv
     out = [np.asarray(x, dtype=np.float64) for x in xs]
-    for x in out:
-        if x.ndim != 2 or x.shape[1] != nv or x.shape[0] != out[0].shape[0]:
-            raise ValueError(f"states must all have shape (N, {nv}), got {[y.shape for y in out]}")
+    for k, x in enumerate(out):
+        n = nq if k == 0 else nv
+        if x.ndim != 2 or x.shape[1] != n or x.shape[0] != out[0].shape[0]:
+            raise ValueError(f"states must have shapes (N, {nq}) (q) and (N, {nv}), got "
+                             f"{[y.shape for y in out]}")
     return out
+
+
+def _one_dof_only(gt: GroundTruth, what: str):
+    if gt.model.topology.multi_dof:
+        raise ValueError(f"{what}: models with free or spherical joints "
+                         f"({[e[2] for e in gt.model.topology.multi_dof]}) are not supported "
+                         "(pinocchio_dynamics, mujoco_dynamics and toolkit_dynamics are)")
 
 
 # -- toolkit ---------------------------------------------------------------------------------
@@ -96,6 +112,7 @@ def toolkit_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype=None, impl: str = "
 def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None):
     """MuJoCo C ``mj_step`` rollouts via ``mujoco.rollout`` on ``nthread`` threads (default:
     all cores): (q, qd) (B, T+1, nv) float64."""
+    _one_dof_only(gt, "mujoco_rollouts")
     q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
     m, idx = gt.mj_model, gt.dof_index
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -122,16 +139,19 @@ def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None):
 # -- Pinocchio and MuJoCo C at given states --------------------------------------------------
 def _peer_states(model, q, qd, qdd, tau):
     xs = [np.atleast_2d(np.asarray(y, np.float64)) for y in (q, qd, qdd, tau)]
-    if any(x.shape != xs[0].shape or x.shape[1] != model.nv for x in xs):
-        raise ValueError(f"q, qd, qdd, tau must all have shape (N, {model.nv}), got "
-                         f"{[x.shape for x in xs]}")
+    if (xs[0].ndim != 2 or xs[0].shape[1] != model.nq
+            or any(x.shape != (xs[0].shape[0], model.nv) for x in xs[1:])):
+        raise ValueError(f"q must have shape (N, {model.nq}) and qd, qdd, tau (N, {model.nv}), "
+                         f"got {[x.shape for x in xs]}")
     return xs
 
 
 def pinocchio_dynamics(model, pin_model, *, q, qd, qdd, tau) -> dict[str, np.ndarray]:
-    """Pinocchio's ``rnea`` at (q, qd, qdd) (N, nv), ``crba`` (N, nv, nv, symmetrised) and
-    ``aba`` at (q, qd, tau) (N, nv), in ``model``'s joint order and coordinates (keys
-    ``rnea``, ``mass_matrix``, ``forward_dynamics``), float64."""
+    """Pinocchio's ``rnea`` at (q, qd, qdd), ``crba`` (N, nv, nv, symmetrised) and ``aba``
+    at (q, qd, tau), q (N, nq), the others (N, nv), in ``model``'s joint order and
+    coordinates (keys ``rnea``, ``mass_matrix``, ``forward_dynamics``), float64. Free and
+    spherical joints: q through ``robots.pinocchio_configuration`` (quaternions x, y, z, w);
+    Pinocchio's free-flyer and spherical v, a and τ are the toolkit's (body frame)."""
     import pinocchio as pin
 
     data = pin_model.createData()
@@ -148,26 +168,73 @@ def pinocchio_dynamics(model, pin_model, *, q, qd, qdd, tau) -> dict[str, np.nda
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+def _quat_matrix(wxyz) -> np.ndarray:
+    w, x, y, z = np.asarray(wxyz, np.float64) / np.linalg.norm(wxyz)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def _to_mujoco_batch(model, q, v, a, tau):
+    """``configuration.to_mujoco`` over a batch, in float64: (qpos, qvel, qacc, qfrc)."""
+    with jax.enable_x64(True):
+        out = jax.vmap(lambda *xs: configuration.to_mujoco(model, *xs))(
+            *(jnp.asarray(x, jnp.float64) for x in (q, v, a, tau)))
+        return tuple(np.asarray(out[k], np.float64) for k in ("qpos", "qvel", "qacc", "qfrc"))
+
+
 def mujoco_dynamics(model, mj_model, *, q, qd, qdd, tau) -> dict[str, np.ndarray]:
     """MuJoCo C's ``mj_inverse`` force at (q, qd, qdd), ``mj_fullM`` and ``mj_forward``'s
-    qacc with ``qfrc_applied = tau``, at states (N, nv) in ``model``'s joint order (keys as
-    `pinocchio_dynamics`), float64. Pass a model made ``rigid_body_only`` (a `GroundTruth`'s
-    ``mj_model`` is) to compare rigid-body dynamics."""
+    qacc with ``qfrc_applied = tau``, q (N, nq), the others (N, nv), in ``model``'s joint
+    order and coordinates (keys as `pinocchio_dynamics`), float64. Pass a model made
+    ``rigid_body_only`` (a `GroundTruth`'s ``mj_model`` is) to compare rigid-body dynamics.
+
+    Free joints (``configuration.to_mujoco``/``from_mujoco``): MuJoCo's velocity is
+    qvel = T v with T = blockdiag(R, I₃) per free joint (R its world rotation: world-frame
+    linear velocity, body-frame angular), identity elsewhere. The kinetic energy
+    ½ qvelᵀ M_mj qvel = ½ vᵀ (Tᵀ M_mj T) v gives M = Tᵀ M_mj T; the power τ·v = qfrc·qvel
+    gives τ = Tᵀ qfrc (``from_mujoco(qfrc=...)``) for the inverse dynamics and the applied
+    force qfrc = T⁻ᵀ τ = T τ (``to_mujoco(tau=...)``); accelerations map with the
+    derivative of T (qacc = T a + Ṫ v, ``to_mujoco``/``from_mujoco`` with qvel)."""
     data = mujoco.MjData(mj_model)
     di = mujoco_dof_index(model, mj_model)
+    qi = mujoco_qpos_index(model, mj_model)
+    xs = _peer_states(model, q, qd, qdd, tau)
+    multi = bool(model.topology.multi_dof)
+    free = [(vs.start, qs.start) for _, kind, vs, qs in model.topology.joint_units
+            if kind == "free"]
+    if multi:
+        qpos, qvel, qacc, qfrc = _to_mujoco_batch(model, *xs)
+    else:
+        qpos, qvel, qacc, qfrc = xs
     out: dict[str, list] = {"rnea": [], "mass_matrix": [], "forward_dynamics": []}
     M = np.zeros((mj_model.nv, mj_model.nv))
-    for x, v, a, t in zip(*_peer_states(model, q, qd, qdd, tau)):
+    for x, v, a, t in zip(qpos, qvel, qacc, qfrc):
         data.qpos[:], data.qvel[:], data.qacc[:], data.qfrc_applied[:] = 0.0, 0.0, 0.0, 0.0
-        data.qpos[di], data.qvel[di], data.qacc[di] = x, v, a
+        data.qpos[qi], data.qvel[di], data.qacc[di] = x, v, a
         mujoco.mj_inverse(mj_model, data)
         out["rnea"].append(data.qfrc_inverse[di].copy())
         mujoco.mj_fullM(mj_model, data, M)
-        out["mass_matrix"].append(M[np.ix_(di, di)].copy())
+        Mk = M[np.ix_(di, di)].copy()
+        if free:
+            T = np.eye(model.nv)
+            for iv, iq in free:  # R from MuJoCo's qpos quaternion (world rotation)
+                T[iv:iv + 3, iv:iv + 3] = _quat_matrix(x[iq + 3:iq + 7])
+            Mk = T.T @ Mk @ T
+        out["mass_matrix"].append(Mk)
         data.qfrc_applied[di] = t
         mujoco.mj_forward(mj_model, data)
         out["forward_dynamics"].append(data.qacc[di].copy())
-    return {k: np.asarray(v) for k, v in out.items()}
+    res = {k: np.asarray(v) for k, v in out.items()}
+    if multi:
+        with jax.enable_x64(True):
+            back = jax.vmap(lambda x, v, a, f: configuration.from_mujoco(
+                model, x, qvel=v, qacc=a, qfrc=f))(
+                *(jnp.asarray(y, jnp.float64) for y in (qpos, qvel, res["forward_dynamics"],
+                                                         res["rnea"])))
+            res["rnea"] = np.asarray(back["tau"], np.float64)
+            res["forward_dynamics"] = np.asarray(back["a"], np.float64)
+    return res
 
 
 # -- MJX -------------------------------------------------------------------------------------
@@ -263,6 +330,7 @@ def mjx_rollouts(gt: GroundTruth, q0, qd0, tau, dtype: str = "float64", batching
     (``lax.map``, one rollout after the other) or ``"auto"``: map on CPU, vmap elsewhere.
     On CPU, MJX's vmapped step can cost far more than B single steps (measured for the
     Panda: 7× the time of B = 1 at B = 2), so one at a time is faster there."""
+    _one_dof_only(gt, "mjx_rollouts")
     q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
     with mjx_precision(dtype):
         fn = _mjx_batch(gt, dtype, _batching(batching))
@@ -290,6 +358,7 @@ def _mjx_dyn(gt: GroundTruth, dtype: str):
 def mjx_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype: str = "float64"):
     """(qacc, M, inverse) by MJX (``mjx.forward``, ``mjx.full_m``, ``mjx.inverse``),
     batched as ``mjx_rollouts(batching="auto")``."""
+    _one_dof_only(gt, "mjx_dynamics")
     xs = _states(gt, q, qd, tau, qdd)
     with mjx_precision(dtype):
         out = _mjx_dyn(gt, dtype)(*(jnp.asarray(x) for x in xs))

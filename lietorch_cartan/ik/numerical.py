@@ -24,6 +24,7 @@ import optimistix as optx
 
 from lietorch_cartan.groups.se3 import SE3
 from lietorch_cartan.kinematics.forward import frame_pose
+from lietorch_cartan.models import configuration
 from lietorch_cartan.models.model import Model, check_vector
 
 
@@ -57,7 +58,8 @@ def solve_ik(model: Model, targets: Mapping[str, SE3 | jnp.ndarray], q0,
              max_steps: int = 200, rtol: float = 1e-12, atol: float = 1e-12) -> IKResult:
     """Levenberg–Marquardt IK: joint values reaching ``targets`` (frame name → ``SE3`` pose
     or (3,) position) starting from q0 (nq,); only the joints ``active`` (indices; default
-    all) move. Jittable (model, targets and q0 are pytrees; names and indices static)."""
+    all) move. Free and spherical joints move in their raw coordinates (the residual reads
+    quaternions normalised; the result's are unit). Jittable (model, targets and q0 are pytrees; names and indices static)."""
     q0 = check_vector(model, q0, "q0", model.nq)
     if not targets:
         raise ValueError("solve_ik: targets is empty")
@@ -80,6 +82,6 @@ def solve_ik(model: Model, targets: Mapping[str, SE3 | jnp.ndarray], q0,
     solver = optx.IndirectLevenbergMarquardt(rtol=rtol, atol=atol)
     sol = optx.least_squares(fn, solver, q0[idx], args=(model, dict(targets), q0),
                              max_steps=max_steps, throw=False)
-    q = q0.at[idx].set(sol.value)
+    q = configuration.normalize(model, q0.at[idx].set(sol.value))  # unit quaternions
     residual = _residual(model, q, targets, orientation_weight)
     return IKResult(q, residual, sol.result, sol.stats["num_steps"])

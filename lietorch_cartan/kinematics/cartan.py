@@ -30,6 +30,7 @@ from jaxtyping import Array, Float
 from lietorch_cartan.kinematics._representation import get_representation
 from lietorch_cartan._internal.sweep import outward as sweep_outward
 from lietorch_cartan._internal.sweep import pad
+from lietorch_cartan.models.configuration import chart, velocity_products
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 
@@ -68,8 +69,10 @@ class CartanConnections(eqx.Module):
 
 
 def joint_geometry(model: Model, q, rep):
-    """R(i−1) (representation-specific) and P(i) (nb, 3) at configuration q: the fixed
-    placement composed with the joint motion (rotation about / translation along the axis)."""
+    """R(i−1) (representation-specific) and P(i) (nb, 3) at configuration q (nq,): the fixed
+    placement composed with the joint motion (rotation about / translation along the axis);
+    multi-DoF joints on their chart at q (`models.configuration.chart`)."""
+    model, q = chart(model, q)
     top = model.topology
     dtype = state_dtype(model, q)
     axes = jnp.asarray(top.axis_array, dtype)
@@ -96,6 +99,8 @@ def outward(model: Model, q, qd, qdd, base_acceleration, rep) -> CartanConnectio
     top = model.topology
     dtype = state_dtype(model, q, qd, qdd)
     q, qd, qdd = (x.astype(dtype) for x in (q, qd, qdd))
+    if top.multi_dof:  # the virtual chains' accelerations (`configuration.velocity_products`)
+        qdd = qdd - velocity_products(model, qd)
     rotation, translation = joint_geometry(model, q, rep)
     s_ang, s_lin = motion_subspace(model, dtype)
     omega, omega_dot = s_ang * qd[:, None], s_ang * qdd[:, None]
@@ -130,5 +135,6 @@ def cartan_connections(model: Model, q, qd, qdd, representation: str = "so3"
     (rotation matrices; the default, as for ``dynamics.rnea``) or ``"su2"`` (unit
     quaternions, su(2) brackets): the same numbers."""
     rep = get_representation(representation)
-    q, qd, qdd = (check_vector(model, x, n) for x, n in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
+    q = check_vector(model, q, "q", model.nq)
+    qd, qdd = (check_vector(model, x, n) for x, n in ((qd, "qd"), (qdd, "qdd")))
     return outward(model, q, qd, qdd, jnp.zeros(3, state_dtype(model, q)), rep)

@@ -31,7 +31,7 @@ def body_poses(model: Model, q, representation: str = "so3"):
     q = check_vector(model, q, "q", model.nq)
     top = model.topology
     dtype = state_dtype(model, q)
-    rotation, translation = joint_geometry(model, q, rep)
+    rotation, translation = joint_geometry(model, q, rep)  # multi-DoF joints on their chart
     identity = rep.identity(dtype)
 
     def step(parent, x):

@@ -15,9 +15,17 @@ Each body has a mass ``mass[i] ≥ 0``, a centre of mass ``com[i]`` in its frame
 rotational inertia ``inertia[i]`` about the centre of mass in body axes (symmetric positive
 semi-definite: point masses, inertia 0, are allowed).
 
-One coordinate per joint: ``nq == nv == nb``; a continuous joint is an unbounded revolute
-joint with one coordinate, its angle (Pinocchio stores (cos q, sin q) for it; map by
-``joint_names``).
+A continuous joint is an unbounded revolute joint with one coordinate, its angle (Pinocchio
+stores (cos q, sin q) for it; map by ``joint_names``).
+
+Multi-degree-of-freedom joints (``Topology.multi_dof``, `lietorch_cartan.models.configuration`)
+are stored as chains of 1-DoF *virtual* bodies at one point, massless but the last (the real
+body): a ``"free"`` joint (floating base; parent the world) as prismatic x, y, z then revolute
+x, y, z; a ``"spherical"`` (ball) joint as revolute x, y, z. Their configurations live on the
+group: q holds (position, unit quaternion w, x, y, z) for a free joint and the quaternion for
+a spherical one, so ``nq = nb + #groups``, while velocities are the body-frame twist
+components (linear, angular) — Pinocchio's free-flyer convention — so ``nv = nb``. Without
+multi-DoF joints ``nq == nv == nb``.
 
 The :class:`Topology` is hashable (tuples of Python scalars) and is a static field of the
 :class:`Model` pytree, so ``jax.jit``/``jax.vmap``/``jax.grad`` act on the parameters only:
@@ -40,8 +48,30 @@ from lietorch_cartan.models.errors import ModelError
 JOINT_TYPES: tuple[str, ...] = ("revolute", "continuous", "prismatic")
 ROTATIONAL_TYPES: tuple[str, ...] = ("revolute", "continuous")
 
+_X, _Y, _Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+#: multi-DoF joint kind → its virtual 1-DoF chain: (joint type, axis, name suffix) per body
+MULTI_DOF: dict[str, tuple[tuple[str, tuple[float, float, float], str], ...]] = {
+    "free": (("prismatic", _X, "tx"), ("prismatic", _Y, "ty"), ("prismatic", _Z, "tz"),
+             ("revolute", _X, "rx"), ("revolute", _Y, "ry"), ("revolute", _Z, "rz")),
+    "spherical": (("revolute", _X, "rx"), ("revolute", _Y, "ry"), ("revolute", _Z, "rz")),
+}
+
 #: relative tolerance on eigenvalues, symmetry and unit norms of concrete parameters.
 _TOL = 1e-9
+
+
+def virtual_chain(kind: str, joint_name: str, body_name: str):
+    """The bodies of a ``kind`` ("free" or "spherical") joint as loaders list them:
+    (joint type, axis, joint name, body name) per body, parents first; the virtual bodies
+    are named ``"<body>:<suffix>"`` and the last is the real body, ``body_name``; every
+    joint is named ``"<joint>:<suffix>"`` (suffixes tx, ty, tz, rx, ry, rz)."""
+    if kind not in MULTI_DOF:
+        raise ModelError(f"joint {joint_name!r}: unknown multi-DoF kind {kind!r}; "
+                         f"supported: {tuple(MULTI_DOF)}")
+    chain = MULTI_DOF[kind]
+    return [(jt, ax, f"{joint_name}:{sfx}",
+             body_name if k == len(chain) - 1 else f"{body_name}:{sfx}")
+            for k, (jt, ax, sfx) in enumerate(chain)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +83,8 @@ class Topology:
     body_names unique. ``frame_names``/``frame_bodies`` name extra frames rigidly attached to
     a body (-1: the base), e.g. the links merged by fixed joints; their placements are the
     model's ``frame_rotation``/``frame_translation``. ``root_name`` names the base.
+    ``multi_dof``: (kind, first body, joint name) of each free or spherical joint, stored
+    as the virtual chain ``MULTI_DOF[kind]`` on bodies first, first + 1, … (module docstring).
     """
 
     parents: tuple[int, ...]
@@ -63,6 +95,7 @@ class Topology:
     frame_names: tuple[str, ...] = ()
     frame_bodies: tuple[int, ...] = ()
     root_name: str = "world"
+    multi_dof: tuple[tuple[str, int, str], ...] = ()
 
     def __post_init__(self):
         nb = len(self.parents)
@@ -91,14 +124,78 @@ class Topology:
             if len(set(names)) != len(names):
                 dup = sorted({n for n in names if names.count(n) > 1})
                 raise ModelError(f"Topology.{field}: duplicate names {dup}")
+        self._check_multi_dof()
         named = set(self.body_names) | {self.root_name}
         clash = named & set(self.frame_names)
         if clash or len(set(self.frame_names)) != len(self.frame_names):
             raise ModelError(f"frame names must be unique and differ from body names: {clash}")
 
+    def _check_multi_dof(self):
+        taken = -1
+        for entry in self.multi_dof:
+            if len(entry) != 3 or entry[0] not in MULTI_DOF or not isinstance(entry[1], int):
+                raise ModelError(f"Topology.multi_dof entry {entry!r} must be (kind, first body, "
+                                 f"name) with kind in {tuple(MULTI_DOF)}")
+            kind, first, name = entry
+            chain = MULTI_DOF[kind]
+            if first <= taken or first + len(chain) > self.nb:
+                raise ModelError(f"{kind} joint {name!r}: bodies {first}..{first + len(chain) - 1}"
+                                 " overlap another joint or run past the tree (entries in body "
+                                 "order)")
+            taken = first + len(chain) - 1
+            if kind == "free" and self.parents[first] != -1:
+                raise ModelError(f"free joint {name!r}: its parent must be the world (-1), got "
+                                 f"body {self.parents[first]}")
+            for k, (jt, ax, _) in enumerate(chain):
+                b = first + k
+                if self.joint_types[b] != jt or tuple(self.axes[b]) != ax:
+                    raise ModelError(f"{kind} joint {name!r}: body {b} must be its virtual "
+                                     f"{jt} joint about {ax}, got {self.joint_types[b]} about "
+                                     f"{self.axes[b]}")
+                if k and (self.parents[b] != b - 1 or self.parents.count(b - 1) != 1):
+                    raise ModelError(f"{kind} joint {name!r}: virtual body {b - 1} must have "
+                                     "exactly one child, the next body of the chain")
+
     @property
     def nb(self) -> int:
         return len(self.parents)
+
+    @functools.cached_property
+    def nq(self) -> int:
+        return self.nb + len(self.multi_dof)
+
+    @functools.cached_property
+    def virtual(self) -> np.ndarray:
+        """(nb,) bool: the massless virtual bodies of multi-DoF joints (all of a chain but
+        its last, real body)."""
+        out = np.zeros(self.nb, dtype=bool)
+        for kind, first, _ in self.multi_dof:
+            out[first:first + len(MULTI_DOF[kind]) - 1] = True
+        return out
+
+    @functools.cached_property
+    def joint_units(self) -> tuple[tuple[str, str, slice, slice], ...]:
+        """Per joint as the user sees it, in body order: (name, kind, velocity slice, q
+        slice); kind a 1-DoF type, "free" (q: 7, v: 6) or "spherical" (q: 4, v: 3)."""
+        starts = {first: (kind, name) for kind, first, name in self.multi_dof}
+        out, b, iq = [], 0, 0
+        while b < self.nb:
+            if b in starts:
+                kind, name = starts[b]
+                n = len(MULTI_DOF[kind])
+                out.append((name, kind, slice(b, b + n), slice(iq, iq + n + 1)))
+                b, iq = b + n, iq + n + 1
+            else:
+                out.append((self.joint_names[b], self.joint_types[b], slice(b, b + 1),
+                            slice(iq, iq + 1)))
+                b, iq = b + 1, iq + 1
+        return tuple(out)
+
+    @functools.cached_property
+    def fixed_base(self) -> Topology:
+        """This topology without multi-DoF annotations: the chart on which the recursions
+        run (`configuration.chart`)."""
+        return dataclasses.replace(self, multi_dof=())
 
     @functools.cached_property
     def parent_array(self) -> np.ndarray:
@@ -145,6 +242,9 @@ class Topology:
         """Index of a body by body name or joint name (-1 for ``root_name``)."""
         if name == self.root_name:
             return -1
+        for kind, first, joint in self.multi_dof:
+            if name == joint:
+                return first + len(MULTI_DOF[kind]) - 1
         for names in (self.body_names, self.joint_names):
             if name in names:
                 return names.index(name)
@@ -301,10 +401,20 @@ class Model(eqx.Module):
                 raise ModelError(f"{who(field, k)}: Model.{field} is not a unit quaternion "
                                  f"(norm {norm[k]})")
         mass, com, inertia = v["mass"].reshape(-1), v["com"].reshape(-1, 3), v["inertia"]
+        virtual = np.tile(top.virtual, n)
+        inner = np.tile(np.concatenate([[False], top.virtual[:-1]]), n)  # chain bodies but first
+        moved = (np.any(v["joint_translation"].reshape(-1, 3) != 0, -1)
+                 | np.any(v["joint_rotation"].reshape(-1, 4) != [1.0, 0.0, 0.0, 0.0], -1))
+        bad = (virtual & ((mass != 0) | np.any(inertia.reshape(-1, 9) != 0, -1))) | (inner & moved)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ModelError(f"{who('mass', k)}: a virtual body of a multi-DoF joint must be "
+                             "massless and sit at its predecessor's origin (mass, inertia, "
+                             "joint placement zero)")
         problem = inertial_problem(mass, inertia, tol)
         if problem is not None:
             raise ModelError(f"{who('mass', problem[0])}: Model.mass/inertia: {problem[1]}")
-        leaves = np.asarray([not c for c in top.children] * n, dtype=bool)
+        leaves = np.asarray([not c for c in top.children] * n, dtype=bool) & ~virtual
         axis = np.tile(top.axis_array, (n, 1))
         rotational = np.tile(top.is_rotational, n)
         inertia = inertia.reshape(-1, 3, 3)
@@ -330,7 +440,7 @@ class Model(eqx.Module):
 
     @property
     def nq(self) -> int:
-        return self.topology.nb
+        return self.topology.nq
 
     @property
     def nv(self) -> int:

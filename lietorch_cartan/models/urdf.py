@@ -6,22 +6,39 @@ independent joints, as in Pinocchio's default), transmissions and gazebo tags ar
 The root link is the fixed base; fixed joints are merged into their parent body (masses,
 centres and inertias combined exactly; every merged link stays available as a frame).
 
+Floating bases (`lietorch_cartan.models.configuration`: q = (position, quaternion w, x, y, z),
+v = body-frame (linear, angular)):
+
+* ``floating_base=True`` (Pinocchio's ``buildModelFromUrdf(path, pin.JointModelFreeFlyer())``):
+  the root link becomes the real body of a free joint named ``"root_joint"`` (identity
+  placement: q is the root link's pose in the world) and carries its own ``<inertial>``
+  and those of the links fixed to it; the base (``Topology.root_name``) is then the world,
+  named ``"world"`` (``"universe"``, Pinocchio's name, if a link is called ``"world"``).
+* a ``floating`` joint whose parent is the fixed base (the root link, or a link fixed to
+  it) becomes a free joint of its name, its ``<origin>`` the placement (as Pinocchio reads
+  it); a floating joint below a moving body is refused (a free joint hangs from the world).
+
+``to_urdf`` writes free joints as ``floating`` joints; URDF has no ball joint, so models
+with spherical joints cannot be written.
+
 Body (and so q) order: depth-first pre-order from the root, the children of a link in the
 order their joints appear in the file. (Pinocchio's parser visits children sorted by joint
-name, MuJoCo keeps its own body order; map vectors by ``model.joint_names``.) A continuous
-joint has one coordinate, its angle.
+name, MuJoCo keeps its own body order; map vectors by joint name:
+``robots.pinocchio_indices``, ``robots.mujoco_dof_index``.) A free joint's chain takes the
+place of its joint in this order. A continuous joint has one coordinate, its angle.
 
 Errors: :class:`~lietorch_cartan.models.ModelError` (a ValueError) naming the file (or
 ``<XML string>``), the link or joint and the attribute: a missing, unreadable, empty or
 non-UTF-8 file, malformed XML, a number that is not one (text, ``1,0``) or not finite (nan,
 inf, 1e400), a vector with the wrong count, a joint type other than revolute, continuous,
-prismatic, fixed (e.g. floating, planar), duplicate links or joints, a joint without parent
-or child, a link with two parents, no or several roots, links unreachable from the root (a
-loop), unknown links, a zero axis, an ``<inertial>`` without ``<mass>`` or with an
-``<inertia>`` lacking one of its six attributes, a link whose (mass, inertia) is not a rigid
-body (negative mass; inertia not positive semi-definite or violating A + B >= C: see
-``check_inertial``), and a moving body (with the links fixed to it) without any
-``<inertial>`` or of zero total mass, unless ``allow_massless_links`` (as in Pinocchio;
+prismatic, fixed, floating (e.g. planar, spherical), a floating joint not hanging from the
+fixed base, a joint named ``root_joint`` with ``floating_base``, duplicate links or joints,
+a joint without parent or child, a link with two parents, no or several roots, links
+unreachable from the root (a loop), unknown links, a zero axis, an ``<inertial>`` without
+``<mass>`` or with an ``<inertia>`` lacking one of its six attributes, a link whose (mass,
+inertia) is not a rigid body (negative mass; inertia not positive semi-definite or violating
+A + B >= C: see ``check_inertial``), and a moving body (with the links fixed to it) without
+any ``<inertial>`` or of zero total mass, unless ``allow_massless_links`` (as in Pinocchio;
 MuJoCo refuses them too). Point masses (zero inertia) and zero-mass links fixed to a massive
 one are accepted, as real URDFs contain them (Talos' force-torque tool links, the Panda's
 ``panda_link8``); so is a massless body between moving ones with ``allow_massless_links``.
@@ -36,10 +53,14 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lietorch_cartan.models.errors import ModelError, in_file, read_bytes, source_name
-from lietorch_cartan.models.model import Model, Topology, inertial_problem
+from lietorch_cartan.models.model import (MULTI_DOF, Model, Topology, inertial_problem,
+                                           virtual_chain)
 
 _MOVING = ("revolute", "continuous", "prismatic")
-_UNSUPPORTED = ("floating", "planar", "spherical")
+_SUPPORTED = _MOVING + ("fixed", "floating")
+_UNSUPPORTED = ("planar", "spherical")
+#: the free joint ``from_urdf(floating_base=True)`` adds (Pinocchio's name)
+ROOT_JOINT = "root_joint"
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 #: axes shorter than this are refused as zero (MuJoCo's mjMINVAL)
 _MIN_AXIS = 1e-15
@@ -157,12 +178,15 @@ def combine_inertials(parts):
     return total, com, inertia
 
 
-def from_urdf(source, *, allow_massless_links: bool = False, dtype=None) -> Model:
+def from_urdf(source, *, floating_base: bool = False, allow_massless_links: bool = False,
+              dtype=None) -> Model:
     """A :class:`Model` from a URDF file path or XML string (module docstring: order, merging,
-    errors). ``dtype``: of the parameters (default float64, float32 when x64 is off)."""
+    floating bases, errors). ``floating_base``: the root link floats on a free joint
+    ``"root_joint"`` (nq = nb + 1 for it, nv = nb). ``dtype``: of the parameters (default
+    float64, float32 when x64 is off)."""
     robot, name = _read(source)
     with in_file(name):
-        return _model_of(robot, allow_massless_links, dtype)
+        return _model_of(robot, floating_base, allow_massless_links, dtype)
 
 
 def _child_link(joint, role: str, where: str) -> str:
@@ -172,7 +196,8 @@ def _child_link(joint, role: str, where: str) -> str:
     return el.get("link")
 
 
-def _model_of(robot: ET.Element, allow_massless_links: bool, dtype) -> Model:
+def _model_of(robot: ET.Element, floating_base: bool, allow_massless_links: bool,
+              dtype) -> Model:
     links: dict[str, ET.Element] = {}
     for k, link in enumerate(robot.findall("link")):
         name = link.get("name")
@@ -192,8 +217,11 @@ def _model_of(robot: ET.Element, allow_massless_links: bool, dtype) -> Model:
             raise ModelError(f"duplicate joint {name!r}")
         if jtype in _UNSUPPORTED:
             raise ModelError(f"{where}: unsupported joint type {jtype!r} (supported: "
-                             f"{_MOVING + ('fixed',)})")
-        if jtype not in _MOVING + ("fixed",):
+                             f"{_SUPPORTED})")
+        if floating_base and name == ROOT_JOINT:
+            raise ModelError(f"{where}: the name is taken by the free joint that "
+                             "floating_base=True adds")
+        if jtype not in _SUPPORTED:
             raise ModelError(f"{where}: unknown joint type {jtype!r}")
         parent, child = (_child_link(joint, role, where) for role in ("parent", "child"))
         for role, lk in (("parent", parent), ("child", child)):
@@ -205,7 +233,7 @@ def _model_of(robot: ET.Element, allow_massless_links: bool, dtype) -> Model:
         parent_joint[child] = name
         R, p = _origin(joint, where)
         axis = _floats(joint.find("axis"), "xyz", [1.0, 0.0, 0.0], 3, f"{where} <axis>")
-        if jtype != "fixed":
+        if jtype in _MOVING:
             norm = np.linalg.norm(axis)
             if not norm > _MIN_AXIS:
                 raise ModelError(f"{where}: zero axis <axis xyz={_fmt(axis)!r}>")
@@ -237,14 +265,46 @@ def _model_of(robot: ET.Element, allow_massless_links: bool, dtype) -> Model:
 
     link_body = {root: (-1, np.eye(3), np.zeros(3))}
     parents, types, axes, jnames, bnames = [], [], [], [], []
-    placements = []
+    placements, multi = [], []
+    unit_name: dict[int, str] = {}  # real body → the joint as the user names it
+
+    def add_chain(kind: str, jname: str, child: str, parent: int, R, p) -> int:
+        """Append the virtual chain of a multi-DoF joint; the index of its real body."""
+        first = len(parents)
+        for k, (jt, ax, vj, vb) in enumerate(virtual_chain(kind, jname, child)):
+            parents.append(parent if k == 0 else first + k - 1)
+            types.append(jt)
+            axes.append(ax)
+            jnames.append(vj)
+            bnames.append(vb)
+            placements.append((R, p) if k == 0 else (np.eye(3), np.zeros(3)))
+        multi.append((kind, first, jname))
+        unit_name[len(parents) - 1] = jname
+        return len(parents) - 1
+
+    root_name = root
+    if floating_base:
+        link_body[root] = (add_chain("free", ROOT_JOINT, root, -1, np.eye(3), np.zeros(3)),
+                           np.eye(3), np.zeros(3))
+        root_name = "universe" if "world" in links else "world"
     for name, jtype, parent, child, R, p, axis in order:
         b, Rb, pb = link_body[parent]
         Rj, pj = Rb @ R, pb + Rb @ p
         if jtype == "fixed":
             link_body[child] = (b, Rj, pj)
             continue
+        if jtype == "floating":
+            if b >= 0:
+                raise ModelError(
+                    f"joint {name!r}: a floating joint must hang from the fixed base (the root "
+                    f"link {root!r} or a link fixed to it), its parent link {parent!r} moves"
+                    + (" (with floating_base=True the root link floats itself)"
+                       if floating_base else ""))
+            link_body[child] = (add_chain("free", name, child, -1, Rj, pj), np.eye(3),
+                                np.zeros(3))
+            continue
         link_body[child] = (len(parents), np.eye(3), np.zeros(3))
+        unit_name[len(parents)] = name
         parents.append(b)
         types.append(jtype)
         axes.append(tuple(float(x) for x in axis))
@@ -270,23 +330,24 @@ def _model_of(robot: ET.Element, allow_massless_links: bool, dtype) -> Model:
         Ri = Rb @ R
         parts[b].append((m, pb + Rb @ c, Ri @ ic @ Ri.T))
     merged = [combine_inertials(p) for p in parts]
-    for b in range(nb):
+    for b, jname in unit_name.items():
         if allow_massless_links:
             break
         if not has_inertial[b]:
-            raise ModelError(f"link {bnames[b]!r} (moved by joint {jnames[b]!r}) has no "
+            raise ModelError(f"link {bnames[b]!r} (moved by joint {jname!r}) has no "
                              "<inertial> (pass allow_massless_links=True to treat it as "
                              "massless)")
         if not merged[b][0] > 0:
-            raise ModelError(f"link {bnames[b]!r} (moved by joint {jnames[b]!r}): <mass> "
+            raise ModelError(f"link {bnames[b]!r} (moved by joint {jname!r}): <mass> "
                              f"{merged[b][0]} of a moving body (with the links fixed to it) "
                              "must be positive (pass allow_massless_links=True to allow "
                              "massless bodies between moving ones)")
-    frames = [(n, link_body[n]) for n in links if n not in bnames and n != root]
+    frames = [(n, link_body[n]) for n in links if n not in bnames and n != root_name]
     top = Topology(parents=tuple(parents), joint_types=tuple(types), axes=tuple(axes),
                    joint_names=tuple(jnames), body_names=tuple(bnames),
                    frame_names=tuple(n for n, _ in frames),
-                   frame_bodies=tuple(int(fb[0]) for _, fb in frames), root_name=root)
+                   frame_bodies=tuple(int(fb[0]) for _, fb in frames), root_name=root_name,
+                   multi_dof=tuple(multi))
     return model_from_placements(top, placements, merged, [fb[1:] for _, fb in frames], dtype)
 
 
@@ -296,10 +357,12 @@ def _fmt(x) -> str:
 
 def to_urdf(model: Model, name: str = "robot") -> str:
     """URDF XML of the model: one link per body (inertial at the centre of mass, body axes),
-    one joint per body, a massless link on a fixed joint per extra frame. Revolute and
-    prismatic joints get placeholder limits ±π (URDF requires them); continuous joints none.
-    Numbers are written with full precision (``from_urdf(to_urdf(m))`` reproduces m).
-    ModelError if ``model.check()`` fails (an edited model with a negative mass, say)."""
+    one joint per body, a massless link on a fixed joint per extra frame; a free joint is one
+    ``floating`` joint to its real body. Revolute and prismatic joints get placeholder limits
+    ±π (URDF requires them); continuous joints none. Numbers are written with full precision
+    (``from_urdf(to_urdf(m))`` reproduces m). ModelError if ``model.check()`` fails (an
+    edited model with a negative mass, say), for a spherical joint (URDF has none) and for a
+    frame on a virtual body of a free joint."""
     top = model.check().topology
     rot = np.asarray(model.joint_rotation, dtype=np.float64)
     trans = np.asarray(model.joint_translation, dtype=np.float64)
@@ -307,8 +370,16 @@ def to_urdf(model: Model, name: str = "robot") -> str:
     inertia = np.asarray(model.inertia, np.float64)
     link_of = lambda b: top.root_name if b < 0 else top.body_names[b]  # noqa: E731
     rpy = lambda q: Rotation.from_quat(q, scalar_first=True).as_euler("xyz")  # noqa: E731
+    for f, b in zip(top.frame_names, top.frame_bodies):
+        if b >= 0 and top.virtual[b]:
+            raise ModelError(f"frame {f!r}: on the virtual body {top.body_names[b]!r} of a "
+                             "multi-DoF joint, which URDF cannot hold")
     out = [f'<robot name="{name}">', f'  <link name="{top.root_name}"/>']
-    for i in range(top.nb):
+    for jname, kind, vs, _ in top.joint_units:
+        if kind == "spherical":
+            raise ModelError(f"spherical joint {jname!r}: URDF has no ball joint type (write "
+                             "the model with to_mjcf)")
+        first, i = vs.start, vs.stop - 1  # placement of the first body, the real body i
         ii = inertia[i]
         out += [f'  <link name="{top.body_names[i]}">', "    <inertial>",
                 f'      <origin xyz="{_fmt(com[i])}" rpy="0 0 0"/>',
@@ -316,13 +387,14 @@ def to_urdf(model: Model, name: str = "robot") -> str:
                 f'      <inertia ixx="{_fmt(ii[0, 0])}" ixy="{_fmt(ii[0, 1])}" '
                 f'ixz="{_fmt(ii[0, 2])}" iyy="{_fmt(ii[1, 1])}" iyz="{_fmt(ii[1, 2])}" '
                 f'izz="{_fmt(ii[2, 2])}"/>', "    </inertial>", "  </link>"]
-        jt = top.joint_types[i]
-        out += [f'  <joint name="{top.joint_names[i]}" type="{jt}">',
-                f'    <parent link="{link_of(top.parents[i])}"/>',
+        jt = "floating" if kind == "free" else kind
+        out += [f'  <joint name="{jname}" type="{jt}">',
+                f'    <parent link="{link_of(top.parents[first])}"/>',
                 f'    <child link="{top.body_names[i]}"/>',
-                f'    <origin xyz="{_fmt(trans[i])}" rpy="{_fmt(rpy(rot[i]))}"/>',
-                f'    <axis xyz="{_fmt(top.axes[i])}"/>']
-        if jt != "continuous":
+                f'    <origin xyz="{_fmt(trans[first])}" rpy="{_fmt(rpy(rot[first]))}"/>']
+        if kind not in MULTI_DOF:
+            out.append(f'    <axis xyz="{_fmt(top.axes[i])}"/>')
+        if jt in ("revolute", "prismatic"):
             out.append('    <limit lower="-3.141592653589793" upper="3.141592653589793" '
                        'effort="100.0" velocity="10.0"/>')
         out.append("  </joint>")

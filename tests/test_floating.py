@@ -1,0 +1,387 @@
+"""Free (floating-base) and spherical joints: dynamics, derivatives and centroidal quantities
+against Pinocchio's JointModelFreeFlyer / JointModelSpherical, the configuration manifold
+against pinocchio.integrate / difference and closed forms, kernels against the reference,
+and unforced rollouts against the conservation laws."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from lietorch_cartan import dynamics
+from lietorch_cartan.models import Model, ModelError, Topology, virtual_chain
+from lietorch_cartan.models import configuration as C
+
+pin = pytest.importorskip("pinocchio")
+
+RTOL = 1e-9
+
+
+def _tree(chains, parents, multi_dof, mass, inertia, com, translation, rotation=None):
+    rows = [r for chain in chains for r in chain]
+    nb = len(rows)
+    top = Topology(parents=tuple(parents), joint_types=tuple(r[0] for r in rows),
+                   axes=tuple(r[1] for r in rows), joint_names=tuple(r[2] for r in rows),
+                   body_names=tuple(r[3] for r in rows), multi_dof=multi_dof)
+    rot = np.tile([1.0, 0.0, 0.0, 0.0], (nb, 1)) if rotation is None else rotation
+    return Model(top, rot, translation, mass, com, inertia)
+
+
+def _unit(x):
+    x = np.asarray(x, float)
+    return x / np.linalg.norm(x)
+
+
+def _pin_inertia(model, b):
+    return pin.Inertia(float(model.mass[b]), np.asarray(model.com[b]), np.asarray(model.inertia[b]))
+
+
+def _pin_placement(model, b):
+    w, x, y, z = np.asarray(model.joint_rotation[b])
+    return pin.SE3(pin.Quaternion(w, x, y, z).matrix(), np.asarray(model.joint_translation[b]))
+
+
+@pytest.fixture(scope="module")
+def ball_robot():
+    """A floating base, a ball-jointed limb with a tilted hinge, and a second ball joint
+    on the base; placements off the identity; its Pinocchio twin."""
+    chains = [virtual_chain("free", "root", "base"), virtual_chain("spherical", "shoulder", "arm"),
+              [("revolute", (0.0, 0.6, 0.8), "elbow", "forearm")],
+              virtual_chain("spherical", "hip", "leg")]
+    parents = [-1, 0, 1, 2, 3, 4, 5, 6, 7, 8, 5, 10, 11]
+    nb = len(parents)
+    mass, inertia = np.zeros(nb), np.zeros((nb, 3, 3))
+    com, trans = np.zeros((nb, 3)), np.zeros((nb, 3))
+    rot = np.tile([1.0, 0.0, 0.0, 0.0], (nb, 1))
+    for b, m, d, c in ((5, 2.0, (0.1, 0.2, 0.25), (0.05, 0.0, 0.02)),
+                       (8, 1.0, (0.05, 0.06, 0.07), (0.1, 0.02, 0.0)),
+                       (9, 0.5, (0.01, 0.02, 0.025), (0.05, 0.05, 0.0)),
+                       (12, 0.7, (0.02, 0.03, 0.04), (0.0, -0.03, -0.1))):
+        mass[b], inertia[b], com[b] = m, np.diag(d), c
+    trans[0], rot[0] = (0.1, -0.2, 0.3), _unit([0.8, 0.2, -0.1, 0.3])
+    trans[6], rot[6] = (0.3, 0.1, 0.0), _unit([0.9, 0.1, 0.3, 0.2])
+    trans[9] = (0.2, 0.0, 0.1)
+    trans[10], rot[10] = (-0.2, 0.0, -0.1), _unit([0.7, -0.3, 0.1, 0.4])
+    model = _tree(chains, parents, (("free", 0, "root"), ("spherical", 6, "shoulder"),
+                                    ("spherical", 10, "hip")), mass, inertia, com, trans, rot)
+    pm = pin.Model()
+    root = pm.addJoint(0, pin.JointModelFreeFlyer(), _pin_placement(model, 0), "root")
+    pm.appendBodyToJoint(root, _pin_inertia(model, 5), pin.SE3.Identity())
+    shoulder = pm.addJoint(root, pin.JointModelSpherical(), _pin_placement(model, 6), "shoulder")
+    pm.appendBodyToJoint(shoulder, _pin_inertia(model, 8), pin.SE3.Identity())
+    elbow = pm.addJoint(shoulder, pin.JointModelRevoluteUnaligned(np.array([0.0, 0.6, 0.8])),
+                        _pin_placement(model, 9), "elbow")
+    pm.appendBodyToJoint(elbow, _pin_inertia(model, 9), pin.SE3.Identity())
+    hip = pm.addJoint(root, pin.JointModelSpherical(), _pin_placement(model, 10), "hip")
+    pm.appendBodyToJoint(hip, _pin_inertia(model, 12), pin.SE3.Identity())
+    return model, pm
+
+
+@pytest.fixture(scope="module")
+def floating_robot():
+    """A free root with a hinge and a slide (what the kernels support)."""
+    chains = [virtual_chain("free", "root", "base"),
+              [("revolute", (0.0, 0.6, 0.8), "hinge", "tip"), ("prismatic", (1.0, 0.0, 0.0),
+                                                              "slide", "slider")]]
+    nb = 8
+    mass = np.zeros(nb)
+    mass[5:] = (2.0, 0.5, 0.3)
+    inertia = np.zeros((nb, 3, 3))
+    inertia[5], inertia[6], inertia[7] = (np.diag(d) for d in ((0.1, 0.2, 0.25), (0.01, 0.02, 0.025),
+                                                                (0.01, 0.01, 0.01)))
+    com, trans = np.zeros((nb, 3)), np.zeros((nb, 3))
+    com[5], com[6], com[7] = (0.05, 0.0, 0.02), (0.05, 0.05, 0.0), (0.0, 0.0, 0.1)
+    trans[0], trans[6], trans[7] = (0.1, 0.2, 0.3), (0.2, 0.0, 0.1), (-0.1, 0.2, 0.0)
+    rot = np.tile([1.0, 0.0, 0.0, 0.0], (nb, 1))
+    rot[0] = _unit([0.8, 0.2, -0.1, 0.3])
+    return _tree(chains, (-1, 0, 1, 2, 3, 4, 5, 5), (("free", 0, "root"),), mass, inertia, com,
+                 trans, rot)
+
+
+def _states(model, n, seed):
+    rng = np.random.default_rng(seed)
+    q = np.stack([np.asarray(C.random_configuration(model, jax.random.PRNGKey(seed + k)))
+                  for k in range(n)])
+    return q, rng.normal(size=(n, model.nv)), rng.normal(size=(n, model.nv)), rng.normal(
+        size=(n, model.nv))
+
+
+def _close(a, b, rtol=RTOL):
+    a, b = np.asarray(a), np.asarray(b)
+    scale = max(1.0, float(np.max(np.abs(b))))
+    assert np.max(np.abs(a - b)) <= rtol * scale, np.max(np.abs(a - b)) / scale
+
+
+def test_layout_and_conventions(ball_robot):
+    model, pm = ball_robot
+    assert (model.nq, model.nv) == (pm.nq, pm.nv) == (16, 13)
+    assert [u[:2] for u in model.topology.joint_units] == [
+        ("root", "free"), ("shoulder", "spherical"), ("elbow", "revolute"), ("hip", "spherical")]
+    q = C.random_configuration(model, jax.random.PRNGKey(0))
+    assert pin.isNormalized(pm, np.asarray(C.to_pinocchio(model, q)))
+    np.testing.assert_array_equal(C.from_pinocchio(model, C.to_pinocchio(model, q)), q)
+
+
+def test_dynamics_match_pinocchio(ball_robot):
+    model, pm = ball_robot
+    data = pm.createData()
+    for q, v, a, tau in zip(*_states(model, 3, 1)):
+        pq = np.asarray(C.to_pinocchio(model, q))
+        tau_ref = pin.rnea(pm, data, pq, v, a)
+        for rep in ("so3", "su2"):
+            _close(dynamics.rnea(model, q, v, a, representation=rep), tau_ref)
+        M = pin.crba(pm, data, pq)
+        _close(dynamics.mass_matrix(model, q), np.triu(M) + np.triu(M, 1).T)
+        acc = pin.aba(pm, data, pq, v, tau)
+        for method in ("aba", "crba"):
+            _close(dynamics.forward_dynamics(model, q, v, tau, method=method), acc)
+        _close(dynamics.gravity_torques(model, q), pin.computeGeneralizedGravity(pm, data, pq))
+        pin.computeRNEADerivatives(pm, data, pq, v, a)
+        dq, dv, _ = dynamics.rnea_derivatives(model, q, v, a)
+        _close(dq, data.dtau_dq)
+        _close(dv, data.dtau_dv)
+        pin.computeABADerivatives(pm, data, pq, v, tau)
+        dq, dv, Minv = dynamics.forward_dynamics_derivatives(model, q, v, tau)
+        _close(dq, data.ddq_dq)
+        _close(dv, data.ddq_dv)
+
+
+def test_centroidal_match_pinocchio(ball_robot):
+    model, pm = ball_robot
+    data = pm.createData()
+    for q, v, _, _ in zip(*_states(model, 3, 2)):
+        pq = np.asarray(C.to_pinocchio(model, q))
+        _close(dynamics.center_of_mass(model, q), pin.centerOfMass(pm, data, pq))
+        _close(dynamics.center_of_mass_jacobian(model, q), pin.jacobianCenterOfMass(pm, data, pq))
+        Ag = pin.ccrba(pm, data, pq, v)
+        _close(dynamics.centroidal_momentum_matrix(model, q), Ag)
+        _close(dynamics.centroidal_momentum(model, q, v), data.hg.vector)
+        _close(dynamics.centroidal_momentum_matrix_rate(model, q, v), pin.dccrba(pm, data, pq, v))
+
+
+def test_kernels_take_a_free_root(floating_robot):
+    """Values, (q, v) derivatives in tangent coordinates and grad through the kernels equal
+    the reference (itself equal to Pinocchio above), with gravity rotated into the base."""
+    model = floating_robot
+    q, v, a, tau = (jnp.asarray(x) for x in _states(model, 4, 3))
+    ref = {"rnea": dynamics.rnea(model, q, v, a, impl="reference"),
+           "fd": dynamics.forward_dynamics(model, q, v, tau, impl="reference"),
+           "M": dynamics.mass_matrix(model, q, impl="reference"),
+           "rd": dynamics.rnea_derivatives(model, q, v, a, impl="reference"),
+           "fdd": dynamics.forward_dynamics_derivatives(model, q, v, tau, impl="reference")}
+    for impl in ("native", "xla"):
+        _close(dynamics.rnea(model, q, v, a, impl=impl), ref["rnea"])
+        _close(jax.vmap(lambda *x: dynamics.rnea(model, *x, impl=impl))(q, v, a), ref["rnea"])
+        _close(dynamics.forward_dynamics(model, q, v, tau, impl=impl), ref["fd"])
+        _close(dynamics.mass_matrix(model, q, impl=impl), ref["M"])
+        for got, want in zip(dynamics.rnea_derivatives(model, q, v, a, impl=impl), ref["rd"]):
+            _close(got, want)
+        for got, want in zip(dynamics.forward_dynamics_derivatives(model, q, v, tau, impl=impl),
+                             ref["fdd"]):
+            _close(got, want)
+        grad = jax.grad(lambda x: jnp.sum(dynamics.forward_dynamics(model, x, v[0], tau[0],
+                                                                     impl=impl) ** 2))
+        grad_ref = jax.grad(lambda x: jnp.sum(dynamics.forward_dynamics(
+            model, x, v[0], tau[0], impl="reference") ** 2))
+        _close(grad(q[0]), grad_ref(q[0]))
+
+
+def test_spherical_joints_refused_by_kernels(ball_robot):
+    model, _ = ball_robot
+    q, v, a, _ = _states(model, 1, 0)
+    with pytest.raises(ValueError, match="spherical joints.*impl='reference'"):
+        dynamics.rnea(model, q, v, a, impl="native")
+    assert np.all(np.isfinite(dynamics.rnea(model, q, v, a)))  # auto: the reference
+
+
+def test_integrate_difference_match_pinocchio(ball_robot):
+    model, pm = ball_robot
+    rng = np.random.default_rng(4)
+    for q in _states(model, 3, 5)[0]:
+        v = rng.normal(size=model.nv)
+        pq = np.asarray(C.to_pinocchio(model, q))
+        q1 = C.integrate(model, q, v)
+        _close(C.to_pinocchio(model, q1), pin.integrate(pm, pq, v))
+        _close(C.difference(model, q, q1), v)
+        _close(C.difference(model, q, q1), pin.difference(pm, pq, np.asarray(C.to_pinocchio(
+            model, q1))))
+        _close(C.difference(model, q, C.integrate(model, q, v, free="r3so3"), free="r3so3"), v)
+        pq1 = np.asarray(C.to_pinocchio(model, q1))
+        for got, arg in zip(C.integrate_jacobians(model, q, v), (pin.ARG0, pin.ARG1)):
+            _close(got, pin.dIntegrate(pm, pq, v, arg))
+        for got, arg in zip(C.difference_jacobians(model, q, q1), (pin.ARG0, pin.ARG1)):
+            _close(got, pin.dDifference(pm, pq, pq1, arg))
+        zero = jnp.zeros(model.nv)  # and against AD through integrate
+        _close(C.integrate_jacobians(model, q, v)[0], jax.jacfwd(lambda d: C.difference(
+            model, q1, C.integrate(model, C.integrate(model, q, d), v)))(zero))
+        step = 1e-6 * rng.normal(size=model.nv)  # the two free-joint integrations: 1st order
+        gap = C.difference(model, C.integrate(model, q, step), C.integrate(model, q, step,
+                                                                          free="r3so3"))
+        assert np.max(np.abs(gap)) < 1e-10
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
+@pytest.mark.parametrize("where", ["zero", "pi"])
+def test_integrate_gradient_at_singular_points(ball_robot, dtype, where):
+    """∂(q ⊕ v)/∂v at v = 0 is exactly configuration_rate(q, ·) (½ q ⊗ (0, e) for a
+    quaternion — not the zero that a masked norm gives below |ω| ≈ 1e-8), at the identity
+    quaternion and at rotations by π; and finite, matching central differences, at |v| = π."""
+    model = ball_robot[0].astype(dtype)
+    q = C.neutral(model) if where == "zero" else C.integrate(
+        model, C.neutral(model), jnp.full((model.nv,), np.pi / np.sqrt(3.0), dtype))
+    zero = jnp.zeros((model.nv,), dtype)
+    J = jax.jacfwd(lambda d: C.integrate(model, q, d))(zero)
+    rate = jax.vmap(lambda e: C.configuration_rate(model, q, e), out_axes=1)(jnp.eye(model.nv,
+                                                                                 dtype=dtype))
+    tol = 1e-14 if dtype == jnp.float64 else 1e-6
+    assert np.max(np.abs(J - rate)) < tol and np.min(np.abs(J[3:7, 3:6]).max(0)) > 0.2
+    v = jnp.zeros((model.nv,), dtype).at[3:6].set(float(np.pi / np.sqrt(3.0)))  # |ω| = π
+    Jv = jax.jacfwd(lambda d: C.integrate(model, q, d))(v)
+    assert np.all(np.isfinite(Jv))
+    if dtype == jnp.float64:
+        h = 1e-6
+        fd = np.stack([(C.integrate(model, q, v.at[k].add(h)) - C.integrate(model, q, v.at[k].add(-h)))
+                       / (2 * h) for k in range(model.nv)], 1)
+        assert np.max(np.abs(Jv - fd)) < 1e-8
+    dq = jax.jacfwd(lambda x: dynamics.rnea(model, x, zero + 0.1, zero))(q)
+    assert np.all(np.isfinite(dq))
+
+
+def test_unforced_rollout_conserves_and_converges(ball_robot):
+    """Gravity off, no torques: momentum about the centre of mass and kinetic energy are
+    conserved; RK4 (Munthe-Kaas stages) converges at order 4 on the manifold, Euler at 1."""
+    model, _ = ball_robot
+    q0 = C.random_configuration(model, jax.random.PRNGKey(3))
+    v0 = jnp.asarray(np.random.default_rng(1).normal(size=model.nv))
+
+    def run(dt, integrator="rk4"):
+        tau = jnp.zeros((int(round(0.5 / dt)), model.nv))
+        return dynamics.rollout(model, q0, v0, tau, dt, integrator, gravity=(0.0, 0.0, 0.0))
+
+    q_ref = run(1 / 1600)[0][-1]
+    for integrator, order in (("rk4", 4.0), ("semi_implicit_euler", 1.0)):
+        errors = [float(np.max(np.abs(C.difference(model, run(dt, integrator)[0][-1], q_ref))))
+                  for dt in (1 / 50, 1 / 100, 1 / 200)]
+        fitted = np.polyfit(np.log([1 / 50, 1 / 100, 1 / 200]), np.log(errors), 1)[0]
+        assert abs(fitted - order) < 0.15, (integrator, errors, fitted)
+    q, v = run(1 / 200)
+    h = jax.vmap(lambda a, b: dynamics.centroidal_momentum(model, a, b))(q, v)
+    energy = jax.vmap(lambda a, b: dynamics.kinetic_energy(model, a, b))(q, v)
+    assert np.max(np.abs(h - h[0])) < 1e-8 * np.max(np.abs(h[0]))
+    assert np.max(np.abs(energy - energy[0])) < 1e-9 * energy[0]
+    q_fast, _ = dynamics.rollout(model, q0, v0, jnp.zeros((100, model.nv)), 1 / 200, "rk4",
+                                 gravity=(0.0, 0.0, 0.0))
+    np.testing.assert_array_equal(q_fast, q[:101])
+
+
+def test_floating_rollout_on_kernels(floating_robot):
+    model = floating_robot
+    q0 = jnp.stack([C.random_configuration(model, jax.random.PRNGKey(k)) for k in range(3)])
+    v0 = jnp.asarray(np.random.default_rng(2).normal(size=(3, model.nv)))
+    tau = jnp.asarray(np.random.default_rng(3).normal(size=(3, 20, model.nv)))
+    for integrator in ("semi_implicit_euler", "rk4"):
+        ref = dynamics.rollout(model, q0, v0, tau, 0.01, integrator, impl="reference")
+        got = dynamics.rollout(model, q0, v0, tau, 0.01, integrator, impl="native")
+        for a, b in zip(got, ref):
+            _close(a, b)
+
+
+def test_virtual_bodies_are_checked(floating_robot):
+    model = floating_robot
+    with pytest.raises(ModelError, match="virtual body"):
+        Model(model.topology, model.joint_rotation, model.joint_translation,
+              model.mass.at[2].set(1.0), model.com, model.inertia)
+    with pytest.raises(ModelError, match="virtual body"):
+        Model(model.topology, model.joint_rotation, model.joint_translation.at[3].set(0.1),
+              model.mass, model.com, model.inertia)
+    rows = virtual_chain("free", "root", "base")
+    with pytest.raises(ModelError, match="free joint 'root': its parent must be the world"):
+        Topology(parents=(-1,) + tuple(range(6)), joint_types=("revolute",) + tuple(r[0] for r in rows),
+                 axes=((1.0, 0.0, 0.0),) + tuple(r[1] for r in rows),
+                 joint_names=("j",) + tuple(r[2] for r in rows),
+                 body_names=("b",) + tuple(r[3] for r in rows), multi_dof=(("free", 1, "root"),))
+    with pytest.raises(ValueError, match=r"q must have shape \(\*batch, 9\) \(nq\)"):
+        dynamics.rnea(model, jnp.zeros(12), jnp.zeros(8), jnp.zeros(8))
+
+
+@pytest.mark.parametrize("name", ["solo12", "go2", "talos"])
+def test_floating_robots_match_peers(name):
+    """Floating Solo-12, Go2 and Talos (free root joint): the reference and the native
+    kernels against Pinocchio's free flyer (values, tangent-space (q, v) derivatives, the
+    centroidal momentum matrix) and MuJoCo C's free joint (values)."""
+    from lietorch_cartan.groundtruth import mujoco_dynamics, pinocchio_dynamics
+    from lietorch_cartan.models import (load_example_robot, mujoco_from_urdf,
+                                        pinocchio_configuration, pinocchio_indices)
+    from lietorch_cartan.models.robots import example_robot_urdf
+
+    model = load_example_robot(name, floating_base=True)
+    urdf = str(example_robot_urdf(name))
+    pm = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    q, v, a, tau = _states(model, 2, 7)
+    ref = pinocchio_dynamics(model, pm, q=q, qd=v, qdd=a, tau=tau)
+    mj = mujoco_dynamics(model, mujoco_from_urdf(urdf, floating_base=True), q=q, qd=v, qdd=a,
+                         tau=tau)
+    impls = ("reference", "native")
+    for impl in impls:
+        got = {"rnea": dynamics.rnea(model, q, v, a, impl=impl),
+               "mass_matrix": dynamics.mass_matrix(model, q, impl=impl),
+               "forward_dynamics": dynamics.forward_dynamics(model, q, v, tau, impl=impl)}
+        for key, want in ref.items():
+            _close(got[key], want)
+            _close(got[key], mj[key])
+    _, _, iv = pinocchio_indices(model, pm)
+    data = pm.createData()
+    pq = np.stack([pinocchio_configuration(model, pm, x) for x in q])
+    pick = np.ix_(iv, iv)
+    derivative_impls = impls if name == "solo12" else ("reference",)  # kernel builds: seconds
+    for impl in derivative_impls:
+        rd = dynamics.rnea_derivatives(model, q, v, a, impl=impl)
+        fdd = dynamics.forward_dynamics_derivatives(model, q, v, tau, impl=impl)
+        for k in range(len(q)):
+            pv, pa, pt = (np.zeros(pm.nv) for _ in range(3))
+            pv[iv], pa[iv], pt[iv] = v[k], a[k], tau[k]
+            pin.computeRNEADerivatives(pm, data, pq[k], pv, pa)
+            _close(rd[0][k], data.dtau_dq[pick])
+            _close(rd[1][k], data.dtau_dv[pick])
+            pin.computeABADerivatives(pm, data, pq[k], pv, pt)
+            _close(fdd[0][k], data.ddq_dq[pick])
+            _close(fdd[1][k], data.ddq_dv[pick])
+    pv = np.zeros(pm.nv)
+    pv[iv] = v[0]
+    _close(dynamics.centroidal_momentum_matrix(model, q[0]),
+           pin.ccrba(pm, data, pq[0], pv)[:, iv])
+
+
+def test_floating_rollout_matches_mujoco():
+    """Solo-12 floating, gravity and contacts off, no torques: MuJoCo C's semi-implicit Euler
+    (free-joint position integrated with the world-frame velocity) and ours (on SE(3)) are
+    different first-order schemes: their states agree to O(dt), the gap halving with dt,
+    and both conserve the centroidal momentum that MuJoCo's start state carries."""
+    import mujoco
+
+    from lietorch_cartan.models import load_example_robot, mujoco_dof_index, mujoco_from_urdf
+    from lietorch_cartan.models import mujoco_qpos_index
+    from lietorch_cartan.models.robots import example_robot_urdf
+
+    model = load_example_robot("solo12", floating_base=True)
+    mj = mujoco_from_urdf(str(example_robot_urdf("solo12")), gravity=(0.0, 0.0, 0.0),
+                          floating_base=True)
+    iq, iv = mujoco_qpos_index(model, mj), mujoco_dof_index(model, mj)
+    q0 = C.random_configuration(model, jax.random.PRNGKey(5))
+    v0 = jnp.asarray(np.random.default_rng(5).normal(size=model.nv))
+    start = C.to_mujoco(model, q0, v0)
+    gaps = []
+    for dt in (2e-3, 1e-3):
+        mj.opt.timestep, mj.opt.integrator = dt, mujoco.mjtIntegrator.mjINT_EULER
+        data = mujoco.MjData(mj)
+        data.qpos[iq], data.qvel[iv] = np.asarray(start["qpos"]), np.asarray(start["qvel"])
+        n = int(round(0.1 / dt))
+        for _ in range(n):
+            mujoco.mj_step(mj, data)
+        theirs = C.from_mujoco(model, data.qpos[iq], data.qvel[iv])
+        q, v = dynamics.rollout(model, q0, v0, jnp.zeros((n, model.nv)), dt,
+                                gravity=(0.0, 0.0, 0.0))
+        gaps.append(float(np.max(np.abs(C.difference(model, q[-1], theirs["q"])))))
+        h = dynamics.centroidal_momentum(model, q[-1], v[-1])
+        _close(dynamics.centroidal_momentum(model, theirs["q"], theirs["v"]), h, 1e-3)
+    assert gaps[1] < 0.6 * gaps[0] and gaps[1] < 1e-2, gaps
