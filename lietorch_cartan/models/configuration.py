@@ -299,6 +299,12 @@ def _free_world_rotations(model: Model, q):
             for kind, first, _, qs in _multi(model) if kind == "free"}
 
 
+def _placement(model: Model, first: int, dtype) -> SE3:
+    """The placement of the joint on body ``first`` in its parent frame."""
+    return SE3(SO3(model.joint_rotation[first].astype(dtype)),
+               model.joint_translation[first].astype(dtype))
+
+
 def to_mujoco(model: Model, q, v=None, a=None, tau=None):
     """This toolkit's (q, v, a, τ) in MuJoCo's coordinates (qpos, qvel, qacc, qfrc), in the
     model's joint order (`robots.mujoco_dof_index` maps joint order): a free joint's qpos is
@@ -310,8 +316,7 @@ def to_mujoco(model: Model, q, v=None, a=None, tau=None):
     rots = _free_world_rotations(model, q)
     for kind, first, vs, qs in _multi(model):
         if kind == "free":
-            pose = SE3(SO3(model.joint_rotation[first].astype(q.dtype)),
-                       model.joint_translation[first].astype(q.dtype)) @ _pose(q[qs])
+            pose = _placement(model, first, q.dtype) @ _pose(q[qs])
             out["qpos"] = out["qpos"].at[qs].set(jnp.concatenate([pose.translation,
                                                                   pose.rotation.wxyz]))
     for key, x in (("qvel", v), ("qacc", a), ("qfrc", tau)):
@@ -336,9 +341,7 @@ def from_mujoco(model: Model, qpos, qvel=None, qacc=None, qfrc=None):
     q = qpos
     for kind, first, _, qs in _multi(model):
         if kind == "free":
-            placement = SE3(SO3(model.joint_rotation[first].astype(qpos.dtype)),
-                            model.joint_translation[first].astype(qpos.dtype))
-            pose = placement.inverse() @ _pose(qpos[qs])
+            pose = _placement(model, first, qpos.dtype).inverse() @ _pose(qpos[qs])
             q = q.at[qs].set(jnp.concatenate([pose.translation, pose.rotation.wxyz]))
     out = {"q": q}
     rots = {f: Q.qconj(R) for f, R in _free_world_rotations(model, q).items()}

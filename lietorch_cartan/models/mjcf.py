@@ -51,7 +51,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lietorch_cartan.models.errors import ModelError, in_file, read_bytes, source_name
-from lietorch_cartan.models.model import MULTI_DOF, Model, Topology, virtual_chain
+from lietorch_cartan.models.model import MULTI_DOF, Model, Topology, append_virtual_chain
 from lietorch_cartan.models.urdf import combine_inertials, model_from_placements
 
 
@@ -114,14 +114,8 @@ def from_mujoco(mj_model, dtype=None) -> Model:
                     raise ModelError(f"free joint {jname!r} (body {bname!r}) must be at the "
                                      "origin of a top-level body")
                 R, p = np.eye(3), np.zeros(3)
-            first = len(parents)
-            for n, (jt, ax, vj, vb) in enumerate(virtual_chain(kind, jname, bname)):
-                parents.append(k if n == 0 else first + n - 1)
-                types.append(jt)
-                axes.append(ax)
-                jnames.append(vj)
-                bnames.append(vb)
-                placements.append((R, p + R @ anchor) if n == 0 else (np.eye(3), np.zeros(3)))
+            first = append_virtual_chain((parents, types, axes, jnames, bnames, placements),
+                                         kind, jname, bname, k, (R, p + R @ anchor))
             multi.append((kind, first, jname))
         else:
             if mj_model.qpos0[mj_model.jnt_qposadr[j]] != 0:

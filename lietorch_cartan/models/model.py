@@ -74,6 +74,23 @@ def virtual_chain(kind: str, joint_name: str, body_name: str):
             for k, (jt, ax, sfx) in enumerate(chain)]
 
 
+def append_virtual_chain(tree, kind: str, joint_name: str, body_name: str, parent: int,
+                         placement) -> int:
+    """Append a ``kind`` joint's `virtual_chain` to a loader's lists ``tree`` = (parents,
+    joint types, axes, joint names, body names, placements), hanging from ``parent`` at
+    ``placement`` (R, p) (the inner bodies at the identity); the index of its first body."""
+    parents, types, axes, jnames, bnames, placements = tree
+    first = len(parents)
+    for k, (jt, ax, vj, vb) in enumerate(virtual_chain(kind, joint_name, body_name)):
+        parents.append(parent if k == 0 else first + k - 1)
+        types.append(jt)
+        axes.append(ax)
+        jnames.append(vj)
+        bnames.append(vb)
+        placements.append(placement if k == 0 else (np.eye(3), np.zeros(3)))
+    return first
+
+
 @dataclasses.dataclass(frozen=True)
 class Topology:
     """Static description of a kinematic tree (hashable: usable as a jit static argument).

@@ -53,8 +53,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lietorch_cartan.models.errors import ModelError, in_file, read_bytes, source_name
-from lietorch_cartan.models.model import (MULTI_DOF, Model, Topology, inertial_problem,
-                                           virtual_chain)
+from lietorch_cartan.models.model import (MULTI_DOF, Model, Topology, append_virtual_chain,
+                                           inertial_problem)
 
 _MOVING = ("revolute", "continuous", "prismatic")
 _SUPPORTED = _MOVING + ("fixed", "floating")
@@ -270,14 +270,8 @@ def _model_of(robot: ET.Element, floating_base: bool, allow_massless_links: bool
 
     def add_chain(kind: str, jname: str, child: str, parent: int, R, p) -> int:
         """Append the virtual chain of a multi-DoF joint; the index of its real body."""
-        first = len(parents)
-        for k, (jt, ax, vj, vb) in enumerate(virtual_chain(kind, jname, child)):
-            parents.append(parent if k == 0 else first + k - 1)
-            types.append(jt)
-            axes.append(ax)
-            jnames.append(vj)
-            bnames.append(vb)
-            placements.append((R, p) if k == 0 else (np.eye(3), np.zeros(3)))
+        first = append_virtual_chain((parents, types, axes, jnames, bnames, placements), kind,
+                                     jname, child, parent, (R, p))
         multi.append((kind, first, jname))
         unit_name[len(parents) - 1] = jname
         return len(parents) - 1
