@@ -186,6 +186,17 @@ def test_kernels_take_a_free_root(floating_robot):
         _close(grad(q[0]), grad_ref(q[0]))
 
 
+def test_pallas_free_root_in_interpreter(floating_robot, monkeypatch):
+    """The GPU kernels on the free root's chart (Pallas' interpreter, opt-in off GPU)."""
+    monkeypatch.setenv("LIETORCH_CARTAN_PALLAS_INTERPRET", "1")
+    model = floating_robot
+    q, v, a, tau = (jnp.asarray(x) for x in _states(model, 3, 4))
+    _close(dynamics.rnea(model, q, v, a, impl="pallas"),
+           dynamics.rnea(model, q, v, a, impl="reference"))
+    _close(dynamics.forward_dynamics(model, q, v, tau, impl="pallas"),
+           dynamics.forward_dynamics(model, q, v, tau, impl="reference"))
+
+
 def test_spherical_joints_refused_by_kernels(ball_robot):
     model, _ = ball_robot
     q, v, a, _ = _states(model, 1, 0)

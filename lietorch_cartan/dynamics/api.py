@@ -52,6 +52,7 @@ float64 model computes in float64: ``model.astype(jnp.float32)`` for float32 ker
 
 from __future__ import annotations
 
+import functools
 import math
 import weakref
 
@@ -228,6 +229,7 @@ def _kernel_model(model: Model) -> Model:
 _ZERO_GRAVITY = ((0.0, 0.0, 0.0), None)
 
 
+@functools.partial(jax.jit, static_argnames=("batch",))  # one fused program, not eager ops
 def _floating_state(model: Model, q, qd, g, batch):
     """(chart coordinates (*batch, nb), velocities (*batch, nv), gravity in the base frame
     Rᵀg (*batch, 3), velocity products c (*batch, nv)) for the kernels of a free root."""
@@ -244,6 +246,29 @@ def _base_products_jacobian(model: Model, qd):
     """∂c/∂v of the free root's block (*batch, 6, 6) at velocities qd (*batch, nv)."""
     one = jax.jacfwd(lambda v: configuration.velocity_products(model, v)[:6])
     return jnp.vectorize(lambda v: one(v)[:, :6], signature="(n)->(k,k)")(qd)
+
+
+@functools.partial(jax.jit, static_argnames=("sign",))
+def _shift(x, c, g_base, sign: float):
+    """x + sign·(c + (g_b, 0, …)): the chart's accelerations from v̇ (sign −1: q̈_chart =
+    a − c − g_b) and back (sign +1)."""
+    return (x + sign * c).at[..., :3].add(sign * g_base)
+
+
+@jax.jit
+def _floating_rnea_jacobians(model: Model, dq, dv, M, g_base, qd):
+    """The chart's (∂τ/∂q, ∂τ/∂v) → the free-root model's: the base is translation
+    invariant, and rotating it by δ turns Rᵀg by g_b × δ (a base acceleration −g_b), so
+    ∂τ/∂δ = −M[:, :3] ĝ_b; the velocity products: ∂τ/∂v −= M ∂c/∂v."""
+    dq = dq.at[..., :3].set(0.0).at[..., 3:6].set(-M[..., :, :3] @ hat3(g_base))
+    return dq, dv.at[..., :6].add(-M[..., :, :6] @ _base_products_jacobian(model, qd))
+
+
+@jax.jit
+def _floating_forward_dynamics_jacobians(model: Model, dq, dv, g_base, qd):
+    """As `_floating_rnea_jacobians` for q̈ = q̈_chart + c(v) + (g_b, 0, …)."""
+    dq = dq.at[..., :6].set(0.0).at[..., :3, 3:6].set(hat3(g_base))
+    return dq, dv.at[..., :6, :6].add(_base_products_jacobian(model, qd))
 
 
 def _reference_with_forces(one, batch, states, g, external_forces):
@@ -269,7 +294,7 @@ def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None
     g, batch = _gravity("rnea", gravity, batch, dtype)
     if backend is not None and _floating(model):
         qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
-        qdd = (qdd - c).at[..., :3].add(-g_base)
+        qdd = _shift(qdd, c, g_base, -1.0)
         return _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch, "rnea", qv, qd,
                             qdd)
     if backend is not None:
@@ -346,7 +371,7 @@ def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external
         qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
         a = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch, "forward_dynamics",
                          qv, qd, tau)
-        return (a + c).at[..., :3].add(g_base)
+        return _shift(a, c, g_base, 1.0)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "forward_dynamics", q, qd, tau)
 
@@ -366,14 +391,10 @@ def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl:
     g, batch = _gravity("rnea_derivatives", gravity, batch, dtype)
     if backend is not None and _floating(model):
         qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
-        qdd = (qdd - c).at[..., :3].add(-g_base)
+        qdd = _shift(qdd, c, g_base, -1.0)
         dq, dv, M = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch,
                                  "rnea_jacobians", qv, qd, qdd)[1:]
-        # base: translation invariant; rotating it by δ turns Rᵀg by g_b × δ (a base
-        # acceleration −g_b): ∂τ/∂δ = −M[:, :3] ĝ_b; the velocity products: ∂τ/∂v −= M ∂c/∂v
-        dq = dq.at[..., :3].set(0.0).at[..., 3:6].set(-M[..., :, :3] @ hat3(g_base))
-        dv = dv.at[..., :6].add(-M[..., :, :6] @ _base_products_jacobian(model, qd))
-        return dq, dv, M
+        return (*_floating_rnea_jacobians(model, dq, dv, M, g_base, qd), M)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "rnea_jacobians", q, qd, qdd)[1:]
 
@@ -398,10 +419,7 @@ def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVI
         qv, qd, g_base, _ = _floating_state(model, q, qd, g[1], batch)
         dq, dv, Minv = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch,
                                     "forward_dynamics_jacobians", qv, qd, tau)[1:]
-        # q̈ = q̈_chart + c(v) + (g_b, 0, …) (`rnea_derivatives`)
-        dq = dq.at[..., :6].set(0.0).at[..., :3, 3:6].set(hat3(g_base))
-        dv = dv.at[..., :6, :6].add(_base_products_jacobian(model, qd))
-        return dq, dv, Minv
+        return (*_floating_forward_dynamics_jacobians(model, dq, dv, g_base, qd), Minv)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "forward_dynamics_jacobians",
                             q, qd, tau)[1:]
