@@ -396,3 +396,16 @@ def test_floating_rollout_matches_mujoco():
         h = dynamics.centroidal_momentum(model, q[-1], v[-1])
         _close(dynamics.centroidal_momentum(model, theirs["q"], theirs["v"]), h, 1e-3)
     assert gaps[1] < 0.6 * gaps[0] and gaps[1] < 1e-2, gaps
+
+
+def test_simulate_on_raw_coordinates_matches_the_group_rollout(ball_robot):
+    """diffrax on raw coordinates (q̇ = configuration_rate, quaternions ½ q ⊗ (0, ω)) and
+    the Munthe-Kaas RK4 rollout on the groups: the same motion under gravity (measured
+    2e-13 apart: RK4's error at dt = 1 ms; bound 1e-10)."""
+    model, _ = ball_robot
+    q0 = C.random_configuration(model, jax.random.PRNGKey(3))
+    v0 = jnp.asarray(np.random.default_rng(1).normal(size=model.nv))
+    q_sim, v_sim = dynamics.simulate(model, q0, v0, jnp.zeros((10, model.nv)), 0.02)
+    q_rk, v_rk = dynamics.rollout(model, q0, v0, jnp.zeros((200, model.nv)), 0.001, "rk4")
+    assert np.max(np.abs(C.difference(model, q_sim[-1], q_rk[-1]))) < 1e-10
+    assert np.max(np.abs(v_sim[-1] - v_rk[-1])) < 1e-10

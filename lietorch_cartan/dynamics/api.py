@@ -216,7 +216,7 @@ def _kernel_model(model: Model) -> Model:
         return hit[1]
     with jax.ensure_compile_time_eval():  # concrete also when first asked inside a trace
         chart, _ = configuration.chart(model, configuration.neutral(model))
-        chart = configuration._replace(
+        chart = configuration.replace_unchecked(
             chart, joint_rotation=chart.joint_rotation.at[0].set(
                 jnp.asarray([1.0, 0.0, 0.0, 0.0])),
             joint_translation=chart.joint_translation.at[0].set(0.0))
@@ -438,7 +438,8 @@ def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_eul
     """Fixed-step simulation from q0 (*batch, nq), qd0 (*batch, nv) under torques ``tau``
     (*batch, T, nv), ``tau[..., k, :]`` held over [k·dt, (k+1)·dt]: (q (*batch, T+1, nq),
     qd (*batch, T+1, nv)), row 0 the start (free and spherical joints on their groups,
-    `lietorch_cartan.dynamics.rollout`). ``integrator`` ``"semi_implicit_euler"`` or ``"rk4"``: MuJoCo's ``mjINT_EULER``
+    `lietorch_cartan.dynamics.rollout`). ``integrator`` ``"semi_implicit_euler"`` or
+    ``"rk4"``: MuJoCo's ``mjINT_EULER``
     and ``mjINT_RK4`` operation for operation (`lietorch_cartan.dynamics.rollout`).
     Differentiable in (q0, qd0, tau), and on the reference in dt, gravity and the model."""
     if integrator not in INTEGRATORS:

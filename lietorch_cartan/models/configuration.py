@@ -43,7 +43,7 @@ from lietorch_cartan.models.model import MULTI_DOF, Model
 FREE_INTEGRATIONS: tuple[str, ...] = ("se3", "r3so3")
 
 
-def _replace(model: Model, **fields) -> Model:
+def replace_unchecked(model: Model, **fields) -> Model:
     """``model`` with some fields replaced, without the constructor's checks (the chart of
     a checked model is valid by construction; under a trace they would be skipped anyway)."""
     new = object.__new__(Model)
@@ -98,7 +98,7 @@ def chart(model: Model, q):
         rot = rot.at[first].set(Q.qmul(rot0[first], _unit(x[-4:])))
         if kind == "free":
             trans = trans.at[first].add(Q.qrotate(rot0[first], x[:3]))
-    return _replace(model, topology=top.fixed_base, joint_rotation=rot,
+    return replace_unchecked(model, topology=top.fixed_base, joint_rotation=rot,
                     joint_translation=trans), qv
 
 
