@@ -315,11 +315,13 @@ def test_virtual_bodies_are_checked(floating_robot):
         dynamics.rnea(model, jnp.zeros(12), jnp.zeros(8), jnp.zeros(8))
 
 
-@pytest.mark.parametrize("name", ["solo12", "go2", "talos"])
+@pytest.mark.parametrize("name", ["solo12", "go2", "talos", "talos_full"])
 def test_floating_robots_match_peers(name):
-    """Floating Solo-12, Go2 and Talos (free root joint): the reference and the native
-    kernels against Pinocchio's free flyer (values, tangent-space (q, v) derivatives, the
-    centroidal momentum matrix) and MuJoCo C's free joint (values)."""
+    """Floating Solo-12, Go2, Talos (reduced, nv 38) and Talos full (nv 50) (free root
+    joint): the reference and the native kernels against Pinocchio's free flyer (values,
+    tangent-space (q, v) derivatives — native on Solo-12, the reference on the others but
+    Talos full, whose 50-column AD compiles for minutes —, the centroidal momentum matrix)
+    and MuJoCo C's free joint (values)."""
     from lietorch_cartan.groundtruth import mujoco_dynamics, pinocchio_dynamics
     from lietorch_cartan.models import (load_example_robot, mujoco_from_urdf,
                                         pinocchio_configuration, pinocchio_indices)
@@ -344,7 +346,7 @@ def test_floating_robots_match_peers(name):
     data = pm.createData()
     pq = np.stack([pinocchio_configuration(model, pm, x) for x in q])
     pick = np.ix_(iv, iv)
-    derivative_impls = impls if name == "solo12" else ("reference",)  # kernel builds: seconds
+    derivative_impls = {"solo12": impls, "talos_full": ()}.get(name, ("reference",))
     for impl in derivative_impls:
         rd = dynamics.rnea_derivatives(model, q, v, a, impl=impl)
         fdd = dynamics.forward_dynamics_derivatives(model, q, v, tau, impl=impl)

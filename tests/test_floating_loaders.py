@@ -348,3 +348,19 @@ def test_virtual_chain_models_of_the_brief():
     com[8] = [0.0, 0.0, -0.1]
     model = Model(top, np.tile([1.0, 0, 0, 0], (nb, 1)), trans, mass, com, inertia)
     assert_models_equal(from_mjcf(to_mjcf(model)), model)
+
+
+def test_r3so3_integration_is_mujocos_integrate_pos():
+    """``integrate(free="r3so3")`` in MuJoCo's coordinates is ``mj_integratePos``: the free
+    joint's position moved by the world-frame velocity, quaternions by exp(ω dt) on the
+    right (free and ball joints), hinges added."""
+    model = from_mjcf(FLOATING_MJCF)
+    mj = mujoco.MjModel.from_xml_string(FLOATING_MJCF)
+    q, v, _ = random_states(model, 3, seed=4)
+    for x, w in zip(q, v):
+        qpos = np.array(configuration.to_mujoco(model, x)["qpos"])
+        qvel = np.asarray(configuration.to_mujoco(model, x, w)["qvel"])
+        mujoco.mj_integratePos(mj, qpos, qvel, 0.01)
+        ours = configuration.integrate(model, x, w, 0.01, free="r3so3")
+        np.testing.assert_allclose(configuration.to_mujoco(model, ours)["qpos"], qpos,
+                                   atol=1e-15)
