@@ -99,8 +99,8 @@ def test_bi_invariant_metric(ab):
                                atol=1e-13)
     x, y, z = rand("se3"), rand("se3"), rand("se3")
     b = algebra.bracket_se3
-    np.testing.assert_allclose(algebra.inner(b(x, y), z, alpha, beta),
-                               algebra.inner(x, b(y, z), alpha, beta), atol=1e-12)
+    np.testing.assert_allclose(algebra.inner(SE3, b(x, y), z, alpha, beta),
+                               algebra.inner(SE3, x, b(y, z), alpha, beta), atol=1e-12)
     # a non-invariant form fails the same test (the test can fail)
     Bad = Qp + np.diag([0, 0, 0, 1.0, 0, 0])
     assert np.abs(np.swapaxes(Ad, -1, -2) @ Bad @ Ad - Bad).max() > 1e-3

@@ -1,9 +1,11 @@
-"""The pencil of bi-invariant symmetric forms on se(3) (Selig eqs. 18–23)."""
+"""Bi-invariant symmetric forms: the pencil Q_p on se(3) (Selig eqs. 18–23) and the forms of
+the other groups' algebras; ``inner`` takes the group class, as ``curves`` does."""
 
 from __future__ import annotations
 
 import jax.numpy as jnp
 
+from ..groups import SE2, SE3, SO3, SU2, LieGroup
 from ..groups.base import default_dtype
 
 
@@ -22,7 +24,20 @@ def bi_invariant_metric(alpha, beta, dtype=jnp.float64):
     return jnp.concatenate([top, bottom], axis=-2)
 
 
-def inner(x, y, alpha, beta):
-    """⟨x, y⟩_{Q_p} = xᵀ Q_p y for se(3) vectors (..., 6) → (...)."""
-    Qp = bi_invariant_metric(alpha, beta, jnp.result_type(x, y))
-    return jnp.einsum("...i,ij,...j->...", x, Qp, y)
+def bi_invariant_form(group: type[LieGroup], alpha=1.0, beta=1.0, dtype=jnp.float64):
+    """The matrix Q (n, n) of a bi-invariant symmetric form on the algebra of ``group``:
+    Q_p for SE3, −2α I for SO3 and SU2, −2α on the rotation of SE2 (degenerate)."""
+    if group is SE3:
+        return bi_invariant_metric(alpha, beta, dtype)
+    if group not in (SO3, SU2, SE2):
+        raise TypeError("bi_invariant_form: no form implemented for "
+                        f"{getattr(group, '__name__', group)}; use SE3, SO3, SU2 or SE2")
+    n = group.tangent_dim
+    diag = jnp.zeros(n, dtype).at[0 if group is SE2 else slice(None)].set(-2.0 * alpha)
+    return jnp.diag(diag)
+
+
+def inner(group: type[LieGroup], x, y, alpha=1.0, beta=1.0):
+    """⟨x, y⟩ = xᵀ Q y under :func:`bi_invariant_form` (Selig eq. 18): (..., n) → (...)."""
+    Q = bi_invariant_form(group, alpha, beta, jnp.result_type(x, y))
+    return jnp.einsum("...i,ij,...j->...", x, Q, y)

@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from lietorch_cartan.algebra import bi_invariant_metric
-from lietorch_cartan.groups import SE2, SE3, SO3, SU2, LieGroup
+from lietorch_cartan.algebra import bi_invariant_form, inner  # noqa: F401 (re-exported)
+from lietorch_cartan.groups import LieGroup
 
 from .solvers import group_bracket
 
@@ -37,24 +37,6 @@ __all__ = [
     "lie_quadratic_constant",
     "simpson",
 ]
-
-
-def bi_invariant_form(group: type[LieGroup], alpha=1.0, beta=1.0, dtype=jnp.float64):
-    """The matrix Q (n, n) of a bi-invariant symmetric form on the algebra of ``group``."""
-    if group is SE3:
-        return bi_invariant_metric(alpha, beta, dtype)
-    if group not in (SO3, SU2, SE2):
-        raise TypeError(f"bi_invariant_form: no form implemented for {group.__name__}; "
-                        "use SE3, SO3, SU2 or SE2")
-    n = group.tangent_dim
-    diag = jnp.zeros(n, dtype).at[0 if group is SE2 else slice(None)].set(-2.0 * alpha)
-    return jnp.diag(diag)
-
-
-def inner(group: type[LieGroup], x, y, alpha=1.0, beta=1.0):
-    """⟨x, y⟩ = xᵀ Q y under :func:`bi_invariant_form` (eq. 18). (..., n) → (...)."""
-    Q = bi_invariant_form(group, alpha, beta, jnp.result_type(x, y))
-    return jnp.einsum("...i,ij,...j->...", x, Q, y)
 
 
 def lie_quadratic_constant(group: type[LieGroup], V, dV, ddV):
