@@ -29,7 +29,7 @@ import numpy as np
 
 jax.config.update("jax_enable_x64", True)
 
-from lietorch_cartan.ga import Rotor, Vector, insect_leg, rotor_from_frames  # noqa: E402
+from lietorch_cartan.ga import Rotor, Vector, insect_leg_points, rotor_from_frames  # noqa: E402
 from lietorch_cartan.ik import insect_leg_arctan, insect_leg_ik  # noqa: E402
 from lietorch_cartan.mocap import (add_marker_noise, leg_recovery, recovery_errors,  # noqa: E402
                                    simulate_leg)
@@ -45,7 +45,7 @@ lengths = np.array([0.3, 0.5, 0.6])
 
 # %%
 phi, theta, psi, alpha, beta = 0.4, 1.1, 2.6, 2.0, 2.0  # femur and tibia fold back
-x_b, x_c, x_p = (np.asarray(p) for p in insect_leg(phi, theta, psi, alpha, beta, lengths))
+x_b, x_c, x_p = (np.asarray(p) for p in insect_leg_points(phi, theta, psi, alpha, beta, lengths))
 print("knee", x_b, "ankle", x_c, "foot", x_p)
 
 # %% [markdown]
@@ -57,7 +57,7 @@ print("knee", x_b, "ankle", x_c, "foot", x_p)
 
 # %%
 sol = insect_leg_ik(x_p, phi, theta, lengths)
-_, _, foot = insect_leg(phi, theta, sol.psi, sol.alpha, sol.beta, lengths)
+_, _, foot = insect_leg_points(phi, theta, sol.psi, sol.alpha, sol.beta, lengths)
 for k in range(4):
     print(f"candidate {k}: valid={bool(sol.valid[k])}  (ψ, α, β) = "
           f"({float(sol.psi[k]):+.4f}, {float(sol.alpha[k]):+.4f}, {float(sol.beta[k]):+.4f})"
@@ -70,7 +70,7 @@ print("truth:", (psi, alpha, beta))
 
 # %%
 psi16, alpha16, beta16 = insect_leg_arctan(x_p, phi, theta, lengths)
-_, _, foot16 = insect_leg(phi, theta, psi16, alpha16, beta16, lengths)
+_, _, foot16 = insect_leg_points(phi, theta, psi16, alpha16, beta16, lengths)
 print("eq. 16 foot errors:", np.linalg.norm(np.asarray(foot16) - x_p, axis=-1))
 
 # %%

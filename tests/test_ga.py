@@ -13,7 +13,7 @@ from lietorch_cartan.ga import (PSEUDOSCALAR, Bivector, Multivector, Rotor, Vect
                                 anticommutator, apply_inertia, axis_rotor,
                                 angular_acceleration_from_bivector,
                                 angular_velocity_from_bivector, body_angular_velocity,
-                                commutator, exp, inertial_torque, insect_leg, insect_leg_dh,
+                                commutator, exp, inertial_torque, insect_leg_points, insect_leg_dh,
                                 insect_leg_rotors, left_contraction, log, point_acceleration,
                                 point_velocity, reciprocal_frame, rotor_from_frames,
                                 rotor_from_vectors, spatial_angular_velocity, two_rod_leg)
@@ -395,7 +395,7 @@ def test_insect_leg_rotor_fk_equals_chain_dh_and_tree():
     ang = RNG.uniform(-np.pi, np.pi, (5, n))
     lengths = np.array([0.3, 0.5, 0.6])
     x_a = RNG.normal(size=(n, 3))
-    x_b, x_c, x_p = insect_leg(*ang, lengths, x_a)
+    x_b, x_c, x_p = insect_leg_points(*ang, lengths, x_a)
     phi, theta, psi, alpha, beta = ang
     # eqs. 10–13 with rotors about rotated axes, applied in order R_C R_B R_A
     R_A = insect_leg_rotors(*ang)[0]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lietorch_cartan import SE3, SO3
-from lietorch_cartan.ga import insect_leg
+from lietorch_cartan.ga import insect_leg_points
 from lietorch_cartan.ik import insect_leg_arctan, insect_leg_ik, solve_ik
 from lietorch_cartan.kinematics import frame_jacobian, frame_pose
 from lietorch_cartan.models import insect_leg as insect_leg_model
@@ -26,7 +26,7 @@ def wrap(a):
 def configurations():
     """N random reachable configurations over the full angle range (φ, θ given)."""
     ang = RNG.uniform(-np.pi, np.pi, (5, N))
-    x_b, x_c, x_p = insect_leg(*ang, LENGTHS)
+    x_b, x_c, x_p = insect_leg_points(*ang, LENGTHS)
     return ang, np.asarray(x_b), np.asarray(x_c), np.asarray(x_p)
 
 
@@ -48,7 +48,7 @@ def test_geometric_ik_contains_truth_and_reaches_the_foot(configurations, geomet
     ang, x_b, x_c, x_p = configurations
     sol = geometric
     valid = np.asarray(sol.valid)
-    _, _, foot = insect_leg(ang[0][:, None], ang[1][:, None], sol.psi, sol.alpha, sol.beta, LENGTHS)
+    _, _, foot = insect_leg_points(ang[0][:, None], ang[1][:, None], sol.psi, sol.alpha, sol.beta, LENGTHS)
     err = np.linalg.norm(np.asarray(foot) - x_p[:, None], axis=-1)
     assert err[valid].max() <= 1e-10, err[valid].max()
     hit = angle_match(sol.psi, sol.alpha, sol.beta, ang) & valid
@@ -99,7 +99,7 @@ def test_arctan_ik_eq16(configurations, geometric):
     counts = {}
     for use_atan2 in (False, True):
         psi, alpha, beta = insect_leg_arctan(x_p, ang[0], ang[1], LENGTHS, use_atan2=use_atan2)
-        _, _, foot = insect_leg(ang[0][:, None], ang[1][:, None], psi, alpha, beta, LENGTHS)
+        _, _, foot = insect_leg_points(ang[0][:, None], ang[1][:, None], psi, alpha, beta, LENGTHS)
         reaches = np.linalg.norm(np.asarray(foot) - x_p[:, None], axis=-1) <= 1e-10
         truth = angle_match(psi, alpha, beta, ang)
         assert truth[inside].any(1).all()  # right inside its range
@@ -115,12 +115,12 @@ def test_arctan_ik_eq16(configurations, geometric):
 
 def test_geometric_ik_float32_and_jit_shapes():
     ang = RNG.uniform(-np.pi, np.pi, (5, 64))
-    _, _, x_p = insect_leg(*ang, LENGTHS)
+    _, _, x_p = insect_leg_points(*ang, LENGTHS)
     solve = jax.jit(lambda xp, a, b, lengths: insect_leg_ik(xp, a, b, lengths))
     sol = solve(np.asarray(x_p, np.float32), ang[0].astype(np.float32),
                 ang[1].astype(np.float32), LENGTHS.astype(np.float32))
     assert sol.psi.dtype == jnp.float32 and sol.psi.shape == (64, 4)
-    _, _, foot = insect_leg(ang[0][:, None], ang[1][:, None], sol.psi.astype(float),
+    _, _, foot = insect_leg_points(ang[0][:, None], ang[1][:, None], sol.psi.astype(float),
                             sol.alpha.astype(float), sol.beta.astype(float), LENGTHS)
     err = np.linalg.norm(np.asarray(foot) - np.asarray(x_p)[:, None], axis=-1)
     assert err[np.asarray(sol.valid)].max() < 2e-5
@@ -136,7 +136,7 @@ def test_numerical_ik_insect_leg_lands_on_a_geometric_solution():
     solve = jax.jit(lambda q0, target: solve_ik(model, {"foot": target}, q0, active=(2, 3, 4)))
     n = 32
     ang = RNG.uniform(-np.pi, np.pi, (5, n))
-    _, _, x_p = insect_leg(*ang, LENGTHS)
+    _, _, x_p = insect_leg_points(*ang, LENGTHS)
     x_p = np.asarray(x_p)
     q0 = ang.T.copy()
     q0[:, 2:] += RNG.normal(size=(n, 3)) * 0.7

@@ -54,16 +54,17 @@ def insect_leg_rotors(phi, theta, psi, alpha, beta):
     return R_A, axis_rotor(0, alpha), axis_rotor(0, beta)
 
 
-def insect_leg(phi, theta, psi, alpha, beta, lengths, x_a=None):
+def insect_leg_points(phi, theta, psi, alpha, beta, lengths, x_a=None):
     """Joint and foot positions of the 3-link insect leg (eq. 14 and its partial sums).
 
     x_B = x_A + R_A(l₁e₂)R̃_A, x_C = x_B + R_A R_B′(l₂e₂)R̃_B′R̃_A,
     x_P = x_C + R_A R_B′ R_C′(l₃e₂)R̃_C′R̃_B′R̃_A. lengths: (..., 3) = (l₁, l₂, l₃).
     Returns (x_B, x_C, x_P), each (..., 3).
     """
-    lengths = as_real(lengths, (3,), "insect_leg: lengths")
+    lengths = as_real(lengths, (3,), "insect_leg_points: lengths")
     R_A, R_B, R_C = insect_leg_rotors(phi, theta, psi, alpha, beta)
-    x_a = jnp.zeros(3, lengths.dtype) if x_a is None else as_real(x_a, (3,), "insect_leg: x_a")
+    x_a = (jnp.zeros(3, lengths.dtype) if x_a is None
+           else as_real(x_a, (3,), "insect_leg_points: x_a"))
     e2 = _e(1, lengths[..., 0])
     RAB = R_A * R_B
     x_b = x_a + lengths[..., 0, None] * R_A.apply(e2).coeffs

@@ -1,7 +1,7 @@
 """Inverse kinematics of the 3-link insect leg (Lasenby et al. §1.4): geometric and arctan.
 
 Given the foot x_P, the base x_A, the known coxa Euler angles (φ, θ) and the link lengths,
-find (ψ, α, β) with ``insect_leg(φ, θ, ψ, α, β)`` reaching x_P.
+find (ψ, α, β) with ``insect_leg_points(φ, θ, ψ, α, β)`` reaching x_P.
 
 **Geometric IK** (``insect_leg_ik``). The links lie in the plane Π through x_A spanned by
 e₃′ = R_φR_θ e₃ R̃_θR̃_φ and x_P. The knee x_B is at distance l₁ from x_A along the
@@ -121,7 +121,7 @@ def insect_leg_arctan(x_p, phi, theta, lengths, x_a=None, use_atan2: bool = Fals
     """Conventional IK, eq. 16 with eqs. 17–19: (ψ, α, β), each (..., 2) (the ± of β).
 
     ψ is returned in the rotor convention, ψ = ψ̃ − π/2, so the result plugs into
-    ``insect_leg`` like the geometric solutions. No branch checks are added: failures are
+    ``insect_leg_points`` like the geometric solutions. No branch checks are added: failures are
     the method's own.
     """
     x_p = as_real(x_p, (3,), "insect_leg_arctan: x_p")

@@ -28,16 +28,16 @@ def _table(header, rows):
 
 
 def ik_study(n: int = 2000, seed: int = 0) -> str:
-    from lietorch_cartan.ga import insect_leg
+    from lietorch_cartan.ga import insect_leg_points
     from lietorch_cartan.ik import insect_leg_arctan, insect_leg_ik
 
     rng = np.random.default_rng(seed)
     ang = rng.uniform(-np.pi, np.pi, (5, n))
-    _, _, x_p = insect_leg(*ang, LENGTHS)
+    _, _, x_p = insect_leg_points(*ang, LENGTHS)
     x_p = np.asarray(x_p)
 
     def score(psi, alpha, beta, valid):
-        _, _, foot = insect_leg(ang[0][:, None], ang[1][:, None], psi, alpha, beta, LENGTHS)
+        _, _, foot = insect_leg_points(ang[0][:, None], ang[1][:, None], psi, alpha, beta, LENGTHS)
         err = np.linalg.norm(np.asarray(foot) - x_p[:, None], axis=-1)
         err = np.where(valid, err, np.inf)
         d = np.stack([_wrap(psi - ang[2][:, None]), _wrap(alpha - ang[3][:, None]),
