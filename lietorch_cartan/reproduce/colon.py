@@ -9,6 +9,7 @@ Pinocchio and MuJoCo C on robots of example-robot-data; float32 against float64.
 
 from __future__ import annotations
 
+import functools
 import pathlib
 import time
 from collections.abc import Callable
@@ -91,6 +92,38 @@ def _example_errata(R1, acc1, a_o2, s1, expm) -> None:
             np.abs(rot(th2) - printed_rot).max(), 1e-13)
 
 
+def _printed_35_37(F1, F2, N1, N2) -> dict[str, float]:
+    """Eqs. 35–37's printed results, transcribed term by term, against the matrix route
+    (F(1), F(2) of eq. 35; n(2) = (…)σ̄₃ of eq. 36; the joint force f(1) = R(1)F(2)R(1)⁻¹ +
+    F(1) and n(1) = (…)σ̄₃ of eq. 37) and the printed τ₁, τ₂ against Craig's closed form."""
+    p = EXAMPLE
+    m1, m2, l1, l2 = p["m1"], p["m2"], p["l1"], p["l2"]
+    (_, th2), (d1, d2), (a1, a2) = p["q"], p["qd"], p["qdd"]
+    c, s = np.cos(th2), np.sin(th2)
+    e1, e2, e3 = (np.asarray(SU2.hat(jnp.asarray(v))) for v in np.eye(3))
+    F1p = m1 * l1 * a1 * e2 - m1 * d1**2 * l1 * e1
+    A = m2 * a1 * l1 * s - m2 * d1**2 * l1 * c - m2 * (d1 + d2) ** 2 * l2
+    B = m2 * d1**2 * l1 * s + m2 * a1 * l1 * c + m2 * l2 * (a1 + a2)
+    F2p = A * e1 + B * e2
+    f1p = A * (c * e1 + s * e2) + B * (-s * e1 + c * e2) + F1p
+    tau2 = m2 * l1 * l2 * d1**2 * s + m2 * l1 * l2 * a1 * c + m2 * l2**2 * (a1 + a2)
+    tau1 = (tau2 + m1 * l1**2 * a1 + m2 * l1**2 * a1 - m2 * (d1 + d2) ** 2 * l1 * l2 * s
+            + m2 * l1 * l2 * (a1 + a2) * c)
+    R1 = np.asarray(SU2.exp(jnp.asarray([0.0, 0.0, th2])).as_matrix())
+    f1 = R1 @ F2 @ np.linalg.inv(R1) + F1
+    ref = np.asarray(craig_torques(m1, m2, l1, l2, np.asarray(p["q"]), np.asarray(p["qd"]),
+                                   np.asarray(p["qdd"]), 0.0))
+    return {
+        "printed F(1), F(2) (35) vs matrices": float(max(np.abs(F1p - F1).max(),
+                                                          np.abs(F2p - F2).max())),
+        "printed n(2) (36) vs matrices": float(np.abs(tau2 * e3 - N2).max()),
+        "printed f(1) (37) vs matrices": float(np.abs(f1p - f1).max()),
+        "printed n(1) (37) vs matrices": float(np.abs(tau1 * e3 - N1).max()),
+        "printed τ₁, τ₂ (36–37) vs Craig closed form": float(np.abs(np.array([tau1, tau2])
+                                                                    - ref).max()),
+    }
+
+
 def worked_example() -> tuple[str, dict[str, float]]:
     """Colón §6 step by step in su(2) matrices (g = 0, as in the paper); Markdown and the
     discrepancies with the library recursion and the closed form."""
@@ -133,6 +166,7 @@ def worked_example() -> tuple[str, dict[str, float]]:
         "τ (matrices) vs Craig closed form": float(np.abs(tau - ref).max()),
         "rnea su2 vs Craig closed form": float(np.abs(lib["su2"] - ref).max()),
         "rnea so3 vs Craig closed form": float(np.abs(lib["so3"] - ref).max()),
+        **_printed_35_37(F1, F2, N1, N2),
     }
     lines = [
         f"Craig's arm with point masses m₁ = {m1}, m₂ = {m2} at the tips of links L₁ = {l1}, "
@@ -176,6 +210,22 @@ _EXAMPLE_CLAIMS = {
                                       "dynamics.rnea"),
     "rnea so3 vs Craig closed form": ("eqs. 36–37", "rnea (so3) = Craig's closed form, g = 0",
                                       "dynamics.rnea"),
+    "printed F(1), F(2) (35) vs matrices": (
+        "eq. 35 (printed)", "the printed F(1) = m₁L₁θ̈₁σ̄₂ − m₁θ̇₁²L₁σ̄₁ and F(2) = the matrix "
+        "route", "(su(2) matrices, this report)"),
+    "printed n(2) (36) vs matrices": (
+        "eq. 36 (printed)", "the printed n(2) = (m₂L₁L₂θ̇₁² sin θ₂ + m₂L₁L₂θ̈₁ cos θ₂ + "
+        "m₂L₂²(θ̈₁ + θ̈₂))σ̄₃ = [X(2), F(2)]", "(su(2) matrices, this report)"),
+    "printed f(1) (37) vs matrices": (
+        "eq. 37 (printed f(1))", "the printed joint force (…)(cos θ₂σ̄₁ + sin θ₂σ̄₂) + "
+        "(…)(−sin θ₂σ̄₁ + cos θ₂σ̄₂) + F(1) = R(1)F(2)R(1)⁻¹ + F(1)",
+        "(su(2) matrices, this report)"),
+    "printed n(1) (37) vs matrices": (
+        "eq. 37 (printed n(1))", "the printed final n(1) = (…)σ̄₃ = the matrix route",
+        "(su(2) matrices, this report)"),
+    "printed τ₁, τ₂ (36–37) vs Craig closed form": (
+        "τ of eqs. 36–37 (printed)", "the printed τ₁, τ₂, evaluated as printed, = Craig's "
+        "closed form at g = 0", "(transcription, this report)"),
 }
 
 
@@ -323,11 +373,526 @@ def dynamics_claims(closed, peers, f32) -> None:
               f"cond₂ M = {cond:.0e})", f"dynamics.{fname.split(' ')[0]}", "peer", rel, tol)
 
 
+# ---- gauge change with a moving base (eqs. 2, 3, 11, 21 with Ξ(0) ≠ 0) -------------------
+
+def _su2_ops():
+    """(hat, vee, bracket, ⟨,⟩ = −2 tr(XY)) on 2×2 complex matrices (NumPy)."""
+    hat = lambda v: np.asarray(SU2.hat(jnp.asarray(v, float)))  # noqa: E731
+    vee = lambda X: np.asarray(SU2.vee(jnp.asarray(X)))  # noqa: E731
+    br = lambda X, Y: X @ Y - Y @ X  # noqa: E731
+    inner = lambda X, Y: float(np.real(-2.0 * np.trace(X @ Y)))  # noqa: E731
+    return hat, vee, br, inner
+
+
+#: the normalised Pauli basis σ̄ₖ (3, 2, 2), written out (independent of ``groups``)
+_SIGMA = np.array([[[0, 0.5j], [0.5j, 0]], [[0, -0.5], [0.5, 0]], [[0.5j, 0], [0, -0.5j]]])
+
+
+def _expm_su2(xi):
+    """exp(ξ·σ̄) = cos(θ/2) I + (2/θ) sin(θ/2) ξ·σ̄, θ = |ξ| > 0 ((ξ·σ̄)² = −θ²/4 I), in jnp
+    for forward-mode derivatives (the independent route of the checks below)."""
+    theta = jnp.linalg.norm(xi)
+    X = jnp.einsum("i,ijk->jk", xi.astype(complex), jnp.asarray(_SIGMA))
+    return jnp.cos(theta / 2) * jnp.eye(2) + (2 * jnp.sin(theta / 2) / theta) * X
+
+
+def _expm_so3(w):
+    """Rodrigues' rotation matrix of w (|w| > 0), in jnp."""
+    theta = jnp.linalg.norm(w)
+    K = jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]) / theta
+    return jnp.eye(3) + jnp.sin(theta) * K + (1 - jnp.cos(theta)) * K @ K
+
+
+#: the moving base and the two joints of the gauge-change check: b(t) = b₀ + b₁t + b₂t²
+#: (the base frame S(0) = exp(b(t)·σ̄) relative to an inertial frame), joint axes, θ(t)
+GAUGE = dict(b=((0.3, -0.5, 0.8), (0.7, 0.2, -0.4), (-0.3, 0.6, 0.25)),
+             axes=((0.2, -0.3, 1.0), (0.3, 0.8, 0.5)), p=((0.1, 0.2, 0.0), (0.9, 0.1, -0.05)),
+             theta=((0.4, 0.8, -0.25), (-1.1, 0.3, 0.85)), t=0.3)
+
+
+def _gauge_mjcf(p=GAUGE) -> str:
+    (a1, a2), (p1, p2) = p["axes"], p["p"]
+    inertial = '<inertial pos="0.1 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>'
+    return f"""<mujoco><worldbody><body name="base"><joint name="base" type="ball"/>{inertial}
+  <body name="l1" pos="{p1[0]} {p1[1]} {p1[2]}">
+    <joint name="j1" type="hinge" axis="{a1[0]} {a1[1]} {a1[2]}"/>{inertial}
+    <body name="l2" pos="{p2[0]} {p2[1]} {p2[2]}">
+      <joint name="j2" type="hinge" axis="{a2[0]} {a2[1]} {a2[2]}"/>{inertial}
+    </body></body></body></worldbody></mujoco>"""
+
+
+@jax.jit
+def _gauge_jets(b, axes, theta, t):
+    """B, A₀, A₁ (b(t), θᵢ(t) quadratics: rows of coefficients), their first and second
+    time derivatives, the Maurer–Cartan forms of B, BA₀, BA₀A₁ and their derivatives, at t
+    (forward-mode autodiff of the 2×2 matrices)."""
+    poly = lambda c, t: c[0] + c[1] * t + c[2] * t * t  # noqa: E731
+    mats = lambda t: (_expm_su2(poly(b, t)),  # noqa: E731
+                      _expm_su2(axes[0] * poly(theta[0], t)),
+                      _expm_su2(axes[1] * poly(theta[1], t)))
+    d1 = jax.jacfwd(mats)
+
+    def mc(t):  # Maurer–Cartan forms of B, B A₀, B A₀ A₁ (the connections Ξ(0), Ξ(1), Ξ(2))
+        Bt, A0t, A1t = mats(t)
+        dBt, dA0t, dA1t = d1(t)
+        M1, dM1 = Bt @ A0t, dBt @ A0t + Bt @ dA0t
+        M2, dM2 = M1 @ A1t, dM1 @ A1t + M1 @ dA1t
+        return tuple(jnp.linalg.solve(M, dM) for M, dM in ((Bt, dBt), (M1, dM1), (M2, dM2)))
+
+    return mats(t), d1(t), jax.jacfwd(d1)(t), mc(t), jax.jacfwd(mc)(t)
+
+
+def gauge_change_claims(p=GAUGE) -> dict[str, float]:
+    """Colón eq. 2 (Ξ′ = A⁻¹dA + A⁻¹ΞA), Prop. 1 / eq. 3 and the recursions eqs. 11, 21 with
+    a *moving* base frame (Ξ(0) = B⁻¹Ḃ ≠ 0), in 2×2 su(2) matrices, against the Maurer–Cartan
+    form (BA₀A₁)⁻¹d(BA₀A₁) of the whole product and its time derivative by forward-mode
+    autodiff; and ``kinematics.cartan_connections`` on the same chain with a ball joint for
+    the base (q: the base quaternion, v = Ξ(0), v̇ = ∂ₜΞ(0)) against eq. 3. O(1) values, a
+    few dozen operations: 1e-13."""
+    from ..models import from_mjcf
+
+    inv = np.linalg.inv
+    vee = _su2_ops()[1]
+    br = lambda X, Y: X @ Y - Y @ X  # noqa: E731
+    b = jnp.asarray(p["b"])
+    axes = jnp.asarray(p["axes"]) / jnp.linalg.norm(jnp.asarray(p["axes"]), axis=-1)[:, None]
+    theta = jnp.asarray(p["theta"])
+    t0 = p["t"]
+    (B, A0, A1), (dB, dA0, dA1), (ddB, ddA0, ddA1), xi_direct, xid_direct = (
+        [np.asarray(x) for x in group] for group in _gauge_jets(b, axes, theta, t0))
+    poly = lambda c, t: c[0] + c[1] * t + c[2] * t * t  # noqa: E731
+    xi0, xid0 = xi_direct[0], xid_direct[0]
+    om = [inv(A0) @ dA0, inv(A1) @ dA1]  # Ω(i) = A(i)⁻¹ dA(i)
+    omd = [inv(A0) @ ddA0 - inv(A0) @ dA0 @ inv(A0) @ dA0,
+           inv(A1) @ ddA1 - inv(A1) @ dA1 @ inv(A1) @ dA1]
+    eq2 = inv(A0) @ dA0 + inv(A0) @ xi0 @ A0
+    A01, dA01 = A0 @ A1, dA0 @ A1 + A0 @ dA1
+    eq3 = inv(A01) @ dA01 + inv(A01) @ xi0 @ A01
+    rec1 = inv(A0) @ xi0 @ A0 + om[0]  # eq. 11
+    rec2 = inv(A1) @ rec1 @ A1 + om[1]
+    recd1 = inv(A0) @ xid0 @ A0 - br(om[0], inv(A0) @ xi0 @ A0) + omd[0]  # eq. 21
+    recd2 = inv(A1) @ recd1 @ A1 - br(om[1], inv(A1) @ rec1 @ A1) + omd[1]
+
+    model = from_mjcf(_gauge_mjcf(p))
+    q = np.concatenate([np.asarray(SU2.exp(poly(b, t0)).wxyz),
+                        [float(poly(theta[0], t0)), float(poly(theta[1], t0))]])
+    qd = np.concatenate([vee(xi0), [float(theta[k][1] + 2 * theta[k][2] * t0) for k in (0, 1)]])
+    qdd = np.concatenate([vee(xid0), [float(2 * theta[k][2]) for k in (0, 1)]])
+    conn = cartan_connections(model, q, qd, qdd, "su2")
+    tip = model.topology.body_names.index("l2")
+    out = {
+        "eq. 2 (Ξ(1) from Ξ(0) ≠ 0)": float(np.abs(eq2 - xi_direct[1]).max()),
+        "eq. 3 (Ξ(2) from Ξ(0) ≠ 0)": float(np.abs(eq3 - xi_direct[2]).max()),
+        "eq. 11 recursion, Ξ(0) ≠ 0": float(np.abs(rec2 - xi_direct[2]).max()),
+        "eq. 21 recursion, Ξ(0) ≠ 0": float(np.abs(recd2 - xid_direct[2]).max()),
+        "cartan_connections, moving base": float(max(
+            np.abs(np.asarray(conn.xi[tip]) - vee(eq3)).max(),
+            np.abs(np.asarray(conn.xi_dot[tip]) - vee(recd2)).max())),
+        "smaller of max‖Ξ(0)‖, max‖∂ₜΞ(0)‖ coordinates (the base moves)": float(
+            min(np.abs(vee(xi0)).max(), np.abs(vee(xid0)).max())),
+    }
+    where = "(su(2) matrices, this report)"
+    for key in list(out)[:4]:
+        check("Colón", key.split(" (")[0].split(" recursion")[0] + " (Ξ(0) ≠ 0)",
+              f"{key}: the matrix formula = (BA₀A₁)⁻¹d(BA₀A₁) (autodiff)", where,
+              "closed form", out[key], 1e-13)
+    check("Colón", "Prop. 1 / Thm. 1 (moving base)", "cartan_connections (su2) of a chain on "
+          "a ball-jointed base = eq. 3 with Ξ(0) = the base's angular velocity, and ∂ₜΞ",
+          "kinematics.cartan_connections", "closed form",
+          out["cartan_connections, moving base"], 1e-13)
+    return out
+
+
+# ---- a spatial arm where every term of §5 is non-trivial --------------------------------
+
+#: two links with non-parallel joint axes, centres of mass off the links, full inertia
+#: tensors (about the CoM, body axes) and gravity; the state of the planar example
+SPATIAL = dict(mass=(1.3, 0.7), axes=((0.2, -0.3, 1.0), (0.3, 0.8, 0.5)), p2=(0.9, 0.1, -0.05),
+               com=((0.45, 0.06, -0.03), (0.3, -0.04, 0.08)),
+               inertia=(((0.09, 0.01, -0.005), (0.01, 0.12, 0.008), (-0.005, 0.008, 0.05)),
+                        ((0.03, -0.004, 0.006), (-0.004, 0.02, 0.003), (0.006, 0.003, 0.04))),
+               gravity=(0.0, 0.0, -9.81))
+
+
+def spatial_mjcf(p=SPATIAL) -> str:
+    """MJCF of the spatial arm (joints at the body origins, MuJoCo's ``fullinertia``)."""
+    def body(k):
+        I, c, a = np.asarray(p["inertia"][k]), p["com"][k], p["axes"][k]
+        full = " ".join(f"{x:g}" for x in (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]))
+        return (f'<joint name="j{k + 1}" type="hinge" axis="{a[0]} {a[1]} {a[2]}"/>'
+                f'<inertial pos="{c[0]} {c[1]} {c[2]}" mass="{p["mass"][k]}" '
+                f'fullinertia="{full}"/>')
+    g, p2 = p["gravity"], p["p2"]
+    return f"""<mujoco><option gravity="{g[0]} {g[1]} {g[2]}"/><worldbody>
+  <body name="l1">{body(0)}<body name="l2" pos="{p2[0]} {p2[1]} {p2[2]}">{body(1)}</body></body>
+</worldbody></mujoco>"""
+
+
+@jax.jit
+def _link_rates(axes, q, qd, qdd):
+    """(ω, ω̇) (2, 3) of the two links in body axes: ω = vee(QᵀQ̇) of the rotation matrices
+    Q₁ = exp(θ₁n₁), Q₂ = Q₁ exp(θ₂n₂) (Rodrigues) along θ(t) = θ + θ̇t + θ̈t²/2, and its
+    forward-mode derivative at t = 0."""
+    th = lambda t: q + qd * t + 0.5 * qdd * t * t  # noqa: E731
+
+    def Qs(t):
+        Q1 = _expm_so3(axes[0] * th(t)[0])
+        return Q1, Q1 @ _expm_so3(axes[1] * th(t)[1])
+
+    def omegas(t):
+        dQ = jax.jacfwd(Qs)(t)
+        return jnp.stack([jnp.stack([W[2, 1], W[0, 2], W[1, 0]])
+                          for W in (Q.T @ d for Q, d in zip(Qs(t), dQ))])
+
+    return omegas(0.0), jax.jacfwd(omegas)(0.0)
+
+
+def _euler_classical(p, q, qd, qdd):
+    """Per link (ω, ω̇, T = Iω̇ + ω × Iω) in body axes from rotation matrices (Rodrigues) and
+    forward-mode autodiff (``_link_rates``): no brackets."""
+    axes = np.asarray(p["axes"], float)
+    axes = axes / np.linalg.norm(axes, axis=-1, keepdims=True)
+    w, dw = (np.asarray(x) for x in _link_rates(*(jnp.asarray(x, float)
+                                                  for x in (axes, q, qd, qdd))))
+    inertia = np.asarray(p["inertia"])
+    T = np.stack([inertia[k] @ dw[k] + np.cross(w[k], inertia[k] @ w[k]) for k in (0, 1)])
+    return w, dw, T
+
+
+def spatial_example(p=SPATIAL, state=EXAMPLE):
+    """Colón §4–5 on the spatial arm in 2×2 su(2) matrices (eqs. 11, 21, 24/26, 16 and the
+    inward propagation of eqs. 36–37 with gravity as the base acceleration A_O(0) = −g and the
+    Euler torques N(i)); the terms, the joint torques, and the residuals of eq. 31 against
+    the classical Euler torques. Returns (terms: name → su(2) matrix, τ, eq. 31 residuals)."""
+    hat, vee, br, inner = _su2_ops()
+    inv = np.linalg.inv
+    q, qd, qdd = (np.asarray(state[k]) for k in ("q", "qd", "qdd"))
+    n = [np.asarray(a) / np.linalg.norm(a) for a in p["axes"]]
+    S = [hat(a) for a in n]
+    R0, R1 = (np.asarray(SU2.exp(jnp.asarray(n[k] * q[k])).as_matrix()) for k in (0, 1))
+    I_op = [lambda X, I=np.asarray(I): hat(I @ vee(X)) for I in p["inertia"]]
+    X = [hat(c) for c in p["com"]]
+    P2 = hat(p["p2"])
+    m = p["mass"]
+    t = {}
+    xi1, xid1 = qd[0] * S[0], qdd[0] * S[0]  # Ξ(1) = Ω(0), ∂ₜΞ(1) = Ω̇(0) (Ξ(0) ≡ 0)
+    t["R(1)⁻¹Ξ(1)R(1) (eq. 11)"] = rxi = inv(R1) @ xi1 @ R1
+    t["Ω(1) (eq. 11)"] = om1 = qd[1] * S[1]
+    xi2 = rxi + om1
+    t["R(1)⁻¹∂ₜΞ(1)R(1) (eq. 21)"] = rxid = inv(R1) @ xid1 @ R1
+    t["−[Ω(1), R(1)⁻¹Ξ(1)R(1)] (eq. 21)"] = cor = -br(om1, rxi)
+    t["Ω̇(1) (eq. 21)"] = omd1 = qdd[1] * S[1]
+    xid2 = rxid + cor + omd1
+    t["A_O(1) = R(0)⁻¹(−g)R(0) (gravity)"] = a_o1 = inv(R0) @ hat(-np.asarray(p["gravity"])) @ R0
+    t["[∂ₜΞ(1), P(2)] (eq. 24)"] = e1 = br(xid1, P2)
+    t["[Ξ(1), [Ξ(1), P(2)]] (eq. 24)"] = e2 = br(xi1, br(xi1, P2))
+    a_o2 = inv(R1) @ (e1 + e2 + a_o1) @ R1
+    F, N = [], []
+    for k, (xi, xid, a_o) in enumerate(((xi1, xid1, a_o1), (xi2, xid2, a_o2)), 1):
+        t[f"m{k}[∂ₜΞ({k}), X({k})] (eq. 26)"] = f1 = m[k - 1] * br(xid, X[k - 1])
+        t[f"m{k}[Ξ({k}), [Ξ({k}), X({k})]] (eq. 26)"] = f2 = m[k - 1] * br(xi, br(xi, X[k - 1]))
+        t[f"m{k}A_O({k}) (eq. 26)"] = f3 = m[k - 1] * a_o
+        t[f"𝕀{k}∂ₜΞ({k}) (eq. 16)"] = n1 = I_op[k - 1](xid)
+        t[f"[Ξ({k}), 𝕀{k}Ξ({k})] (eq. 16)"] = n2 = br(xi, I_op[k - 1](xi))
+        F.append(f1 + f2 + f3)
+        N.append(n1 + n2)
+    f2_, n2_ = F[1], N[1] + br(X[1], F[1])
+    t["R(1)n(2)R(1)⁻¹ (inward)"] = rn = R1 @ n2_ @ inv(R1)
+    t["[X(1), F(1)] (inward)"] = c1 = br(X[0], F[0])
+    t["[P(2), R(1)f(2)R(1)⁻¹] (inward)"] = c2 = br(P2, R1 @ f2_ @ inv(R1))
+    n1_ = N[0] + rn + c1 + c2
+    tau = np.array([inner(n1_, S[0]), inner(n2_, S[1])])
+    # eq. 31 with the classical Euler torques T(i) = Iω̇ + ω × Iω
+    w, dw, T = _euler_classical(p, q, qd, qdd)
+    om0, omd0 = xi1, xid1
+    line1 = I_op[0](omd0) - (hat(T[0]) - br(om0, I_op[0](om0)))
+    r0 = inv(R1) @ om0 @ R1
+    line2 = I_op[1](omd1) - (hat(T[1]) - I_op[1](inv(R1) @ omd0 @ R1) + I_op[1](br(om1, r0))
+                             - br(r0 + om1, I_op[1](r0 + om1)))
+    residual = {"eq. 31, first line": float(np.abs(line1).max()),
+                "eq. 31, second line": float(np.abs(line2).max()),
+                "Ξ, ∂ₜΞ vs classical ω, ω̇": float(max(
+                    np.abs(np.stack([vee(xi1), vee(xi2)]) - w).max(),
+                    np.abs(np.stack([vee(xid1), vee(xid2)]) - dw).max()))}
+    return t, tau, residual
+
+
+def spatial_claims(p=SPATIAL, state=EXAMPLE) -> tuple[str, dict]:
+    """Claims of the spatial example: every term ≥ 1e-3 (lower bound: none vanishes), τ from
+    the matrices = ``rnea`` (su2, so3) and MuJoCo's ``mj_inverse`` (O(10) N·m: 1e-12), eq. 31
+    as printed (1e-13). Returns the Markdown table and the numbers."""
+    import mujoco
+
+    from ..models import from_mjcf
+
+    terms, tau, residual = spatial_example(p, state)
+    vee = _su2_ops()[1]
+    q, qd, qdd = (np.asarray(state[k]) for k in ("q", "qd", "qdd"))
+    xml = spatial_mjcf(p)
+    model = from_mjcf(xml)
+    g = jnp.asarray(p["gravity"])
+    lib = {rep: np.asarray(rnea(model, q, qd, qdd, gravity=g, representation=rep))
+           for rep in ("su2", "so3")}
+    mj = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(mj)
+    d.qpos[:], d.qvel[:], d.qacc[:] = q, qd, qdd
+    mujoco.mj_inverse(mj, d)
+    smallest = min(float(np.linalg.norm(vee(X))) for X in terms.values())
+    err = {"τ (matrices) vs rnea su2": float(np.abs(tau - lib["su2"]).max()),
+           "τ (matrices) vs rnea so3": float(np.abs(tau - lib["so3"]).max()),
+           "τ (matrices) vs MuJoCo mj_inverse": float(np.abs(tau - d.qfrc_inverse).max()),
+           **residual, "smallest term |·|": smallest}
+    where = "(su(2) matrices, this report)"
+    check("Colón", "§5 (every term non-trivial)", "spatial arm (non-parallel axes, CoM off the "
+          "links, full inertia, gravity): the smallest of the recursion's 21 terms, |·| ≥ 1e-3 "
+          "(≈ 1e13 ε₆₄: none vanishes)",
+          where, "invariant", smallest, 1e-3, bound="lower")
+    for key, peer in (("τ (matrices) vs rnea su2", "dynamics.rnea"),
+                      ("τ (matrices) vs rnea so3", "dynamics.rnea"),
+                      ("τ (matrices) vs MuJoCo mj_inverse", where)):
+        check("Colón", "Thms. 1–3, eqs. 36–37 (spatial)", f"spatial arm: {key}", peer,
+              "peer", err[key], 1e-12)
+    check("Colón", "eq. 31", "both rotational equations, as printed, with T(i) = Iω̇ + ω × Iω "
+          "from rotation matrices (spatial arm)", where, "closed form",
+          max(residual["eq. 31, first line"], residual["eq. 31, second line"]), 1e-13)
+    rows = ["| term (eq.) | su(2) coordinates | norm |", "|---|---|---|"]
+    rows += [f"| {k} | {_vec(vee(X))} | {np.linalg.norm(vee(X)):.3f} |" for k, X in terms.items()]
+    rows += ["", f"Joint torques τ = {_vec(tau)} (rnea su2 {_vec(lib['su2'])}, MuJoCo "
+             f"{_vec(d.qfrc_inverse)}).", "", "| check | max abs difference |", "|---|---|"]
+    rows += [f"| {k} | {v:.1e} |" for k, v in err.items() if k != "smallest term |·|"]
+    return "\n".join(rows), err
+
+
+def eq32_claims(state=EXAMPLE, inertia=((0.05, 0.0, 0.012), (0.0, 0.04, 0.0),
+                                        (0.012, 0.0, 0.03))) -> dict[str, float]:
+    """Eq. 32 on a planar arm (both axes σ̄₃, so Ω(0), R(1) commute) whose second link has
+    the inertia tensor ``inertia`` (a product of inertia I_xz ≠ 0: σ̄₃ is not principal).
+    As printed (with its brackets) eq. 32 holds; the paper then drops the brackets ("as
+    [σ₃, σ₃] = 0"), but [Ω(0) + Ω(1), 𝕀₂(Ω(0) + Ω(1))] = 0 only when 𝕀₂σ̄₃ ∥ σ̄₃: the
+    simplified 𝕀₂{Ω̇(1) + Ω̇(0)} = T(2) then holds only in its σ̄₃ component (the torque
+    about the joint axis, ⟨[Ξ, 𝕀Ξ], Ξ⟩ = 0). T(2) classical (``_euler_classical``)."""
+    hat, vee, br, inner = _su2_ops()
+    q, qd, qdd = (np.asarray(state[k]) for k in ("q", "qd", "qdd"))
+    s3 = hat([0.0, 0.0, 1.0])
+    om0, om1, omd0, omd1 = qd[0] * s3, qd[1] * s3, qdd[0] * s3, qdd[1] * s3
+
+    def residuals(I):
+        p = dict(SPATIAL, axes=((0.0, 0.0, 1.0), (0.0, 0.0, 1.0)),
+                 inertia=(SPATIAL["inertia"][0], I))
+        I2 = lambda X: hat(np.asarray(I) @ vee(X))  # noqa: E731
+        T = _euler_classical(p, q, qd, qdd)[2]
+        lhs = I2(omd1 + omd0)
+        printed = hat(T[1]) + I2(br(om1, om0)) - br(om0 + om1, I2(om0 + om1))
+        dropped = lhs - hat(T[1])
+        return np.abs(lhs - printed).max(), np.abs(dropped).max(), abs(inner(dropped, s3))
+
+    principal = np.diag(np.diag(inertia))
+    printed, dropped, component = residuals(inertia)
+    out = {"as printed": float(printed), "brackets dropped": float(dropped),
+           "brackets dropped, σ̄₃ component": float(component),
+           "brackets dropped, σ̄₃ principal": float(residuals(principal)[1])}
+    check("Colón", "eq. 32", "planar arm, 𝕀₂ with I_xz ≠ 0: 𝕀₂{Ω̇(1) + Ω̇(0)} = T(2) + "
+          "𝕀₂[Ω(1), Ω(0)] − [Ω(0) + Ω(1), 𝕀₂(Ω(0) + Ω(1))] (T(2) classical)",
+          "(su(2) matrices, this report)", "closed form", out["as printed"], 1e-13)
+    check("Colón", "eq. 32 (σ̄₃ principal)", "with 𝕀₂ diagonal (σ̄₃ a principal axis) the "
+          "brackets vanish: 𝕀₂{Ω̇(1) + Ω̇(0)} = T(2) in full", "(su(2) matrices, this report)",
+          "closed form", out["brackets dropped, σ̄₃ principal"], 1e-13)
+    erratum("Colón", "eq. 32 (brackets dropped)", "as [σ₃, σ₃] = 0 all brackets vanish: "
+            "𝕀₂{Ω̇(1) + Ω̇(0)} = T(2)",
+            "[Ξ, 𝕀Ξ] vanishes only if σ̄₃ is a principal axis of 𝕀₂; in general only the σ̄₃ "
+            "component (the joint torque) of the simplified equation holds",
+            "max residual of the su(2) equation (printed) / of its σ̄₃ component (corrected), "
+            f"planar arm with I_xz = {inertia[0][2]}", "(su(2) matrices, this report)",
+            out["brackets dropped"], out["brackets dropped, σ̄₃ component"], 1e-13)
+    return out
+
+
+# ---- "quaternions are numerically preferable" (Colón, abstract), tested --------------------
+
+def _rodrigues_np(w):
+    """Rotation matrices (..., 3, 3) of rotation vectors (..., 3), NumPy."""
+    th = np.linalg.norm(w, axis=-1)[..., None, None]
+    K = np.zeros(w.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -w[..., 2], w[..., 1], -w[..., 0]
+    K = (K - np.swapaxes(K, -1, -2)) / np.where(th == 0, 1.0, th)
+    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
+
+
+def _attitude_motion(t):
+    """Exact R(t) = exp(a n₁) exp(b n₂) with a = 0.7t + 0.3 sin 1.3t, b = 0.5t + 0.4 cos 0.9t
+    and its body rate ω_b = ȧ R₂(b)ᵀn₁ + ḃ n₂ (|ω_b| ≈ 0.5–1.5 rad/s)."""
+    n1, n2 = (np.asarray(a) / np.linalg.norm(a) for a in SPATIAL["axes"])
+    a, da = 0.7 * t + 0.3 * np.sin(1.3 * t), 0.7 + 0.39 * np.cos(1.3 * t)
+    b, db = 0.5 * t + 0.4 * np.cos(0.9 * t), 0.5 - 0.36 * np.sin(0.9 * t)
+    R2 = _rodrigues_np(b[..., None] * n2)
+    w = da[..., None] * np.einsum("...ji,j->...i", R2, n1) + db[..., None] * n2
+    return _rodrigues_np(a[..., None] * n1) @ R2, w
+
+
+def _polar(R):
+    U, _, Vt = jnp.linalg.svd(R)
+    return U @ Vt
+
+
+@functools.partial(jax.jit, static_argnames=("every",))
+def _integrate_attitude(q0, R0, omegas, h, every: int):
+    """Classical RK4 in the embedding for q̇ = ½ q ⊗ (0, ω_b) (4 numbers) and Ṙ = R ω̂_b (9
+    numbers), each raw and renormalised after every step (q/|q|; the polar factor of R, the
+    nearest rotation). omegas (steps, 3, 3): ω_b at t, t + h/2, t + h. Returns the four
+    states every ``every`` steps."""
+    def fq(q, w):
+        aw, av = q[:1], q[1:]
+        return 0.5 * jnp.concatenate([-jnp.sum(av * w, keepdims=True), aw * w + jnp.cross(av, w)])
+
+    def fR(R, w):
+        z = jnp.zeros_like(w[0])
+        return R @ jnp.stack([jnp.stack([z, -w[2], w[1]]), jnp.stack([w[2], z, -w[0]]),
+                              jnp.stack([-w[1], w[0], z])])
+
+    def rk4(f, x, w):
+        k1 = f(x, w[0])
+        k2 = f(x + 0.5 * h * k1, w[1])
+        k3 = f(x + 0.5 * h * k2, w[1])
+        k4 = f(x + h * k3, w[2])
+        return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def step(s, w):
+        qa, qb, Ra, Rb = s
+        qb = rk4(fq, qb, w)
+        return (rk4(fq, qa, w), qb / jnp.linalg.norm(qb), rk4(fR, Ra, w),
+                _polar(rk4(fR, Rb, w))), None
+
+    def chunk(s, ws):
+        s = jax.lax.scan(step, s, ws)[0]
+        return s, s
+
+    return jax.lax.scan(chunk, (q0, q0, R0, R0), omegas.reshape(-1, every, 3, 3))[1]
+
+
+def _quat_matrix(q):
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    rows = ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
+    return np.stack([np.stack(r, -1) for r in rows], -2)
+
+
+def _rotation_angle(Ra, Rb):
+    M = np.swapaxes(Ra, -1, -2) @ Rb
+    s = 0.5 * np.linalg.norm(np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0],
+                                       M[..., 1, 0] - M[..., 0, 1]], -1), axis=-1)
+    return np.arctan2(s, 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1))
+
+
+def attitude_study(steps: int = 20000, h: float = 0.01, every: int = 100) -> dict:
+    """Long-horizon attitude integration, quaternion vs rotation matrix, float64 and float32
+    (inputs ω_b and the initial state computed in float64 and rounded: only the integration's
+    own error is measured). Per dtype and variant: the final orientation error (rad, the
+    estimate projected on the group) and the distance off the group (|‖q‖ − 1|, max|σᵢ(R) −
+    1|), and the error histories for the figure."""
+    from scipy.spatial.transform import Rotation
+
+    t = np.arange(steps) * h
+    _, w = _attitude_motion(np.stack([t, t + h / 2, t + h], 1))
+    ts = (np.arange(steps // every) + 1) * every * h
+    exact = _attitude_motion(ts)[0]
+    R_init = _attitude_motion(np.zeros(1))[0][0]
+    out = {"t": ts}
+    for dt in (np.float64, np.float32):
+        q0 = jnp.asarray(Rotation.from_matrix(R_init).as_quat(scalar_first=True), dt)
+        qa, qb, Ra, Rb = (np.asarray(x, np.float64) for x in _integrate_attitude(
+            q0, jnp.asarray(R_init, dt), jnp.asarray(w, dt), jnp.asarray(h, dt), every))
+        sv = lambda R: np.abs(np.linalg.svd(R, compute_uv=False) - 1).max(-1)  # noqa: E731
+        out[np.dtype(dt).name] = {
+            "quaternion": (_rotation_angle(exact, _quat_matrix(qa)),
+                           np.abs(np.linalg.norm(qa, axis=-1) - 1)),
+            "quaternion, renormalised": (_rotation_angle(exact, _quat_matrix(qb)),
+                                         np.abs(np.linalg.norm(qb, axis=-1) - 1)),
+            "matrix": (_rotation_angle(exact, np.asarray(_polar(jnp.asarray(Ra)))), sv(Ra)),
+            "matrix, renormalised (polar)": (_rotation_angle(exact, Rb), sv(Rb)),
+        }
+    return out
+
+
+def attitude_claims(study) -> None:
+    """Colón's abstract calls unit quaternions "better mathematical representations from the
+    numerical point of view". Measured, with the outcome either way, and tolerances from the
+    mechanism: (float64, truncation-dominated) the quaternion equation q̇ = ½q ⊗ ω turns at
+    half the rate, so RK4's phase error per step, ∝ (rate·h)⁵, is 2⁵ smaller for the half angle,
+    i.e. 2⁴ = 16 smaller in rotation angle, and its amplitude error ∝ (rate·h)⁶ is 2⁶ = 64
+    smaller: ratios within a factor 2 of 16 and 64; (float32, rounding-dominated) neither is
+    better: the orientation errors within a factor 2 of each other, raw and renormalised."""
+    d64, d32 = study["float64"], study["float32"]
+    ratio = lambda d, a, b, k=0: d[a][k][-1] / d[b][k][-1]  # noqa: E731
+    where = "(attitude kinematics, RK4, this report)"
+    acc = ratio(d64, "matrix", "quaternion")
+    check("Colón", "abstract (quaternions, float64)", f"RK4 h = 0.01 s over "
+          f"{study['t'][-1]:.0f} s: matrix/quaternion orientation error = {acc:.1f} ≈ 2⁴ "
+          "(|log₂(ratio/16)| ≤ 1): quaternions are more accurate here", where, "statistics",
+          abs(np.log2(acc / 16)), 1.0)
+    drift = ratio(d64, "matrix", "quaternion", 1)
+    check("Colón", "abstract (quaternions, float64)", f"distance off the group without "
+          f"renormalisation: matrix/quaternion = {drift:.0f} ≈ 2⁶ (|log₂(ratio/64)| ≤ 1)",
+          where, "statistics", abs(np.log2(drift / 64)), 1.0)
+    for a, b in (("matrix", "quaternion"),
+                 ("matrix, renormalised (polar)", "quaternion, renormalised")):
+        r = ratio(d32, a, b)
+        check("Colón", "abstract (quaternions, float32)", f"float32 ({a} vs {b}): orientation "
+              f"errors comparable, ratio {r:.2f} (|log₂ ratio| ≤ 1): no advantage either way "
+              "once rounding dominates", where, "statistics", abs(np.log2(r)), 1.0)
+
+
+def attitude_section(out_dir: pathlib.Path, study) -> str:
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharex=True)
+    for ax, dt in zip(axes, ("float64", "float32")):
+        for name, (err, _) in study[dt].items():
+            ax.semilogy(study["t"], np.maximum(err, 1e-17), label=name,
+                        ls="--" if "renormalised" in name else "-")
+        ax.set_title(f"{dt}: RK4, h = 0.01 s")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("orientation error (rad)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out_dir / "colon_attitude.png", dpi=110)
+    plt.close(fig)
+    d64 = study["float64"]
+    acc = d64["matrix"][0][-1] / d64["quaternion"][0][-1]
+    drift = d64["matrix"][1][-1] / d64["quaternion"][1][-1]
+    rows = ["| dtype | representation | orientation error at t = "
+            f"{study['t'][-1]:.0f} s (rad) | distance off the group |", "|---|---|---|---|"]
+    for dt in ("float64", "float32"):
+        rows += [f"| {dt} | {name} | {err[-1]:.2e} | {off[-1]:.1e} |"
+                 for name, (err, off) in study[dt].items()]
+    return "\n".join([
+        "Colón's abstract: unit quaternions \"are known to be better mathematical "
+        "representations from the numerical point of view\". Tested on the attitude "
+        "kinematics alone (the part a representation changes): R(t) = exp(a n₁) exp(b n₂) with "
+        "known body rate, integrated by classical RK4 in the embedding (q̇ = ½q ⊗ ω_b: 4 "
+        "numbers; Ṙ = R ω̂_b: 9 numbers) for 2·10⁴ steps, each raw and renormalised every step "
+        "(q/|q|, one square root; the polar factor of R, an SVD).", "", *rows, "",
+        "![attitude integration](colon_attitude.png)", "",
+        "Outcome: where the integrator's truncation error dominates (float64) the quaternion "
+        f"is {acc:.0f}× more accurate and drifts {drift:.0f}× less off its group (predicted: "
+        "2⁴ = 16 and 2⁶ = 64), because q̇ = ½q ⊗ ω turns "
+        "at half the rate (RK4's phase error ∝ (rate·h)⁵, amplitude error ∝ (rate·h)⁶); this "
+        "is the same as halving the step of the matrix integration. Where rounding dominates "
+        "(float32) the two are equivalent, renormalised or not. Renormalising is cheaper for "
+        "the quaternion (a norm vs an SVD or Gram–Schmidt), and a quaternion product costs 16 "
+        "multiplications against 27 for 3×3 matrices."])
+
+
 def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     progress("worked example")
     example, errors = worked_example()
     worked_example_claims(errors)
     inertia = inertia_operator_claims()
+    progress("spatial example")
+    spatial, _ = spatial_claims()
+    eq32 = eq32_claims()
+    gauge = gauge_change_claims()
     progress("closed form")
     closed = closed_form_agreement()
     start = time.perf_counter()
@@ -336,6 +901,10 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     progress("float32")
     f32 = float32_table()
     dynamics_claims(closed, peers, f32)
+    progress("quaternions vs matrices")
+    attitude = attitude_study()
+    attitude_claims(attitude)
+    su2_so3 = [a[2] / b[2] for a, b in zip(f32[1::4], f32[0::4])]  # rnea su2 / so3 rows
     parts = [
         "Colón's recursions, as implemented in `lietorch_cartan.kinematics.cartan_connections` "
         "and `lietorch_cartan.dynamics.rnea`: the Cartan connection Ξ(i) = R⁻¹Ξ(i−1)R + Ω "
@@ -352,6 +921,30 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         "", "| representation | g | max abs error over 1000 random arms and states |",
         "|---|---|---|",
     ] + [f"| {r} | {g} | {e:.1e} |" for r, g, e in closed] + [
+        "", "### A spatial arm where every term is non-trivial", "",
+        "The planar example exercises neither the Coriolis bracket of eq. 21 (parallel axes), "
+        "nor Euler's equation (𝕀 = 0), nor gravity (g = 0). Two links with non-parallel joint "
+        "axes n₁ ∝ (0.2, −0.3, 1), n₂ ∝ (0.3, 0.8, 0.5), P(2) = (0.9, 0.1, −0.05), centres of "
+        "mass off the links, full inertia tensors, g = 9.81 along −z (A_O(0) = −g), at the "
+        "state of the planar example; every term of eqs. 11, 21, 24, 26, 16 and of the inward "
+        "propagation, in 2×2 matrices:", "", spatial, "",
+        "### Eq. 32: the planar rotational equations", "",
+        "Eq. 32 as printed (its brackets kept) holds on a planar arm whose second link has a "
+        f"product of inertia I_xz = 0.012 (residual {eq32['as printed']:.1e}). The paper then "
+        "drops the brackets because [σ₃, σ₃] = 0, but [Ξ, 𝕀Ξ] vanishes only when σ̄₃ is a "
+        "principal axis of 𝕀₂: the simplified equation 𝕀₂{Ω̇(1) + Ω̇(0)} = T(2) misses the "
+        f"gyroscopic torque (|residual| {eq32['brackets dropped']:.1e}, out of the plane: the "
+        "joint's constraint torque), while its σ̄₃ component, the torque about the joint axis, "
+        f"holds ({eq32['brackets dropped, σ̄₃ component']:.1e}); with a diagonal 𝕀₂ it holds in "
+        f"full ({eq32['brackets dropped, σ̄₃ principal']:.1e}). In Craig's example 𝕀 = 0, so "
+        "the worked example is unaffected.", "",
+        "### Gauge change with a moving base (eqs. 2, 3 with Ξ(0) ≠ 0)", "",
+        "The base frame turns, Ξ(0) = B⁻¹Ḃ with B(t) = exp(b(t)·σ̄), b quadratic in t; two "
+        "joints A(i) = exp(θᵢ(t) nᵢ·σ̄). Each formula against the Maurer–Cartan form of the "
+        "whole product, (BA₀A₁)⁻¹ d(BA₀A₁), and its derivative (forward-mode autodiff); the "
+        "library's recursion on the same chain with a ball joint as the moving base:", "",
+        "| check | max abs error |", "|---|---|",
+    ] + [f"| {k} | {v:.1e} |" for k, v in gauge.items()] + [
         "", "### Agreement with Pinocchio and MuJoCo C", "",
         "Random states q ∈ [−π, π], q̇, q̈, τ ~ N(0, 1), 4 per robot, float64; forward dynamics "
         "at the sampled τ. Relative error: max over samples of max|ours − peer| / max|peer|. "
@@ -362,5 +955,9 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         "", f"(peer comparisons computed in {peer_time:.1f} s, compilation included)", "",
         "### float32 against float64", "",
         "| robot | function | max rel error | max cond₂ M(q) |", "|---|---|---|---|",
-    ] + [f"| {r} | {f} | {e:.1e} | {c:.1e} |" for r, f, e, c in f32]
+    ] + [f"| {r} | {f} | {e:.1e} | {c:.1e} |" for r, f, e, c in f32] + [
+        "", "### Are quaternions numerically preferable?", "", attitude_section(out_dir, attitude),
+        "", "The dynamics recursions are not more accurate in su(2): in the float32 table above "
+        "the su2/so3 ratio of rnea's relative errors is "
+        + ", ".join(f"{r:.2f}" for r in su2_so3) + " (Panda, Talos)."]
     return "\n".join(parts)

@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .claims import check, erratum
+from .claims import EPS64, check, erratum
 
 TITLE = "Geometric algebra: rotor IK, inverse dynamics from markers, tracking (Lasenby et al.)"
 
@@ -121,7 +121,7 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
     solve = {m: jax.jit(lambda e, f, m=m: rotor_from_frames(e, f, m).coeffs)
              for m in ("eq20", "least_squares")}
     sigmas = [0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 3e-2, 1e-1]
-    rows, curves = [], {m: [] for m in solve}
+    rows, curves, worst = [], {m: [] for m in solve}, {m: [] for m in solve}
     exact = {}
     for s in sigmas:
         noisy = f + s * rng.normal(size=f.shape)
@@ -129,6 +129,7 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
         for m, fn in solve.items():
             err = np.asarray(rotation_error(Rotor(fn(e, noisy)), truth))
             curves[m].append(np.median(err))
+            worst[m].append(err.max())
             if s == 0.0:
                 exact[m] = err.max()
             row += [f"{np.median(err):.2e}", f"{err.max():.2e}"]
@@ -138,12 +139,15 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
               f"frames, {n} rotations, half near π", "ga.rotor_from_frames", "closed form",
               err, 1e-12)
     frame_errata(e[:50], r[:50])
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    for m, ys in curves.items():  # σ = 0 (exact data) is in the table, not on the log axes
-        ax.loglog(sigmas[1:], ys[1:], "o-", label=m)
-    ax.set_xlabel("noise σ on fₖ (frames of random, non-orthogonal vectors)")
-    ax.set_ylabel("median rotation error (rad)")
-    ax.legend()
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    names = {"eq20": "robust eq. 20", "least_squares": "least squares"}
+    for (m, ys), colour in zip(curves.items(), ("tab:blue", "tab:orange")):
+        # σ = 0 (exact data) is in the table, not on the log axes
+        ax.loglog(sigmas[1:], ys[1:], "o-", color=colour, label=f"{names[m]}, median")
+        ax.loglog(sigmas[1:], worst[m][1:], "s:", color=colour, label=f"{names[m]}, max")
+    ax.set_xlabel("noise σ on fₖ (frame vectors ~ N(0, I): |eₖ| ≈ √3)")
+    ax.set_ylabel("rotation error (rad)")
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out_dir / "lasenby_frames_noise.png", dpi=120)
     plt.close(fig)
@@ -151,7 +155,26 @@ def frames_study(out_dir: pathlib.Path, n: int = 500, seed: int = 1) -> str:
             "them within 1e-6 of π, on random non-orthogonal frames eₖ:\n\n"
             + _table(["σ", "eq20 median", "eq20 max", "least squares median",
                       "least squares max"], rows)
-            + "\n\n![rotor from frames vs noise](lasenby_frames_noise.png)")
+            + "\n\n![rotor from frames vs noise](lasenby_frames_noise.png)\n\n"
+            + _frames_noise_text(frames_noise_bound()))
+
+
+def _frames_noise_text(bound: dict) -> str:
+    return ("**Why the error grows with noise.** Both methods read the linear map "
+            "M = Σ fₖ(eᵏ)ᵀ, which the noise perturbs by δM = Σ nₖ(eᵏ)ᵀ, |δM| ≤ ‖N‖‖E⁻¹‖₂: the "
+            "error is linear in σ, amplified by the reciprocal frame (‖E⁻¹‖₂, the inverse of the "
+            "frame's smallest singular value). For these random non-orthogonal frames ‖E⁻¹‖₂ "
+            f"(500 draws) has median {bound['median ‖E⁻¹‖₂']:.1f} but reaches "
+            f"{bound['max ‖E⁻¹‖₂']:.0f}: "
+            "the max column is the worst-conditioned frame, ~1e3–1e4 times the median. To "
+            "first order the least-squares rotor (the polar factor of M) errs by at most "
+            "‖N‖‖E⁻¹‖₂/√2 and the robust eq. 20 (one column of C = 4rrᵀ + δC, |4rₘ| ≥ 2) by "
+            "√3‖N‖‖E⁻¹‖₂; measured maxima of error/(‖N‖‖E⁻¹‖₂): "
+            f"{bound['least squares: error/(‖N‖‖E⁻¹‖)']:.2f} and "
+            f"{bound['eq20: error/(‖N‖‖E⁻¹‖)']:.2f} (claims in the index). Eq. 20 keeps the "
+            "symmetric part of δM that the polar factor discards, hence its ~25 % larger "
+            "median error: nothing to fix beyond using least squares for noisy data, and "
+            "well-conditioned marker frames.")
 
 
 def frame_errata(e, r) -> None:
@@ -224,7 +247,7 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
     noise = [0.0, 0.001, 0.002, 0.005]
     filters = [("central", 3), ("savgol", 11), ("savgol", 21), ("savgol", 41)]
     samples = len(data.t)
-    rows, curves = [], {}
+    rows, curves, clean = [], {}, []
     for method, window in filters:
         fn = leg_recovery(data, method, window, 3)
         label = "central (eq. 55)" if method == "central" else f"Savitzky–Golay w={window}"
@@ -235,6 +258,13 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
             tau_err, f_err = err["torque"], err["force"]
             curves[label].append(tau_err)
             rows.append([label, f"{1000 * sigma:g}", f"{tau_err:.2e}", f"{f_err:.2e}"])
+            if sigma == 0.0 and method == "savgol":
+                clean.append((label, window, tau_err))
+    bias_rows = savgol_bias_claims(clean, float(data.t[1] - data.t[0]))
+    sg = [r for r in rows if r[0].startswith("Savitzky")]
+    best_at = lambda s: min((r for r in sg if r[1] == f"{1000 * s:g}"),  # noqa: E731
+                            key=lambda r: float(r[2]))[0]
+    best = ", ".join(f"{best_at(s)} at {1000 * s:g} mm" for s in noise)
     conv = []
     for rate in (100.0, 200.0, 400.0):  # same sample count: one compilation
         d = simulate_leg((samples - 1) / rate, rate)
@@ -268,7 +298,20 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
             "the differentiation error, O(h²) (fitted orders "
             + ", ".join(f"{o:.2f}" for o in orders) + "):\n\n"
             + _table(["rate (Hz)", "torque error", "force error"], conv_rows)
-            + f"\n\nEq. 52 on MuJoCo's exact accelerations and forces: {eq52}")
+            + "\n\n**The Savitzky–Golay window's bias without noise.** The zero-noise rows "
+            "grow with the window although nothing is noisy: a window of w samples fits a cubic "
+            "over w·h seconds, and the second derivative of a sinusoid of frequency f comes out "
+            "scaled by the filter's gain H(2πf)/(2πif)², whose error g₂(f) grows like "
+            "(w·f·h)² for small w·f·h. The torques follow the accelerations, whose spectrum "
+            "spans 0.5–2.3 Hz here, so the zero-noise torque error must lie between g₂ at the "
+            "lowest and the highest frequency (claims in the index):\n\n"
+            + _table(["filter", "torque error, no noise", "g₂(0.5 Hz)", "g₂(2.3 Hz)"], bias_rows)
+            + "\n\nThe window trades this bias against the noise gain (‖c₂‖/h²: falls like "
+            "w^-5/2): the best window here is " + best + "; no window removes the bias "
+            "(`tests/test_mocap_ball.py` checks the same trade-off against the predicted noise "
+            "covariance)."
+            + f"\n\nEqs. 52–54 on MuJoCo's exact accelerations and forces: {eq52} "
+            + eq53_54_errata(data))
 
 
 def eq52_erratum(data) -> str:
@@ -334,13 +377,351 @@ def ekf_study(out_dir: pathlib.Path, steps: int = 200) -> str:
             "4 markers) from 3 pinhole cameras, 2 px noise, 10 % random occlusions plus a "
             "15-frame block hiding two markers from two cameras; constant-velocity process model "
             "in each parametrisation. The hip passes at distance *miss* from the ZYX gimbal lock "
-            "at mid-sequence. RMS rotation error (rad) near the lock / away from it:\n\n"
+            "at mid-sequence. RMS rotation error (rad) near the lock / away from it, over the "
+            "sweep the comparison was measured on (miss = 0, 0.03, 0.1, 0.3 rad; 200 steps; "
+            "one noise and occlusion draw per miss): the claim that the rotor filter is no "
+            "worse than Euler near the lock is a statement about this sweep only:\n\n"
             + _table(["miss (rad)", "rotor (error state on the group)", "bivector (notes' state)",
                       "Euler ZYX"], rows)
             + "\n\nPassing exactly through the lock is benign for the Euler filter (a smooth "
             "lift exists, pitch crosses π/2); a near miss forces yaw and roll to turn by about π "
             "within a few frames, which a constant-rate model cannot follow.\n\n"
             "![EKF error](lasenby_ekf.png)")
+
+
+# ---- eq. 20 as printed and as corrected, next to the robust form, approaching π ----------
+
+def eq20_near_pi(n_axes: int = 20, seed: int = 5) -> tuple[str, dict]:
+    """Rotations by θ = π − 10⁻ᵏ (k = 0…15) about random axes, exact frames of random
+    non-orthogonal vectors: the rotation error of eq. 20 as printed (R ∝ 1 + eᵏfₖ), of eq. 20
+    corrected (R ∝ 1 + fₖeᵏ, normalised: the sum is 4⟨R⟩₀R, its relative rounding error is
+    ≈ ε₆₄/⟨R⟩₀ with ⟨R⟩₀ = cos(θ/2) ≈ (π − θ)/2) and of ``rotor_from_frames`` (the largest
+    of the four candidate sums (★), exact for any angle)."""
+    from scipy.spatial.transform import Rotation
+
+    from lietorch_cartan.ga import Rotor, Vector, reciprocal_frame, rotor_from_frames
+    from lietorch_cartan.mocap import rotation_error
+
+    rng = np.random.default_rng(seed)
+    gaps = 10.0 ** -np.arange(0, 16)
+    axes = rng.normal(size=(n_axes, 3))
+    axes /= np.linalg.norm(axes, axis=-1, keepdims=True)
+    e = rng.normal(size=(n_axes, 3, 3))
+    rec = np.asarray(reciprocal_frame(e))
+    one = np.eye(4)[0]
+    robust = jax.jit(lambda e, f: rotor_from_frames(e, f).coeffs)
+    rows, worst = [], {"printed": [], "corrected": [], "robust": []}
+    for gap in gaps:
+        r = Rotation.from_rotvec((np.pi - gap) * axes)
+        truth = Rotor.from_quaternion(r.as_quat(scalar_first=True))
+        f = np.stack([r.apply(e[:, k]) for k in range(3)], 1)
+        fe = sum((Vector(f[:, k]) * Vector(rec[:, k])).coeffs for k in range(3))
+        ef = sum((Vector(rec[:, k]) * Vector(f[:, k])).coeffs for k in range(3))
+        err = {}
+        for name, c in (("printed", one + ef), ("corrected", one + fe)):
+            c = np.asarray(c)
+            err[name] = float(np.asarray(rotation_error(
+                Rotor(c / np.linalg.norm(c, axis=-1, keepdims=True)), truth)).max())
+        err["robust"] = float(np.asarray(rotation_error(Rotor(robust(e, f)), truth)).max())
+        for k, v in err.items():
+            worst[k].append(v)
+        rows.append([f"{gap:.0e}", f"{err['printed']:.2e}", f"{err['corrected']:.2e}",
+                     f"{err['robust']:.2e}"])
+    half = 0.5 * gaps  # ⟨R⟩₀ = cos((π − gap)/2) = sin(gap/2) ≈ gap/2
+    scaled = max(c * np.sin(h) / EPS64 for c, h in zip(worst["corrected"], half))
+    out = {"robust, max": max(worst["robust"]), "corrected, at π − 1e-15": worst["corrected"][-1],
+           "corrected error·⟨R⟩₀/ε₆₄, max": scaled, "printed, min": min(worst["printed"])}
+    where = "ga.rotor_from_frames"
+    check("Lasenby", "eq. 20 (robust form)", "rotor_from_frames exact up to π − 1e-15 "
+          f"({n_axes} axes per angle)", where, "closed form", out["robust, max"], 1e-13)
+    check("Lasenby", "eq. 20 (near π)", "corrected eq. 20 loses accuracy as ε₆₄/⟨R⟩₀: max "
+          "error·⟨R⟩₀/ε₆₄ ≤ 100 (a sum of a few O(1) terms, normalised)", "(eq. 20 sum, this "
+          "report)", "closed form", scaled, 100.0)
+    check("Lasenby", "eq. 20 (near π)", "… and breaks down at π: error at π − 1e-15 ≥ 1e-2",
+          "(eq. 20 sum, this report)", "closed form", out["corrected, at π − 1e-15"], 1e-2,
+          bound="lower")
+    table = _table(["π − θ", "printed 1 + eᵏfₖ (∝ R̃)", "corrected 1 + fₖeᵏ", "robust "
+                    "(rotor_from_frames)"], rows)
+    return table, out
+
+
+# ---- rotor-from-frames error growth with noise, explained --------------------------------
+
+def frames_noise_bound(n: int = 500, seed: int = 6) -> dict[str, float]:
+    """Why the error grows with noise as the table shows: with fₖ = R eₖ + nₖ the linear map
+    M = Σ fₖ(eᵏ)ᵀ that both methods read is R + δM, δM = Σ nₖ(eᵏ)ᵀ, ‖δM‖_F ≤ ‖N‖_F‖E⁻¹‖₂
+    (E: rows eₖ). To first order the least-squares rotor (the polar factor of M) errs by
+    |axial((A − Aᵀ)/2)| ≤ ‖A‖_F/√2, A = RᵀδM; eq. 20's robust form normalises one column of
+    C = 4rrᵀ + δC whose entries are sums of at most three ±δMᵢⱼ (|δc| ≤ √3‖δM‖_F) and whose
+    chosen |4rₘ| ≥ 2: error ≤ √3‖δM‖_F. The growth is linear in σ, amplified by ‖E⁻¹‖₂:
+    random non-orthogonal frames have heavy-tailed condition numbers, so the max over 500
+    draws is dominated by the worst-conditioned frame (and eq. 20 keeps the symmetric part
+    of δM that the polar factor discards). Checked as max error/(‖N‖_F‖E⁻¹‖₂) over the
+    first-order regime (‖N‖_F‖E⁻¹‖₂ ≤ 1e-3), against 1/√2 and √3 (5 % for second order)."""
+    from scipy.spatial.transform import Rotation
+
+    from lietorch_cartan.ga import Rotor, rotor_from_frames
+    from lietorch_cartan.mocap import rotation_error
+
+    rng = np.random.default_rng(seed)
+    r = Rotation.random(n, random_state=seed)
+    truth = Rotor.from_quaternion(r.as_quat(scalar_first=True))
+    e = rng.normal(size=(n, 3, 3))
+    f = np.stack([r.apply(e[:, k]) for k in range(3)], 1)
+    inv_norm = np.linalg.norm(np.linalg.inv(e), ord=2, axis=(-2, -1))
+    solve = {m: jax.jit(lambda e, f, m=m: rotor_from_frames(e, f, m).coeffs)
+             for m in ("eq20", "least_squares")}
+    ratio = {m: 0.0 for m in solve}
+    for sigma in (1e-8, 1e-6, 1e-4):
+        N = sigma * rng.normal(size=f.shape)
+        b = np.linalg.norm(N, axis=(-2, -1)) * inv_norm
+        ok = b <= 1e-3
+        for m, fn in solve.items():
+            err = np.asarray(rotation_error(Rotor(fn(e, f + N)), truth))
+            ratio[m] = max(ratio[m], float((err[ok] / b[ok]).max()))
+    out = {"least squares: error/(‖N‖‖E⁻¹‖)": ratio["least_squares"],
+           "eq20: error/(‖N‖‖E⁻¹‖)": ratio["eq20"],
+           "median ‖E⁻¹‖₂": float(np.median(inv_norm)), "max ‖E⁻¹‖₂": float(inv_norm.max())}
+    check("Lasenby", "eq. 20 (noise)", "least squares: rotation error ≤ ‖N‖_F‖E⁻¹‖₂/√2 "
+          "(first order; error growth ∝ σ‖E⁻¹‖₂), ratio to the bound", "ga.rotor_from_frames",
+          "closed form", ratio["least_squares"] * np.sqrt(2), 1.05)
+    check("Lasenby", "eq. 20 (noise)", "robust eq. 20: rotation error ≤ √3‖N‖_F‖E⁻¹‖₂ (first "
+          "order), ratio to the bound", "ga.rotor_from_frames", "closed form",
+          ratio["eq20"] / np.sqrt(3), 1.05)
+    return out
+
+
+# ---- Savitzky–Golay bias without noise ---------------------------------------------------
+
+def savgol_gain_error(window: int, polyorder: int, deriv: int, frequency, dt: float):
+    """|H(ω)/(iω)ᵈ − 1|: the relative error of the interior Savitzky–Golay d-th derivative of
+    a sinusoid of the given frequency (Hz) sampled at dt, the filter's bias."""
+    from lietorch_cartan.mocap import savgol_weights
+
+    j = np.arange(window) - window // 2
+    w = 2 * np.pi * np.asarray(frequency, float)
+    c = np.asarray(savgol_weights(window, polyorder, deriv)[0])
+    H = np.sum(c * np.exp(1j * w[..., None] * j * dt), -1) / dt**deriv
+    return np.abs(H / (1j * w) ** deriv - 1)
+
+
+def savgol_bias_claims(rows, dt: float, polyorder: int = 3) -> list[list[str]]:
+    """The zero-noise rows of the marker study: (label, window, torque error). Without noise
+    the error is the filter's bias: the torques are dominated by the accelerations, whose
+    Savitzky–Golay estimate of each spectral component is off by the gain error g₂(f) of the
+    second-derivative filter, increasing with f ∝ (window·f·dt)² at low f; the motion's
+    frequencies are 0.5–2.3 Hz. Claim: g₂(0.5 Hz) ≤ error ≤ 1.5 g₂(2.3 Hz) (1.5: the
+    velocity products and the geometry, nonlinear in the estimates)."""
+    from lietorch_cartan.mocap.synthetic import LegMotion
+
+    freqs = LegMotion.default().frequency
+    f_lo, f_hi = freqs[freqs > 0].min(), freqs.max()
+    out = []
+    for label, window, err in rows:
+        lo, hi = (float(savgol_gain_error(window, polyorder, 2, f, dt)) for f in (f_lo, f_hi))
+        check("Lasenby", "§3 (Savitzky–Golay bias)", f"{label}, no noise: torque error "
+              f"{err:.2e} within [g₂({f_lo:g} Hz), 1.5 g₂({f_hi:g} Hz)] = [{lo:.1e}, "
+              f"{1.5 * hi:.1e}] (bias of the second derivative; reported: max(g₂(f_lo)/err, "
+              "err/1.5g₂(f_hi)))", "mocap.savgol_filter", "closed form",
+              max(lo / err, err / (1.5 * hi)), 1.0)
+        out.append([label, f"{err:.2e}", f"{lo:.1e}", f"{hi:.1e}"])
+    return out
+
+
+# ---- eqs. 53–54: the external force and moment on the system -----------------------------
+
+def _body_rates(data):
+    """World-frame ω and ω̇ of the four bodies at every sample (MuJoCo, same states)."""
+    import mujoco
+
+    from lietorch_cartan.mocap.synthetic import leg_mjcf
+
+    m = mujoco.MjModel.from_xml_string(leg_mjcf(data.hip))
+    d = mujoco.MjData(m)
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
+           for n in ("platform", "thigh", "shank", "foot")]
+    w, dw, res = np.zeros((len(data.t), 4, 3)), np.zeros((len(data.t), 4, 3)), np.zeros(6)
+    for k in range(len(data.t)):
+        d.qpos[:], d.qvel[:], d.qacc[:] = data.q[k], data.v[k], data.a[k]
+        mujoco.mj_inverse(m, d)
+        mujoco.mj_rnePostConstraint(m, d)
+        for b, i in enumerate(ids):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, i, res, 0)
+            w[k, b] = res[:3]
+            mujoco.mj_objectAcceleration(m, d, mujoco.mjtObj.mjOBJ_BODY, i, res, 0)
+            dw[k, b] = res[:3]
+    return w, dw
+
+
+def eq53_54_errata(data) -> str:
+    """Eq. 53 (external force) and eq. 54 (external torque) as printed and corrected, on
+    MuJoCo's exact accelerations, angular velocities and accelerations, against MuJoCo's
+    wrench of the world on the platform (the only external load on the system): relative to
+    its max, float64 (tolerance 1e-9). Printed eq. 53 (for the external force on the
+    system): Σ_chains m(ÿ − g) + m_b ÿ_b (the central body's weight missing); printed eq. 54,
+    read most favourably (either sign of τ_b): the sum of the bodies' inertial torques about
+    their own centres of mass, without the moments of the forces. Corrected (Newton and
+    Euler for the whole system, ``external_wrench``): Σ m(ÿ − g) and Σ [τ + (y − p) × m(ÿ −
+    g)] about the point p."""
+    from types import SimpleNamespace
+
+    from lietorch_cartan.ga import Bivector, Rotor
+    from lietorch_cartan.ga.rigid_body import inertial_torque
+    from lietorch_cartan.mocap import external_wrench
+
+    w, dw = _body_rates(data)
+    links = []
+    for b in range(len(data.mass)):
+        R = Rotor.from_quaternion(jnp.asarray(data.rotation[:, b]))
+        body = lambda x: R.reverse().apply(Bivector(jnp.asarray(x)))  # noqa: E731
+        tau = inertial_torque(R, jnp.asarray(data.inertia[b]), body(w[:, b]), body(dw[:, b]))
+        links.append(SimpleNamespace(com=jnp.asarray(data.com[:, b]),
+                                     com_acc=jnp.asarray(data.com_acc[:, b]), torque=tau))
+    point = jnp.asarray(data.joint_anchor[:, 0])
+    force, moment = (np.asarray(x) for x in external_wrench(links, data.mass, data.gravity,
+                                                            point))
+    F_world, N_world = data.force[:, 0], data.moment[:, 0]
+    sF, sN = np.abs(F_world).max(), np.abs(N_world).max()
+    g = data.gravity
+    chain_F = sum(data.mass[b] * (data.com_acc[:, b] - g) for b in range(1, 4))
+    printed53 = np.abs(chain_F + data.mass[0] * data.com_acc[:, 0] - F_world).max() / sF
+    taus = [np.asarray(link.torque.coeffs) for link in links]
+    printed54 = min(np.abs(sum(taus[1:]) + s * taus[0] - N_world).max() / sN for s in (1, -1))
+    erratum("Lasenby", "eq. 53", "Σ F(L+1) = Σ m g − Σ m ÿ − m_b ÿ_b",
+            "Σ (external forces) = Σ_all bodies m(ÿ − g) (the central body's weight m_b g too)",
+            "external force on the system against MuJoCo's force of the world on the platform "
+            "(relative)", "mocap.external_wrench", printed53,
+            np.abs(force - F_world).max() / sF, 1e-9)
+    erratum("Lasenby", "eq. 54", "Σ T(L+1) = Σ τ(l) − τ_b (inertial torques only)",
+            "Σ (external moments about p) = Σ_all bodies [τ + (y − p) × m(ÿ − g)]",
+            "external moment about the platform's joint point against MuJoCo's moment of the "
+            "world on the platform (relative; exact ω, ω̇ from MuJoCo, τ by eq. 41)",
+            "mocap.external_wrench, ga.rigid_body.inertial_torque", printed54,
+            np.abs(moment - N_world).max() / sN, 1e-9)
+    return (f"eq. 53 printed off by {printed53:.1e} (relative), corrected "
+            f"{np.abs(force - F_world).max() / sF:.1e}; eq. 54 printed off by {printed54:.1e}, "
+            f"corrected {np.abs(moment - N_world).max() / sN:.1e}.")
+
+
+# ---- an analogue of Figs. 5–6: recovered vs true joint trajectories over time ------------
+
+def _hip_rotvec(quat):
+    """Rotation vectors (T, 3) of hip quaternions (T, 4) wxyz."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(np.asarray(quat), scalar_first=True).as_rotvec()
+
+
+def gait_study(out_dir: pathlib.Path, duration: float = 2.0, sigma: float = 0.0005) -> str:
+    """Synthetic markers of the ball-hip leg (MuJoCo) → link rotors (eq. 48) → joint states
+    of the tree model loaded from the same MJCF (``mocap.joint_states``) → ``dynamics.rnea``,
+    over time, without noise (Savitzky–Golay window 9, degree 4) and with σ = 0.5 mm marker
+    noise (window 31, degree 4; central differences for comparison), against MuJoCo's qpos,
+    qvel and qfrc_inverse: the analogue of the notes' Figs. 5–6 (there: a real gait, no
+    ground truth). Claims: without noise the relative RMS errors of v, a and τ are the
+    filter's bias, ≤ 1.5 × its gain error at the motion's highest frequency (2.3 Hz; 1.5
+    for the nonlinearity of τ in q, v, a); with noise the filter cuts the central-difference
+    torque error by ≥ 10× (statistics)."""
+    import matplotlib.pyplot as plt
+
+    from lietorch_cartan import dynamics
+    from lietorch_cartan.mocap import (add_marker_noise, fit_link_motion, joint_states,
+                                       leg_marker_chain, simulate_leg)
+    from lietorch_cartan.mocap.synthetic import LegMotion, leg_mjcf
+    from lietorch_cartan.models import from_mjcf
+
+    data = simulate_leg(duration, 100.0, hip="ball")
+    model, chain = from_mjcf(leg_mjcf("ball")), leg_marker_chain(data)
+    dt = float(data.t[1] - data.t[0])
+    gravity = jnp.asarray(data.gravity)
+
+    from lietorch_cartan.ga import Rotor
+
+    filters = (("savgol", 9, 4), ("savgol", 31, 4), ("central", 3, 2))
+
+    @jax.jit
+    def states(markers):
+        fits = [fit_link_motion(mk, off) for mk, off in zip(markers, chain.marker_offsets)]
+        R = Rotor(jnp.stack([f[0].coeffs for f in fits]))
+        t = jnp.stack([f[1] for f in fits])
+        return [joint_states(model, R, t, dt, *f) for f in filters]
+
+    torques = jax.jit(jax.vmap(lambda q, v, a: dynamics.rnea(model, q, v, a, gravity=gravity)))
+
+    def recover(markers):
+        S = states(tuple(jnp.asarray(m) for m in markers))
+        tau = np.asarray(torques(*(jnp.concatenate([getattr(s, k) for s in S]) for k in "qva")))
+        return [(np.asarray(s.q), np.asarray(s.v), np.asarray(s.a), tau_k)
+                for s, tau_k in zip(S, np.split(tau, len(S)))]
+
+    clean = recover(data.markers)
+    noisy = recover(add_marker_noise(data.markers, sigma, seed=4))
+    rel = lambda x, ref, s: float(np.sqrt(np.mean((x[s] - ref[s]) ** 2)  # noqa: E731
+                                          / np.mean(ref[s] ** 2)))
+    f_max = LegMotion.default().frequency.max()
+    bias = max(float(savgol_gain_error(9, 4, d, f_max, dt)) for d in (1, 2))
+    s9, s31 = slice(4, -4), slice(15, -15)
+    _, v9, a9, tau9 = clean[0]
+    errs = {"no noise, SG 9: v": rel(v9, data.v, s9), "no noise, SG 9: a": rel(a9, data.a, s9),
+            "no noise, SG 9: τ": rel(tau9, data.joint_torque, s9),
+            "0.5 mm, SG 31: τ": rel(noisy[1][3], data.joint_torque, s31),
+            "0.5 mm, central: τ": rel(noisy[2][3], data.joint_torque, s31)}
+    where = "mocap.joint_states, dynamics.rnea"
+    check("Lasenby", "Figs. 5–6 (synthetic)", "no noise: relative RMS of v, a, τ recovered "
+          f"from markers ≤ 1.5 × the SG(9, 4) gain error at {f_max:g} Hz ({bias:.1e})", where,
+          "closed form", max(errs[k] for k in list(errs)[:3]) / (1.5 * bias), 1.0)
+    check("Lasenby", "Figs. 5–6 (synthetic)", f"σ = {1000 * sigma:g} mm: SG(31, 4) cuts the "
+          "central-difference torque error by ≥ 10×", where, "statistics",
+          errs["0.5 mm, central: τ"] / errs["0.5 mm, SG 31: τ"], 10.0, bound="lower")
+    # the figure: hip (y: flexion, thigh frame), knee, ankle
+    t = data.t
+    truth = {"angle (rad)": (_hip_rotvec(data.q[:, 1:5])[:, 1], data.q[:, 5], data.q[:, 6]),
+             "velocity (rad/s)": (data.v[:, 2], data.v[:, 4], data.v[:, 5]),
+             "torque (N·m)": (data.joint_torque[:, 2], data.joint_torque[:, 4],
+                              data.joint_torque[:, 5])}
+
+    def series(r):
+        q, v, _, tau = r
+        return {"angle (rad)": (_hip_rotvec(q[:, 1:5])[:, 1], q[:, 5], q[:, 6]),
+                "velocity (rad/s)": (v[:, 2], v[:, 4], v[:, 5]),
+                "torque (N·m)": (tau[:, 2], tau[:, 4], tau[:, 5])}
+
+    lines = (("MuJoCo (truth)", truth, dict(color="k", lw=2.2)),
+             ("markers, no noise, SG(9, 4)", series(clean[0]), dict(color="tab:blue", ls="--")),
+             (f"markers, σ = {1000 * sigma:g} mm, SG(31, 4)", series(noisy[1]),
+              dict(color="tab:orange", lw=1.0)))
+    fig, axes = plt.subplots(4, 3, figsize=(11, 9.5), sharex=True)
+    joints = ("hip (y)", "knee", "ankle")
+    for i, quantity in enumerate(truth):
+        for j, joint in enumerate(joints):
+            ax = axes[i, j]
+            for label, values, style in lines:
+                ax.plot(t[s31], values[quantity][j][s31], label=label, **style)
+            ax.set_title(f"{joint}: {quantity.split(' ')[0]}", fontsize=9)
+            ax.set_ylabel(quantity)
+            ax.legend(fontsize=6)
+    for j, joint in enumerate(joints):  # the torque errors, which the overlays hide
+        ax = axes[3, j]
+        for label, values, style in lines[1:]:
+            ax.plot(t[s31], values["torque (N·m)"][j][s31] - truth["torque (N·m)"][j][s31],
+                    label=label, **style)
+        ax.set_title(f"{joint}: torque error (recovered − truth)", fontsize=9)
+        ax.set_ylabel("torque error (N·m)")
+        ax.set_xlabel("t (s)")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(out_dir / "lasenby_gait.png", dpi=110)
+    plt.close(fig)
+    return ("Analogue of the notes' Figs. 5–6 with ground truth: the ball-hip leg "
+            f"({duration:g} s at 100 Hz, MuJoCo), its markers fitted per link (eq. 48), the "
+            "joint states of the tree model loaded from the same MJCF (`mocap.joint_states`: "
+            "hip quaternion, ω and ω̇ from one Savitzky–Golay pass) and the joint torques by "
+            "`dynamics.rnea`, against MuJoCo's qpos, qvel and qfrc_inverse (the notes had no "
+            "ground truth, only a measured bridge force). Hip: the y components (the "
+            "flexion axis) of its rotation vector, of ω and of the torque in the thigh frame. "
+            "Relative RMS errors over the interior samples:\n\n"
+            + _table(["case", "relative RMS error"], [[k, f"{v:.2e}"] for k, v in errs.items()])
+            + "\n\n![recovered vs true joint trajectories](lasenby_gait.png)")
 
 
 def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
@@ -351,10 +732,22 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     eq30_erratum()
     progress("rotor from frames")
     parts.append("### Rotors from frames\n\n" + frames_study(out_dir))
+    near_pi, _ = eq20_near_pi()
+    parts.append("### Eq. 20 as printed, corrected and robust, approaching π\n\n"
+                 "Exact frames (20 random axes and frames per angle), max rotation error (rad). "
+                 "The printed 1 + eᵏfₖ is ∝ R̃, the reverse rotation: off by 2 min(θ, π − θ), "
+                 "small here only because a rotation by π is its own inverse. "
+                 "The corrected sum 1 + fₖeᵏ = 4⟨R⟩₀R is exact in exact arithmetic but its "
+                 "relative rounding error is ε₆₄/⟨R⟩₀, ⟨R⟩₀ = cos(θ/2) → 0: it breaks down at "
+                 "π. `rotor_from_frames` normalises the largest of the four candidate sums "
+                 "(★) and is exact at every angle.\n\n" + near_pi)
     progress("Savitzky–Golay")
     parts.append("### Savitzky–Golay filter\n\n" + savgol_study())
     progress("inverse dynamics from markers")
     parts.append("### Inverse dynamics from markers\n\n" + mocap_study(out_dir))
+    progress("joint trajectories (Figs. 5–6)")
+    parts.append("### Joint trajectories from markers over time (Figs. 5–6)\n\n"
+                 + gait_study(out_dir))
     progress("EKF tracking")
     parts.append("### EKF tracking through gimbal lock\n\n" + ekf_study(out_dir))
     return "\n\n".join(parts)

@@ -419,6 +419,347 @@ def _stationarity_section() -> str:
             "| curve | metric | normalised dJ/dε |\n|---|---|---|\n" + table)
 
 
+# ---- point acceleration (§3, eqs. 25–31) -------------------------------------------------
+
+def point_acceleration_claims(t0: float = 0.7) -> dict[str, float]:
+    """Eqs. 27–31 on G = exp(S(t)), S quadratic in t (generic, non-commuting Ṡ, S): the
+    velocity screw V = S_d = dexp(S)Ṡ (eqs. 15–17, ``algebra.dexp``) and V̇ (autodiff of it)
+    give the velocity ṙ = ω × r + v (eq. 28) and the acceleration r̈ = ω̇ × r + v̇ + ω × (ω ×
+    r) + ω × v (eq. 31; eq. 30 in 4×4 form) of the body point r(t) = G(t) r₀, against
+    forward-mode derivatives of r(t) itself; and "acceleration is not a screw": V̇ alone
+    misses r̈ by an O(1) amount. Exact autodiff, O(1) values: 1e-12."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.groups import SE3
+
+    s0, s1, s2 = (jnp.array(v) for v in ([0.3, -0.2, 0.5, 0.1, 0.4, -0.3],
+                                          [0.7, 0.4, -0.6, 0.5, -0.2, 0.8],
+                                          [-0.5, 0.9, 0.3, -0.4, 0.6, 0.2]))
+    r0 = jnp.array([0.4, -0.7, 1.1, 1.0])
+    S = lambda t: s0 + t * s1 + t * t * s2  # noqa: E731
+    V = lambda t: algebra.dexp(S(t), "se3") @ jax.jacfwd(S)(t)  # noqa: E731
+    r = lambda t: SE3.exp(S(t)).as_matrix() @ r0  # noqa: E731
+
+    @jax.jit
+    def jet(t):
+        return r(t), jax.jacfwd(r)(t), jax.jacfwd(jax.jacfwd(r))(t), V(t), jax.jacfwd(V)(t)
+
+    p, dp, ddp, v, dv = (np.asarray(x) for x in jet(t0))
+    w, u, dw, du, x = v[:3], v[3:], dv[:3], dv[3:], p[:3]
+    eq28 = np.cross(w, x) + u
+    eq31 = np.cross(dw, x) + du + np.cross(w, np.cross(w, x)) + np.cross(w, u)
+    hat = lambda s: np.asarray(SE3.hat(jnp.asarray(s)))  # noqa: E731
+    eq30 = (hat(dv) + hat(v) @ hat(v)) @ p
+    out = {"eq. 28 (ṙ = ω × r + v)": float(np.abs(eq28 - dp[:3]).max()),
+           "eq. 30 ((Ṡ_d + S_d²) r)": float(np.abs(eq30 - ddp).max()),
+           "eq. 31 (r̈ componentwise)": float(np.abs(eq31 - ddp[:3]).max()),
+           "V̇ alone (ω̇ × r + v̇) vs r̈": float(np.abs(np.cross(dw, x) + du - ddp[:3]).max())}
+    where = "algebra.dexp (S_d, eq. 15), groups.SE3"
+    for key in list(out)[:3]:
+        check("Selig", key.split(" (")[0], f"{key}: the point velocity/acceleration from the "
+              "velocity screw = forward-mode derivatives of G(t)r₀", where, "closed form",
+              out[key], 1e-12)
+    check("Selig", "§3 (acceleration is not a screw)", "V̇ alone (ω̇ × r + v̇) misses r̈ by "
+          "the S_d² term: |error| ≥ 1e-2", where, "closed form", out["V̇ alone (ω̇ × r + v̇) "
+          "vs r̈"], 1e-2, bound="lower")
+    return out
+
+
+# ---- Levi-Civita connection and curvature of a bi-invariant metric (eqs. 24, 43, 49, 50) ---
+
+def curvature_claims(n: int = 8, seed: int = 4) -> dict[str, float]:
+    """The Levi-Civita connection of Q_p on left-invariant fields from the Koszul formula,
+    2⟨∇_X Y, Z⟩ = ⟨[X, Y], Z⟩ − ⟨[Y, Z], X⟩ + ⟨[Z, X], Y⟩ (solved with Q_p: non-degenerate for
+    β ≠ 0), against ∇_X Y = ½[X, Y] (eq. 24); the curvature by its definition eq. 43,
+    R(X, Y)W = −∇_X∇_Y W + ∇_Y∇_X W + ∇_[X,Y] W, with that connection, against eq. 50,
+    ¼[[X, Y], W]; eq. 49 (⟨[X, Y], Z⟩ = ⟨X, [Y, Z]⟩); and the sectional curvature of SO(3)
+    with ⟨x, y⟩ = x·y, −⟨R(X, Y)Y, X⟩ = 1/4 for orthonormal X, Y (SU(2) = S³ of radius 2:
+    a unit-speed one-parameter subgroup closes after 4π). n random triples, O(1) values,
+    linear solves with cond(Q_p) ≲ 10: 1e-12."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.curves.solvers import group_bracket
+    from lietorch_cartan.groups import SE3, SO3
+
+    rng = np.random.default_rng(seed)
+    X, Y, W = (rng.normal(size=(n, 6)) for _ in range(3))
+    br = lambda a, b: np.asarray(group_bracket(SE3, jnp.asarray(a), jnp.asarray(b)))  # noqa
+    E = np.eye(6)
+    res = {"eq. 49": 0.0, "eq. 24 (Koszul)": 0.0, "eq. 43 = eq. 50": 0.0}
+    for alpha, beta in ((1.0, 1.0), (0.0, 1.0), (-0.7, 2.5)):
+        Q = np.asarray(algebra.bi_invariant_metric(alpha, beta))
+        ip = lambda a, b, Q=Q: np.einsum("...i,ij,...j->...", a, Q, b)  # noqa: E731
+
+        def nabla(a, b, Q=Q, ip=ip):
+            rhs = 0.5 * np.stack([ip(br(a, b), E[k]) - ip(br(b, E[k]), a) + ip(br(E[k], a), b)
+                                  for k in range(6)], -1)
+            return np.linalg.solve(Q, rhs[..., None])[..., 0]
+
+        res["eq. 49"] = max(res["eq. 49"], np.abs(ip(br(X, Y), W) - ip(X, br(Y, W))).max())
+        res["eq. 24 (Koszul)"] = max(res["eq. 24 (Koszul)"],
+                                     np.abs(nabla(X, Y) - 0.5 * br(X, Y)).max())
+        R = -nabla(X, nabla(Y, W)) + nabla(Y, nabla(X, W)) + nabla(br(X, Y), W)
+        res["eq. 43 = eq. 50"] = max(res["eq. 43 = eq. 50"],
+                                     np.abs(R - 0.25 * br(br(X, Y), W)).max())
+    # SO(3), ⟨x, y⟩ = x·y: ∇ from the same Koszul formula, sectional curvature
+    b3 = lambda a, b: np.asarray(group_bracket(SO3, jnp.asarray(a), jnp.asarray(b)))  # noqa
+
+    def nabla3(a, b):
+        return 0.5 * np.stack([np.sum(b3(a, b) * e, -1) - np.sum(b3(b, e) * a, -1)
+                               + np.sum(b3(e, a) * b, -1) for e in np.eye(3)], -1)
+
+    x, y = np.linalg.qr(rng.normal(size=(3, 2)))[0].T
+    R3 = -nabla3(x, nabla3(y, y)) + nabla3(y, nabla3(x, y)) + nabla3(b3(x, y), y)
+    res["sectional curvature of SO(3) − 1/4"] = abs(-float(R3 @ x) - 0.25)
+    where = "algebra.bi_invariant_metric, curves.solvers.group_bracket"
+    for key, label, statement in (
+            ("eq. 49", "eq. 49", "⟨[X, Y], Z⟩ = ⟨X, [Y, Z]⟩ for Q_p, three (α, β)"),
+            ("eq. 24 (Koszul)", "eq. 24", "the Koszul (Levi-Civita) connection of Q_p on "
+             "left-invariant fields is ½[X, Y]"),
+            ("eq. 43 = eq. 50", "eqs. 43, 50", "the curvature eq. 43 of that connection is "
+             "¼[[X, Y], W]"),
+            ("sectional curvature of SO(3) − 1/4", "eq. 50 (so(3))", "sectional curvature "
+             "of SO(3), ⟨x, y⟩ = x·y: 1/4 (SU(2) = S³ of radius 2)")):
+        check("Selig", label, statement, where, "invariant", res[key], 1e-12)
+    return {k: float(v) for k, v in res.items()}
+
+
+# ---- planar motions with X ≠ 0 (eqs. 75–81) ---------------------------------------------
+
+def _planar_velocities(theta):
+    """V, V̇, V̈ (eqs. 75–77 as printed) from θᵢ and derivatives, theta (4, 3): rows θ, θ̇, θ̈,
+    θ⁽³⁾; coordinates (s₁, s₂, s₃)."""
+    (t1, t2, t3), (d1, d2, d3), (a1, a2, a3), (j1, j2, j3) = theta
+    V = np.array([d1 + d3 * t2, d2 - d3 * t1, d3])
+    dV = np.array([a1 + d3 * d2 + a3 * t2, a2 - d3 * d1 - a3 * t1, a3])
+    ddV = np.array([j1 + d3 * a2 + 2 * a3 * d2 + j3 * t2, j2 - d3 * a1 - 2 * a3 * d1 - j3 * t1,
+                    j3])
+    return V, dV, ddV
+
+
+def planar_rhs(t, y, X, theta3):
+    """Eqs. 79–81 as printed, solved for θ₁⁽³⁾, θ₂⁽³⁾: y = (θ₁, θ̇₁, θ̈₁, θ₂, θ̇₂, θ̈₂),
+    X = (r, δ, φ), θ₃ = theta3(t) → (θ₃, θ̇₃, θ̈₃) (a cubic with θ₃⁽³⁾ = φ, eq. 79)."""
+    r, delta, _ = X
+    th3, d3, a3 = theta3(t)
+    j1 = r * np.cos(th3 + delta) - d3 * y[5] - 2 * a3 * y[4]
+    j2 = r * np.sin(th3 + delta) + d3 * y[2] + 2 * a3 * y[1]
+    return np.array([y[1], y[2], j1, y[4], y[5], j2])
+
+
+def planar_claims() -> dict[str, float]:
+    """Eqs. 75–77 for arbitrary θᵢ(t) against forward-mode derivatives of V = ĠG⁻¹ of the 3×3
+    matrices G = exp(θ₁s₁)exp(θ₂s₂)exp(θ₃s₃) (exact: 1e-12); and the planar case with X ≠ 0
+    *and* φ ≠ 0 (θ₃ cubic, the case the paper leaves open): eqs. 80–81 integrated (DOP853,
+    rtol = atol = 1e-12 on t ∈ [0, 2]), then G⁻¹V̈G (autodiff of the matrices along the
+    solution's local cubic jets) must equal the prescribed X at every sample (integration
+    error ≲ 1e-10 times derivative bounds: 1e-8)."""
+    import scipy.integrate
+
+    def G(th):
+        c, s = jnp.cos(th[2]), jnp.sin(th[2])
+        return jnp.array([[c, -s, th[0]], [s, c, th[1]], [0.0, 0.0, 1.0]])
+
+    def jet(coeffs):
+        """V, V̇, V̈ at s = 0 of θ(s) = Σ coeffs[k] s^k / k!, by autodiff of the matrices."""
+        th = lambda s: sum(coeffs[k] * s**k / (1, 1, 2, 6)[k] for k in range(4))  # noqa
+        V = lambda s: (lambda M: jnp.array([M[0, 2], M[1, 2], M[1, 0]]))(  # noqa: E731
+            jax.jacfwd(lambda u: G(th(u)))(s) @ jnp.linalg.inv(G(th(s))))
+        return jnp.stack([V(0.0), jax.jacfwd(V)(0.0), jax.jacfwd(jax.jacfwd(V))(0.0)])
+
+    jets = jax.jit(jax.vmap(jet))
+    Ad_inv = lambda th: np.array([  # noqa: E731 Ad(G⁻¹) on (s₁, s₂, s₃)
+        [np.cos(th[2]), np.sin(th[2]), 0.0], [-np.sin(th[2]), np.cos(th[2]), 0.0], [0, 0, 1.0]]
+    ) @ np.array([[1.0, 0.0, -th[1]], [0.0, 1.0, th[0]], [0.0, 0.0, 1.0]])
+    # eqs. 75–77 on generic θ(t) at three times: Taylor coefficients of smooth θ
+    rng = np.random.default_rng(7)
+    generic = rng.normal(size=(9, 4, 3))  # nine, as the samples below: one compilation
+    auto = np.asarray(jets(jnp.asarray(generic)))
+    printed = np.stack([np.stack(_planar_velocities(c)) for c in generic])
+    out = {"eqs. 75–77": float(np.abs(auto - printed).max())}
+    # X = r(cos δ s₁ + sin δ s₂) + φ s₃ with φ ≠ 0
+    X = (0.6, 0.4, 0.8)
+    c3 = (0.2, 0.9, -0.3)  # θ₃ = c₀ + c₁t + c₂t² + φt³/6
+    theta3 = lambda t: (c3[0] + c3[1] * t + c3[2] * t**2 + X[2] * t**3 / 6,  # noqa: E731
+                        c3[1] + 2 * c3[2] * t + X[2] * t**2 / 2, 2 * c3[2] + X[2] * t)
+    ts = np.linspace(0.0, 2.0, 9)
+    sol = scipy.integrate.solve_ivp(planar_rhs, (0.0, 2.0), [0.1, 0.3, -0.2, -0.4, 0.5, 0.1],
+                                    method="DOP853", t_eval=ts, rtol=1e-12, atol=1e-12,
+                                    args=(X, theta3))
+    coeffs = []
+    for k, t in enumerate(ts):
+        y = sol.y[:, k]
+        th3 = theta3(t)
+        d3 = planar_rhs(t, y, X, theta3)
+        coeffs.append([[y[0], y[3], th3[0]], [y[1], y[4], th3[1]], [y[2], y[5], th3[2]],
+                       [d3[2], d3[5], X[2]]])
+    coeffs = np.asarray(coeffs)
+    ddV = np.asarray(jets(jnp.asarray(coeffs)))[:, 2]
+    Xt = np.stack([Ad_inv(c[0]) @ v for c, v in zip(coeffs, ddV)])
+    X_true = np.array([X[0] * np.cos(X[1]), X[0] * np.sin(X[1]), X[2]])
+    out["eqs. 79–81 (φ ≠ 0)"] = float(np.abs(Xt - X_true).max())
+    check("Selig", "eqs. 75–77", "V, V̇, V̈ of G = exp(θ₁s₁)exp(θ₂s₂)exp(θ₃s₃) as printed = "
+          "autodiff of ĠG⁻¹ (generic θ)", "(planar formulas, this report)", "closed form",
+          out["eqs. 75–77"], 1e-12)
+    check("Selig", "eqs. 78–81 (X ≠ 0, φ ≠ 0)", f"θ₃ cubic (θ₃⁽³⁾ = φ = {X[2]}) and θ₁, θ₂ "
+          f"solving eqs. 80–81 numerically: G⁻¹V̈G = X = (r cos δ, r sin δ, φ), r = {X[0]}, "
+          f"δ = {X[1]}, at 9 times in [0, 2]", "(eqs. 79–81 integrated, this report)",
+          "closed form", out["eqs. 79–81 (φ ≠ 0)"], 1e-8)
+    return out
+
+
+# ---- Frenet–Serret and Bishop: the converse, the Cornu spiral, Bishop's w = 0 -----------
+
+def _integrated_frame(omega_b, ts):
+    """G(t) = (R(t), p(t)) of the frame motion with body twist ((ω_b(t)), (1, 0, 0)) from the
+    identity: Ṙ = R ω̂_b, ṗ = R e₁ (a unit-speed curve), by SciPy's DOP853 at rtol = atol =
+    1e-13 (an integrator independent of the library's RKMK), sampled at ``ts``."""
+    import scipy.integrate
+
+    def rhs(t, y):
+        R = y[:9].reshape(3, 3)
+        w = omega_b(t)
+        W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+        return np.concatenate([(R @ W).ravel(), R[:, 0]])
+
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, float(ts.max())), np.concatenate(
+        [np.eye(3).ravel(), np.zeros(3)]), method="DOP853", t_eval=ts, rtol=1e-13, atol=1e-13)
+    return sol.y[:9].T.reshape(-1, 3, 3), sol.y[9:].T
+
+
+def _first_integral_fd(omega_b, ts, h):
+    """G⁻¹V̈G (4×4, (T, 4, 4)) of the frame motion with body twist (ω_b(t), (1, 0, 0)): V =
+    Ad(G)ξ_b from the integrated G, V̈ by the 5-point central difference (O(h⁴))."""
+    shifts = (-2, -1, 0, 1, 2)
+    grid = np.concatenate([ts + k * h for k in shifts])
+    order = np.argsort(grid)
+    R, p = (x[np.argsort(order)] for x in _integrated_frame(omega_b, grid[order]))
+    w = np.stack([omega_b(t) for t in grid])
+    Rw = np.einsum("tij,tj->ti", R, w)
+    V = np.concatenate([Rw, np.cross(p, Rw) + R[:, :, 0]], -1).reshape(len(shifts), len(ts), 6)
+    ddV = (-V[0] + 16 * V[1] - 30 * V[2] + 16 * V[3] - V[4]) / (12 * h * h)
+    R0, p0 = R[2 * len(ts):3 * len(ts)], p[2 * len(ts):3 * len(ts)]
+    om = np.einsum("tji,tj->ti", R0, ddV[:, :3])  # Ad(G⁻¹): Rᵀω, Rᵀ(v − p × ω)
+    v = np.einsum("tji,tj->ti", R0, ddV[:, 3:] - np.cross(p0, ddV[:, :3]))
+    X = np.zeros((len(ts), 4, 4))
+    X[:, 0, 1], X[:, 0, 2], X[:, 1, 2] = -om[:, 2], om[:, 1], -om[:, 0]
+    X[:, :3, :3] -= np.swapaxes(X[:, :3, :3], 1, 2)
+    X[:, :3, 3] = v
+    return X
+
+
+def frame_claims() -> dict[str, float]:
+    """§9–10 beyond the stationary instances. (i) Eq. 102 and eq. 112 — G⁻¹V̈G in terms of
+    κ, τ (resp. k₁, k₂) — for *non-linear* curvature functions, against V̈ by finite
+    differences of V(t) of the frame motion integrated by SciPy (DOP853, tolerance 1e-13;
+    5-point differences, h = 0.01: O(h⁴) ≈ 1e-8 times V⁽⁶⁾ bounds ≲ 10, plus 1e-13/h² ⇒
+    1e-6). With eq. 102 for every κ, τ the "only if" follows: a constant G⁻¹V̈G forces
+    κ̈ = τ̈ = 0 (its entries (1, 2), (2, 3)), and such a non-linear example is not stationary
+    (X varies by O(1)). (ii) The Cornu spiral (κ = us, τ = 0; §9): the Frenet–Serret
+    motion's curve is √(π/u)(C(s√(u/π)), S(s√(u/π))) (Fresnel integrals; 1e-8) and
+    stationary. (iii) Bishop's moves: w ≠ 0 ⇒ the curve lies on the sphere |p − c| =
+    √(a² + b²), c = p + a n₁ + b n₂, a k₁ + b k₂ = 1 (1e-8); w = 0 (k₂ ∝ k₁: a line through
+    the origin) ⇒ stationary still, and the curve is planar (a Cornu spiral, curvature
+    √(1 + c²)|k₁| linear) and on no sphere (the algebraic sphere fit leaves ≥ 1e-3). The
+    library's motions are evaluated on the 21 samples of the error table (its compiled
+    programs are reused)."""
+    import scipy.special
+
+    from lietorch_cartan.curves import closed_form as cf
+    from lietorch_cartan.curves.invariants import first_integral
+
+    ts = np.linspace(0.2, 1.8, 9)
+    h = 0.01
+    out = {}
+    z = np.zeros(len(ts))
+    # (i) Frenet–Serret with κ = 1 + 0.5s + 0.3s², τ = 0.5 sin 2s (non-linear)
+    kap = lambda s: (1 + 0.5 * s + 0.3 * s * s, 0.5 + 0.6 * s, 0.6 + 0 * s)  # noqa: E731
+    tau = lambda s: (0.5 * np.sin(2 * s), np.cos(2 * s), -2 * np.sin(2 * s))  # noqa: E731
+    X = _first_integral_fd(lambda s: np.array([tau(s)[0], 0.0, kap(s)[0]]), ts, h)
+    (k, dk, ddk), (tt, dt, ddt) = (f(ts) for f in (kap, tau))
+    printed102 = np.stack([np.stack([z, -ddk, dt * k - dk * tt, z], -1),
+                           np.stack([ddk, z, -ddt, -dk], -1),
+                           np.stack([dk * tt - dt * k, ddt, z, z], -1),
+                           np.stack([z, z, z, z], -1)], -2)
+    out["eq. 102 (non-linear κ, τ)"] = float(np.abs(X - printed102).max())
+    out["non-linear κ, τ: variation of X"] = float(np.abs(X - X[0]).max())
+    # Bishop with k₁ = 1 + 0.4s², k₂ = 0.5 cos s
+    k1 = lambda s: (1 + 0.4 * s * s, 0.8 * s, 0.8 + 0 * s)  # noqa: E731
+    k2 = lambda s: (0.5 * np.cos(s), -0.5 * np.sin(s), -0.5 * np.cos(s))  # noqa: E731
+    X = _first_integral_fd(lambda s: np.array([0.0, -k2(s)[0], k1(s)[0]]), ts, h)
+    (a, da, dda), (b, db, ddb) = (f(ts) for f in (k1, k2))
+    printed112 = np.stack([np.stack([z, -dda, -ddb, z], -1),
+                           np.stack([dda, z, da * b - a * db, -da], -1),
+                           np.stack([ddb, a * db - da * b, z, -db], -1),
+                           np.stack([z, z, z, z], -1)], -2)
+    out["eq. 112 (non-linear k₁, k₂)"] = float(np.abs(X - printed112).max())
+    # (ii) Cornu spiral
+    u = 0.8
+    s = jnp.linspace(0.0, 2.0, 21)  # the error table's samples: compiled programs reused
+    Gc, _, _, ddVc = cf.frenet_serret_motion(s, (0.0, u), (0.0, 0.0), jet=True)
+    S_, C_ = scipy.special.fresnel(np.asarray(s) * np.sqrt(u / np.pi))
+    cornu = np.sqrt(np.pi / u) * np.stack([C_, S_, 0 * C_], -1)
+    out["Cornu spiral vs Fresnel integrals"] = float(np.abs(np.asarray(Gc.translation)
+                                                            - cornu).max())
+    Xc = np.asarray(first_integral(Gc, ddVc))
+    out["Cornu spiral: variation of X"] = float(np.abs(Xc - Xc[0]).max())
+    # (iii) Bishop: w ≠ 0 (the defaults) on a sphere; w = 0 planar and on no sphere
+    (al0, al1), (be0, be1) = (1.0, 0.5), (0.5, -0.25)
+    Gb = cf.bishop_motion(s, (al0, al1), (be0, be1), jet=True)[0]
+    A, B = np.linalg.solve([[al1, be1], [al0, be0]], [0.0, 1.0])
+    Rb, pb = np.asarray(Gb.rotation.as_matrix()), np.asarray(Gb.translation)
+    centre = pb + A * Rb[:, :, 1] + B * Rb[:, :, 2]
+    out["Bishop w ≠ 0: max deviation of ‖p − c‖ from √(a² + b²), c constant"] = float(max(
+        np.abs(np.linalg.norm(pb - centre[0], axis=-1) - np.hypot(A, B)).max(),
+        np.abs(centre - centre[0]).max()))
+    c = -0.5
+    G0, _, _, ddV0 = cf.bishop_motion(s, (0.8, 0.4), (c * 0.8, c * 0.4), jet=True)
+    X0 = np.asarray(first_integral(G0, ddV0))
+    R0, p0 = np.asarray(G0.rotation.as_matrix()), np.asarray(G0.translation)
+    d = c * R0[0, :, 1] - R0[0, :, 2]
+    out["Bishop w = 0: variation of X"] = float(np.abs(X0 - X0[0]).max())
+    out["Bishop w = 0: distance from the plane"] = float(np.abs((p0 - p0[0]) @ d).max()
+                                                         / np.linalg.norm(d))
+
+    def sphere_fit(p):  # |p|² = 2c·p + k, least squares; RMS residual of |p − c| − ρ
+        M = np.concatenate([2 * p, np.ones((len(p), 1))], 1)
+        sol = np.linalg.lstsq(M, np.sum(p * p, -1), rcond=None)[0]
+        rho = np.sqrt(sol[3] + sol[:3] @ sol[:3])
+        return float(np.sqrt(np.mean((np.linalg.norm(p - sol[:3], axis=-1) - rho) ** 2)))
+
+    out["Bishop w ≠ 0: sphere fit residual"] = sphere_fit(pb)
+    out["Bishop w = 0: sphere fit residual"] = sphere_fit(p0)
+    where = "(frame equations integrated by SciPy, this report)"
+    check("Selig", "eq. 102 (any κ, τ)", "G⁻¹V̈G of a Frenet–Serret motion with non-linear κ, τ "
+          "= the printed matrix (V̈ by finite differences of the integrated motion)", where,
+          "finite differences", out["eq. 102 (non-linear κ, τ)"], 1e-6)
+    check("Selig", "§9 (only if)", "non-linear κ = 1 + s/2 + 0.3s², τ = ½ sin 2s: G⁻¹V̈G "
+          "varies (≥ 1e-2), as eq. 102 requires", where, "finite differences",
+          out["non-linear κ, τ: variation of X"], 1e-2, bound="lower")
+    check("Selig", "eq. 112 (any k₁, k₂)", "G⁻¹V̈G of a Bishop move with non-linear k₁, k₂ = the "
+          "printed matrix (V̈ by finite differences)", where, "finite differences",
+          out["eq. 112 (non-linear k₁, k₂)"], 1e-6)
+    check("Selig", "§9 (Cornu spiral)", f"κ = {u}s, τ = 0: the curve is √(π/u)(C, S)(s√(u/π)) "
+          "(Fresnel integrals, scipy)", "curves.closed_form.frenet_serret_motion",
+          "closed form", out["Cornu spiral vs Fresnel integrals"], 1e-8)
+    check("Selig", "§9 (Cornu spiral)", "the Cornu-spiral motion is stationary: G⁻¹V̈G constant",
+          "curves.closed_form.frenet_serret_motion", "invariant",
+          out["Cornu spiral: variation of X"], 1e-6)
+    check("Selig", "§10 (w ≠ 0: sphere)", f"k₁ = {al0} + {al1}s, k₂ = {be0} {be1:+}s: |p − c| = "
+          "√(a² + b²) with c = p + a n₁ + b n₂ constant", "curves.closed_form.bishop_motion",
+          "closed form", out["Bishop w ≠ 0: max deviation of ‖p − c‖ from √(a² + b²), "
+                             "c constant"], 1e-8)
+    check("Selig", "§10 (w = 0)", f"k₂ = {c}k₁ (w = 0): still stationary, G⁻¹V̈G constant",
+          "curves.closed_form.bishop_motion", "invariant", out["Bishop w = 0: variation of X"],
+          1e-6)
+    check("Selig", "§10 (w = 0)", "k₂ = ck₁: the curve is planar (⟂ c n₁ − n₂, a Cornu spiral)",
+          "curves.closed_form.bishop_motion", "invariant",
+          out["Bishop w = 0: distance from the plane"], 1e-8)
+    check("Selig", "§10 (w = 0)", "k₂ = ck₁: the curve lies on no sphere (fit residual ≥ 1e-3; "
+          f"the w ≠ 0 curve's is {out['Bishop w ≠ 0: sphere fit residual']:.0e})",
+          "curves.closed_form.bishop_motion", "invariant",
+          out["Bishop w = 0: sphere fit residual"], 1e-3, bound="lower")
+    return out
+
+
 def run(out_dir: pathlib.Path, progress) -> str:
     out = pathlib.Path(out_dir)
     if not jax.config.jax_enable_x64:
@@ -439,6 +780,15 @@ def run(out_dir: pathlib.Path, progress) -> str:
     errata_claims()
     progress("stationarity of J")
     stationarity = _stationarity_section()
+    progress("point acceleration, curvature")
+    point = point_acceleration_claims()
+    curvature = curvature_claims()
+    progress("planar motions with X ≠ 0")
+    planar = planar_claims()
+    progress("Frenet–Serret and Bishop: converse, Cornu, w = 0")
+    frames = frame_claims()
+    table = lambda d: "\n".join(["| check | value |", "|---|---|"]  # noqa: E731
+                                  + [f"| {k} | {v:.1e} |" for k, v in d.items()])
     return f"""
 Velocity convention V = Ġ G⁻¹ (spatial, Selig eq. 17), Ġ = V G. Solver: RKMK4 in diffrax,
 states on the group (G advanced by exp(Θ)·G), samples by dense output on the group.
@@ -466,6 +816,46 @@ started from their initial state leaves them.
 ### Stationary points of the acceleration functional (Selig's central claim)
 
 {stationarity}
+
+### The acceleration of a point (§3, eqs. 27–31)
+
+G = exp(S(t)), S quadratic in t; V = S_d = dexp(S)Ṡ (eq. 15), V̇ by autodiff; the point
+r(t) = G(t)r₀ differentiated directly. "Acceleration is not a screw": V̇ alone misses r̈ by the
+S_d² term.
+
+{table(point)}
+
+### Levi-Civita connection and curvature of the bi-invariant metrics (eqs. 24, 43, 49, 50)
+
+The connection from the Koszul formula with Q_p (α, β) ∈ {{(1, 1), (0, 1), (−0.7, 2.5)}}
+(eq. 19; non-degenerate for β ≠ 0), 8 random triples; the curvature by its definition eq. 43
+with that connection; the sectional curvature of SO(3) with ⟨x, y⟩ = x·y against 1/4 (SU(2)
+is the 3-sphere of radius 2). Eq. 43 is Milnor's sign convention (the negative of
+R(X, Y) = ∇_X∇_Y − ∇_Y∇_X − ∇_[X,Y]); with it eq. 50 reads +¼[[X, Y], W].
+
+{table(curvature)}
+
+### Planar motions with X ≠ 0 (eqs. 75–81)
+
+Eqs. 75–77 (V, V̇, V̈ in canonical coordinates of the second kind) against autodiff of the
+3×3 matrices for generic θᵢ(t). The paper solves eqs. 79–81 only for θ₃ linear (φ = 0); here
+φ = 0.8, θ₃ cubic, r = 0.6, δ = 0.4: eqs. 80–81 integrated numerically (DOP853, tolerance
+1e-12), and G⁻¹V̈G computed from the solution equals X at every sample.
+
+{table(planar)}
+
+### Frenet–Serret and Bishop motions: the converse, the Cornu spiral, Bishop with w = 0
+
+Eqs. 102 and 112 for non-linear κ(s), τ(s) (resp. k₁, k₂), against finite differences of
+the motion integrated by SciPy: they hold for any curvature functions, so a constant G⁻¹V̈G
+forces κ̈ = τ̈ = 0 (the "only if" of §9, likewise k̈₁ = k̈₂ = 0 in §10). The Cornu spiral
+(κ = 0.8s, τ = 0, α = β = w = 0) is the Fresnel-integral curve. Bishop: for w ≠ 0 the curve
+lies on the sphere of centre c = p + a n₁ + b n₂ (a k₁ + b k₂ = 1, so ċ = 0); for w = 0
+(k₂ = −0.5 k₁, a line through the origin of the (k₁, k₂)-plane) the move is still
+stationary, but its curve is planar (a Cornu spiral: curvature √(1 + c²)|k₁|, linear) and on
+no sphere.
+
+{table(frames)}
 
 ### Interpolation: acceleration cost and jerk through the same data
 

@@ -1,0 +1,223 @@
+"""Mutation tests of the report claims added for the open issue's missing results (Colón's
+moving base, spatial arm, eq. 32 and quaternion numerics; Selig's point acceleration,
+curvature and planar X ≠ 0; Lasenby's eqs. 20, 53–54, frame noise and Savitzky–Golay bias):
+each check passes on the implementation and fails when the implementation it checks is
+deliberately broken. Helpers as in tests/test_claims.py."""
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from lietorch_cartan.reproduce import claims
+
+
+def _run(fn, *args, **kwargs):
+    with claims.collecting() as ledger:
+        fn(*args, **kwargs)
+    assert ledger.claims, f"{fn.__name__} recorded no claim"
+    return ledger
+
+
+def _verdicts(ledger, label):
+    got = [c.passed for c in ledger.claims if c.label.startswith(label)]
+    assert got, f"no claim labelled {label!r} in {[c.label for c in ledger.claims]}"
+    return got
+
+
+# ---- Colón ---------------------------------------------------------------------------------
+
+def test_colon_moving_base_fails_when_the_recursion_assumes_an_inertial_base(monkeypatch):
+    """Eqs. 2, 3, 11, 21 with Ξ(0) ≠ 0 and the library's recursion on a ball-jointed base
+    pass; a recursion that drops the base's motion (Ξ(0) ≡ 0, as for a fixed base) fails the
+    library claim while the matrix-route claims, independent of it, still pass."""
+    from lietorch_cartan.reproduce import colon
+
+    ledger = _run(colon.gauge_change_claims)
+    assert all(c.passed for c in ledger.claims)
+    original = colon.cartan_connections
+
+    def inertial_base(model, q, qd, qdd, rep):
+        still = lambda x: jnp.asarray(x).at[:3].set(0.0)  # noqa: E731 the ball's v, v̇
+        return original(model, q, still(qd), still(qdd), rep)
+
+    monkeypatch.setattr(colon, "cartan_connections", inertial_base)
+    ledger = _run(colon.gauge_change_claims)
+    assert _verdicts(ledger, "Prop. 1 / Thm. 1 (moving base)") == [False]
+    assert all(_verdicts(ledger, "eq. 3 (Ξ(0) ≠ 0)") + _verdicts(ledger, "eq. 21 (Ξ(0) ≠ 0)"))
+
+
+def test_colon_spatial_arm_fails_when_rnea_drops_the_inertia(monkeypatch):
+    """The spatial arm's every-term, rnea, MuJoCo and eq. 31 claims pass; with the links'
+    rotational inertia dropped inside rnea (the part Craig's point-mass example cannot
+    see) the rnea claims fail, the MuJoCo one (independent of rnea) still passes."""
+    import equinox as eqx
+
+    from lietorch_cartan.reproduce import colon
+
+    ledger = _run(colon.spatial_claims)
+    assert all(c.passed for c in ledger.claims)
+    original = colon.rnea
+
+    def no_inertia(model, q, qd, qdd, **kw):
+        return original(eqx.tree_at(lambda m: m.inertia, model, 0.0 * model.inertia), q, qd,
+                        qdd, **kw)
+
+    monkeypatch.setattr(colon, "rnea", no_inertia)
+    ledger = _run(colon.spatial_claims)
+    got = {c.statement: c.passed for c in ledger.claims if c.label.startswith("Thms. 1–3")}
+    assert [v for k, v in got.items() if "rnea" in k] == [False, False]
+    assert [v for k, v in got.items() if "MuJoCo" in k] == [True]
+
+
+def test_colon_eq32_erratum_does_not_separate_for_a_principal_axis():
+    """With I_xz ≠ 0 the printed simplification of eq. 32 fails and its σ̄₃ component holds
+    (the erratum separates); with σ̄₃ a principal axis the printed form holds too, so the
+    same erratum no longer separates (its check fails), as it must."""
+    from lietorch_cartan.reproduce import colon
+
+    ledger = _run(colon.eq32_claims)
+    assert all(c.passed for c in ledger.claims) and all(e.passed for e in ledger.errata)
+    diagonal = ((0.05, 0.0, 0.0), (0.0, 0.04, 0.0), (0.0, 0.0, 0.03))
+    ledger = _run(colon.eq32_claims, inertia=diagonal)
+    assert [e.passed for e in ledger.errata] == [False]
+    assert _verdicts(ledger, "eq. 32 (brackets dropped)") == [False]
+
+
+def test_colon_attitude_claims_record_the_outcome_either_way():
+    """The quaternion-vs-matrix claims pass on the measured pattern (float64: ×16 accuracy,
+    ×64 drift; float32: comparable) and fail if quaternions had been no more accurate in
+    float64 or clearly worse in float32."""
+    from lietorch_cartan.reproduce import colon
+
+    def study(acc64, drift64, ratio32):
+        one = np.ones(3)
+        d64 = {"quaternion": (1e-9 * one, 1e-12 * one),
+               "quaternion, renormalised": (1e-9 * one, 0 * one),
+               "matrix": (acc64 * 1e-9 * one, drift64 * 1e-12 * one),
+               "matrix, renormalised (polar)": (acc64 * 1e-9 * one, 0 * one)}
+        d32 = {k: ((ratio32 if k.startswith("matrix") else 1.0) * 1e-6 * one, 1e-6 * one)
+               for k in d64}
+        return {"t": np.array([1.0, 2.0, 200.0]), "float64": d64, "float32": d32}
+
+    assert all(c.passed for c in _run(colon.attitude_claims, study(18.0, 50.0, 0.8)).claims)
+    ledger = _run(colon.attitude_claims, study(1.0, 1.0, 0.8))
+    assert _verdicts(ledger, "abstract (quaternions, float64)") == [False, False]
+    ledger = _run(colon.attitude_claims, study(18.0, 50.0, 5.0))
+    assert _verdicts(ledger, "abstract (quaternions, float32)") == [False, False]
+
+
+# ---- Selig ---------------------------------------------------------------------------------
+
+def test_selig_point_acceleration_fails_with_the_fixed_axis_velocity(monkeypatch):
+    """Eqs. 28–31 pass with S_d = dexp(S)Ṡ; with eq. 13's fixed-axis S_d = Ṡ (dexp ≡ I, the
+    brackets of eq. 15 dropped) they fail."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.reproduce import selig
+
+    assert all(c.passed for c in _run(selig.point_acceleration_claims).claims)
+    monkeypatch.setattr(algebra, "dexp", lambda xi, name, order=None: jnp.eye(6))
+    ledger = _run(selig.point_acceleration_claims)
+    assert not any(_verdicts(ledger, "eq. 28") + _verdicts(ledger, "eq. 30")
+                   + _verdicts(ledger, "eq. 31"))
+
+
+def test_selig_curvature_fails_for_a_non_invariant_metric(monkeypatch):
+    """Eqs. 24, 43, 49, 50 pass for Q_p; for Q_p plus a non-invariant symmetric term the
+    Koszul connection is no longer ½[X, Y] and the curvature no longer ¼[[X, Y], W]."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.reproduce import selig
+
+    assert all(c.passed for c in _run(selig.curvature_claims).claims)
+    original = algebra.bi_invariant_metric
+    bump = jnp.zeros((6, 6)).at[0, 0].set(0.3).at[4, 4].set(0.5)  # symmetric, not invariant
+    monkeypatch.setattr(algebra, "bi_invariant_metric", lambda a, b: original(a, b) + bump)
+    ledger = _run(selig.curvature_claims)
+    assert not any(_verdicts(ledger, "eq. 24") + _verdicts(ledger, "eqs. 43, 50")
+                   + _verdicts(ledger, "eq. 49"))
+    assert _verdicts(ledger, "eq. 50 (so(3))") == [True]  # SO(3) does not use Q_p
+
+
+def test_selig_planar_x_nonzero_fails_for_a_wrong_coupling_sign(monkeypatch):
+    """Eqs. 75–81 with φ ≠ 0 pass; with the Coriolis-like coupling 2θ̈₃θ̇₂ of eq. 80 given
+    the wrong sign the integrated motion's G⁻¹V̈G is no longer X."""
+    from lietorch_cartan.reproduce import selig
+
+    assert all(c.passed for c in _run(selig.planar_claims).claims)
+    original = selig.planar_rhs
+
+    def flipped(t, y, X, theta3):
+        dy = original(t, y, X, theta3)
+        _, _, a3 = theta3(t)
+        return dy + np.array([0.0, 0.0, 4 * a3 * y[4], 0.0, 0.0, 0.0])  # −2θ̈₃θ̇₂ → +2θ̈₃θ̇₂
+
+    monkeypatch.setattr(selig, "planar_rhs", flipped)
+    ledger = _run(selig.planar_claims)
+    assert _verdicts(ledger, "eqs. 78–81") == [False]
+    assert _verdicts(ledger, "eqs. 75–77") == [True]
+
+
+# ---- Lasenby -------------------------------------------------------------------------------
+
+def test_lasenby_eq53_54_fail_without_gravity(monkeypatch):
+    """Eqs. 53–54 corrected against MuJoCo's world wrench pass; an external wrench without
+    the weights (g dropped from Σ m(ÿ − g) and its moment) fails both."""
+    import lietorch_cartan.mocap as mocap
+    from lietorch_cartan.reproduce import lasenby
+
+    data = mocap.simulate_leg(0.3, 100.0)
+    assert all(e.passed for e in _run(lasenby.eq53_54_errata, data).errata)
+    original = mocap.external_wrench
+    monkeypatch.setattr(mocap, "external_wrench",
+                        lambda links, masses, g, point: original(links, masses, 0.0 * g, point))
+    assert not any(e.passed for e in _run(lasenby.eq53_54_errata, data).errata)
+
+
+def test_lasenby_eq20_near_pi_fails_for_the_plain_sum(monkeypatch):
+    """rotor_from_frames is exact up to π; replaced by eq. 20's plain normalised sum
+    (column 0 of (★) only) the robust-form claim fails near π."""
+    import lietorch_cartan.ga as ga
+    from lietorch_cartan.ga import Rotor, Vector, reciprocal_frame
+    from lietorch_cartan.reproduce import lasenby
+
+    assert all(c.passed for c in _run(lasenby.eq20_near_pi, n_axes=4).claims)
+
+    def plain(e, f, method="eq20"):
+        rec = reciprocal_frame(e)
+        c = jnp.eye(4)[0] + sum((Vector(f[..., k, :]) * Vector(rec[..., k, :])).coeffs
+                                for k in range(3))
+        return Rotor(c / jnp.linalg.norm(c, axis=-1, keepdims=True))
+
+    monkeypatch.setattr(ga, "rotor_from_frames", plain)
+    assert _verdicts(_run(lasenby.eq20_near_pi, n_axes=4), "eq. 20 (robust form)") == [False]
+
+
+def test_lasenby_frame_noise_bound_fails_with_an_error_floor(monkeypatch):
+    """The first-order bounds error ≤ c‖N‖‖E⁻¹‖ hold for both methods; a rotor_from_frames
+    with an error floor of 1e-7 rad independent of the data noise breaks them."""
+    import lietorch_cartan.ga as ga
+    from lietorch_cartan.ga import Rotor
+    from lietorch_cartan.reproduce import lasenby
+
+    assert all(c.passed for c in _run(lasenby.frames_noise_bound, n=100).claims)
+    original = ga.rotor_from_frames
+    tilt = Rotor(jnp.array([math.cos(5e-8), math.sin(5e-8), 0.0, 0.0]))
+
+    def floored(e, f, method="eq20"):
+        return tilt * original(e, f, method)
+
+    monkeypatch.setattr(ga, "rotor_from_frames", floored)
+    assert _verdicts(_run(lasenby.frames_noise_bound, n=100), "eq. 20 (noise)") == [False, False]
+
+
+@pytest.mark.parametrize("scale, ok", [(1.0, True), (3.0, False), (0.01, False)])
+def test_lasenby_savgol_bias_band(scale, ok):
+    """The zero-noise torque error must lie in [g₂(f_lo), 1.5 g₂(f_hi)]: the measured
+    errors (report defaults) pass; three times larger (a bias the filter cannot explain) or a
+    hundred times smaller (a window that would not be smoothing) fail."""
+    from lietorch_cartan.reproduce import lasenby
+
+    rows = [("SG 11", 11, 3.35e-2 * scale), ("SG 21", 21, 0.119 * scale),
+            ("SG 41", 41, 0.382 * scale)]
+    assert [c.passed for c in _run(lasenby.savgol_bias_claims, rows, 0.01).claims] == [ok] * 3
