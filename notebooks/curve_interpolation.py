@@ -12,7 +12,7 @@
 #
 # Selig's curves of stationary acceleration in SE(3) satisfy V⃛ + [V̈, V] = 0 with
 # V = Ġ G⁻¹ the spatial velocity. `lietorch_cartan.curves.spline` joins keyframes by pieces
-# of such curves with V and V̇ continuous (so G is C²); `interpolate` solves the two-point
+# of such curves with V and V̇ continuous (so G is C²); `solve_bvp` solves the two-point
 # problem with given end velocities. Here: three keyframes, a natural spline, its frames, and
 # the cubic Hermite in SO(3) × ℝ³ through the same poses for comparison.
 
@@ -31,7 +31,7 @@ if os.environ.get("MPLBACKEND") is None:
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lietorch_cartan.curves.interpolate import hermite_so3xr3, spline  # noqa: E402
+from lietorch_cartan.curves.interpolation import hermite_so3xr3, spline  # noqa: E402
 from lietorch_cartan.groups import SE3  # noqa: E402
 
 N_SAMPLES = int(os.environ.get("CURVES_NOTEBOOK_SAMPLES", "41"))

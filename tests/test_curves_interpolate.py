@@ -9,7 +9,7 @@ import pytest
 import scipy.interpolate
 from _curves_reference import stationary_curve
 
-from lietorch_cartan.curves.interpolate import interpolate, spline
+from lietorch_cartan.curves.interpolation import solve_bvp, spline
 from lietorch_cartan.groups import SE3, SO3
 
 XI0 = jnp.array([0.1, 0.2, -0.3, 0.5, 0.0, 0.2])
@@ -17,7 +17,7 @@ XI1 = jnp.array([0.8, -0.4, 0.6, 1.0, 1.2, -0.5])
 V0 = jnp.array([0.2, 0.0, 0.5, 0.3, -0.2, 0.1])
 V1 = jnp.array([-0.3, 0.4, 0.1, 0.0, 0.5, 0.2])
 
-_interp = jax.jit(interpolate)
+_interp = jax.jit(solve_bvp)
 _at = jax.jit(lambda curve, t: curve(t))  # one compiled evaluation per curve type
 
 
@@ -32,7 +32,7 @@ def test_interpolate_hits_both_ends():
     G, V, _ = stationary_curve(np.asarray(G0.as_matrix()), c.V0, c.dV0, X, [0.0, 1.3])
     err_G = float(np.abs((SE3.from_matrix(jnp.asarray(G[-1])) @ G1.inverse()).log()).max())
     err_V = float(np.abs(V[-1] - V1).max())
-    print("interpolate end errors (independent re-integration):", err_G, err_V,
+    print("solve_bvp end errors (independent re-integration):", err_G, err_V,
           "Newton steps", int(c.num_newton_steps))
     assert err_G <= 1e-10 and err_V <= 1e-10
     # evaluating the curve object at T agrees too
@@ -63,7 +63,7 @@ def test_interpolate_gradients_match_finite_differences():
     G0 = SE3.exp(XI0)
     w = jax.random.normal(jax.random.PRNGKey(7), (12,))
 
-    def loss(delta, v1, T, solve=interpolate):
+    def loss(delta, v1, T, solve=solve_bvp):
         G1 = SE3.exp(delta) @ SE3.exp(XI1)
         c = solve(G0, G1, V0, v1, T)
         return jnp.dot(w, jnp.concatenate([c.dV0, c.ddV0]))
@@ -87,15 +87,15 @@ def test_interpolate_gradients_match_finite_differences():
 def test_failure_is_reported_and_raises_on_request():
     R0, R1 = SO3.exp(jnp.array([0.1, 0.2, 0.3])), SO3.exp(jnp.array([2.0, -1.0, 1.5]))
     w0, w1 = jnp.array([0.5, -0.3, 0.2]), jnp.array([-0.4, 0.8, 0.1])
-    c = jax.jit(functools.partial(interpolate, max_steps=1))(R0, R1, w0, w1, 1.0)
+    c = jax.jit(functools.partial(solve_bvp, max_steps=1))(R0, R1, w0, w1, 1.0)
     assert not bool(c.converged)
     assert float(np.abs(c.residual).max()) > 1e-6
     with pytest.raises(Exception, match="steps"):
-        jax.jit(functools.partial(interpolate, max_steps=1, throw=True))(R0, R1, w0, w1, 1.0)
+        jax.jit(functools.partial(solve_bvp, max_steps=1, throw=True))(R0, R1, w0, w1, 1.0)
     with pytest.raises(ValueError, match="V1"):
-        interpolate(R0, R1, w0, w1[:2], 1.0)
+        solve_bvp(R0, R1, w0, w1[:2], 1.0)
     with pytest.raises(TypeError, match="same LieGroup"):
-        interpolate(R0, SE3.identity(), w0, w1, 1.0)
+        solve_bvp(R0, SE3.identity(), w0, w1, 1.0)
 
 
 def test_interpolate_vmaps():
@@ -103,9 +103,9 @@ def test_interpolate_vmaps():
     R0 = SO3.sample_uniform(keys[0], (3,))
     R1 = SO3.exp(0.8 * jax.random.normal(keys[1], (3, 3))) @ R0
     W = 0.5 * jax.random.normal(keys[2], (2, 3, 3))
-    batch = jax.jit(jax.vmap(lambda a, b, c, d: interpolate(a, b, c, d, 1.0)))(R0, R1, W[0], W[1])
+    batch = jax.jit(jax.vmap(lambda a, b, c, d: solve_bvp(a, b, c, d, 1.0)))(R0, R1, W[0], W[1])
     assert bool(jnp.all(batch.converged))
-    single = jax.jit(interpolate)
+    single = jax.jit(solve_bvp)
     for i in range(3):
         one = single(R0[i], R1[i], W[0, i], W[1, i], 1.0)
         np.testing.assert_allclose(batch.dV0[i], one.dV0, atol=1e-10)

@@ -3,11 +3,11 @@ stationary-acceleration equations, closed-form families, invariants and costs,
 boundary-value interpolation and C² splines. Velocities are spatial (V = Ġ G⁻¹)."""
 
 from . import closed_form
-from .interpolate import (
+from .interpolation import (
     Spline,
     StationaryCurve,
     hermite_so3xr3,
-    interpolate,
+    solve_bvp,
     screw_motion,
     spline,
 )
@@ -51,6 +51,6 @@ __all__ = [
     "adjoint_apply", "bi_invariant_form", "closed_form", "exp_act", "first_integral",
     "first_integral_vf", "fixed_step_solve", "group_bracket", "hermite_so3xr3", "inner",
     "integrate_first_integral", "integrate_lie_quadratic", "integrate_stationary_acceleration",
-    "interpolate", "is_group", "jerk", "jerk_cost", "lie_quadratic_constant", "lie_quadratic_vf",
+    "solve_bvp", "is_group", "jerk", "jerk_cost", "lie_quadratic_constant", "lie_quadratic_vf",
     "screw_motion", "simpson", "spline", "stationary_acceleration_vf",
 ]

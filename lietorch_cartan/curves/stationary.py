@@ -74,7 +74,7 @@ class StationaryAccelerationResult(eqx.Module):
 
     ``G``: group element with leading axis len(ts); ``V``, ``dV``, ``ddV``: (len(ts), n);
     ``result``: ``diffrax.RESULTS`` and ``converged`` its success flag (the toolkit's one
-    convention for anything that iterates, as ``interpolate`` and ``ik.solve_ik``);
+    convention for anything that iterates, as ``solve_bvp`` and ``ik.solve_ik``);
     ``num_steps``: steps taken.
     """
 

@@ -212,7 +212,7 @@ def _convergence_table(progress) -> str:
 
 
 def _cost_table(progress) -> str:
-    from lietorch_cartan.curves.interpolate import hermite_so3xr3, interpolate, screw_motion
+    from lietorch_cartan.curves.interpolation import hermite_so3xr3, solve_bvp, screw_motion
     from lietorch_cartan.curves.invariants import acceleration_cost, jerk_cost
     from lietorch_cartan.groups import SE3
 
@@ -222,8 +222,8 @@ def _cost_table(progress) -> str:
     V1 = jnp.array([-0.3, 0.4, 0.1, 0.0, 0.5, 0.2])
     T = 1.3
     ts = jnp.linspace(0.0, T, 101)
-    progress("interpolate (shooting)")
-    curve = jax.jit(interpolate)(G0, G1, V0, V1, T)
+    progress("solve_bvp (shooting)")
+    curve = jax.jit(solve_bvp)(G0, G1, V0, V1, T)
     stationary = jax.jit(jax.vmap(curve))(ts)[1:]
 
     def jet_of(fn):
@@ -233,7 +233,7 @@ def _cost_table(progress) -> str:
 
     progress("baselines")
     curves = {
-        "stationary acceleration (`interpolate`)": stationary,
+        "stationary acceleration (`solve_bvp`)": stationary,
         "cubic Hermite in SO(3) × ℝ³": jet_of(lambda t: hermite_so3xr3(t, G0, G1, V0, V1, T)),
         "screw motion (geodesic)": jet_of(lambda t: screw_motion(t, G0, G1, T)),
     }

@@ -30,7 +30,7 @@ from .solvers import RKMK4, LieODETerm, fixed_step_solve, group_bracket
 from .stationary import stationary_acceleration_vf
 
 __all__ = [
-    "Spline", "StationaryCurve", "hermite_so3xr3", "interpolate", "screw_motion", "spline",
+    "Spline", "StationaryCurve", "hermite_so3xr3", "solve_bvp", "screw_motion", "spline",
 ]
 
 _TERM = LieODETerm(stationary_acceleration_vf)
@@ -105,7 +105,7 @@ def _check_pair(G0, G1, V0, V1, where):
                              f"got {jnp.shape(v)}")
 
 
-def interpolate(G0: LieGroup, G1: LieGroup, V0, V1, T=1.0, *, solver=None,
+def solve_bvp(G0: LieGroup, G1: LieGroup, V0, V1, T=1.0, *, solver=None,
                 n_steps: int = 512, root_finder=None, max_steps: int = 32,
                 throw: bool = False) -> StationaryCurve:
     """The stationary-acceleration curve from (G0, V0) at t = 0 to (G1, V1) at t = T.
@@ -115,15 +115,15 @@ def interpolate(G0: LieGroup, G1: LieGroup, V0, V1, T=1.0, *, solver=None,
     float64, 1e-5 in float32) from the algebra-cubic guess. Gradients with respect to G0, G1,
     V0, V1, T come from the implicit function theorem. One problem per call; vmap for batches.
     """
-    _check_pair(G0, G1, V0, V1, "interpolate")
+    _check_pair(G0, G1, V0, V1, "solve_bvp")
     dtype = jnp.result_type(G0.dtype, V0, V1)
     V0 = jnp.asarray(V0, dtype)
     V1 = jnp.asarray(V1, dtype)
     T = jnp.asarray(T, dtype)
     if T.ndim != 0:
-        raise ValueError(f"interpolate: T must be a scalar, got shape {T.shape}")
+        raise ValueError(f"solve_bvp: T must be a scalar, got shape {T.shape}")
     (T,) = checks.check_values((T,), [(lambda xp, T: ~(xp.isfinite(T) & (T > 0)),
-                                       "T must be finite and > 0")], "interpolate: T")
+                                       "T must be finite and > 0")], "solve_bvp: T")
     solver = RKMK4() if solver is None else solver
     dV0, ddV0 = _hermite_guess(G0, G1, V0, V1, T)
     args = (solver, n_steps, G0, G1, V0, V1, T)
