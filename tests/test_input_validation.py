@@ -140,6 +140,8 @@ CASES = [
     ("integrate_stationary_acceleration dt=0", lambda: isa(dt=0.0), ValueError,
      "dt must be finite and > 0"),
     ("integrate_stationary_acceleration dt<0", lambda: isa(dt=-0.1), ValueError, "dt must be"),
+    ("integrate_stationary_acceleration batch mismatch",
+     lambda: isa(G0=SE3.exp(np.zeros((3, 6)))), ValueError, "one batch shape"),
     ("integrate_stationary_acceleration dt=nan", lambda: isa(dt=NAN), ValueError, "dt must be"),
     ("integrate_stationary_acceleration ts nan", lambda: isa(ts=np.array([0.0, NAN])),
      ValueError, "ts has a non-finite"),

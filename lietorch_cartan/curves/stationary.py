@@ -107,6 +107,11 @@ def _check(G0, vectors: dict, where: str):
         if not jnp.issubdtype(v.dtype, jnp.inexact):
             v = v.astype(G0.dtype)
         out.append(as_real(v, (n,), f"{where}: {name}"))
+    shapes = {"G0": tuple(G0.batch_shape)} | {k: v.shape[:-1] for k, v in zip(vectors, out)}
+    if len(set(shapes.values())) > 1:
+        raise ValueError(f"{where}: the initial state must have one batch shape, got "
+                         + ", ".join(f"{k} {s}" for k, s in shapes.items())
+                         + " (broadcast them, or jax.vmap over the curves)")
     return out
 
 
