@@ -8,6 +8,13 @@ tol: 1.0e-9           # stop when the expected decrease d1 < tol (Crocoddyl's th
 max_iter: 200
 repeats: 3            # median wall time of one solve over this many calls
 random_targets: {count: 16, radius: 0.1, seed: 0}   # uniform in a ball (m) around the target
+direct:               # optim.solve_direct on the nominal target, same start as the DDP
+  max_iter: 3000
+  tol: 1.0e-6         # projected gradient ‖·‖∞ (∂J/∂knots)
+  variants:           # keyword arguments of optim.solve_direct
+    - {optimizer: lbfgs}                             # a knot per step
+    - {optimizer: lbfgs, knots: 20, spline: cubic}
+    - {optimizer: adam, learning_rate: 1.0e-3}
 robots:
   - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,
      reference: arm_up, target: [0.6, 0.2, 0.5]}

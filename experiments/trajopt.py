@@ -1,6 +1,8 @@
 """Reaching by trajectory optimisation: the toolkit's box-DDP against Crocoddyl's FDDP on
 Crocoddyl's ``arm_manipulation_fwddyn`` problem, then a batch of random targets, then the
-optimised torques played open loop in MuJoCo C.
+optimised torques played open loop in MuJoCo C; on the nominal target also the toolkit's
+direct single shooting with optax (``optim.solve_direct``: L-BFGS / Adam on spline knots,
+the variants of the config's ``direct`` section) from the same start.
 
 Usage: python experiments/trajopt.py [configs/trajopt_cpu.yaml] [--quick]
 
@@ -113,6 +115,26 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
                 x=np.asarray(one.x), u=np.asarray(one.u))
 
 
+def run_direct(problem, x0, target, cfg) -> list[dict]:
+    """``optim.solve_direct`` on the nominal target, one entry per ``cfg["direct"]``
+    variant (its keyword arguments), timed as ``run_ours``."""
+    params = dict(target=SE3(SO3.identity(), jnp.asarray(target)), x_ref=x0)
+    out = []
+    for variant in cfg["direct"]["variants"]:
+        solve = lambda: optim.solve_direct(  # noqa: E731
+            problem, x0, params, max_iter=cfg["direct"]["max_iter"], tol=cfg["direct"]["tol"],
+            **variant)
+        t = time.perf_counter()
+        jax.block_until_ready(solve())
+        first = time.perf_counter() - t
+        d, t_one = _timed(solve, cfg["repeats"])
+        out.append(dict(variant=variant, cost=float(d.cost), iterations=int(d.iterations),
+                        converged=bool(d.converged), failed=bool(d.failed), stop=float(d.stop),
+                        time_s=t_one, first_call_s=first))
+        _say(json.dumps(out[-1]))
+    return out
+
+
 def run_crocoddyl(model, urdf: str, robot: dict, cfg: dict, x0, tgts, ours) -> dict | None:
     """Crocoddyl's example on the Pinocchio model of the same URDF, or None if missing."""
     try:
@@ -220,26 +242,28 @@ def run(cfg: dict, quick: bool = False) -> dict:
         _say(f"{robot['name']}: ours, {len(tgts)} targets")
         ours = run_ours(problem, x0, tgts, cfg)
         _say(json.dumps(ours["nominal"]))
+        direct = run_direct(problem, x0, tgts[0], cfg) if "direct" in cfg else []
         _say(f"{robot['name']}: crocoddyl")
         croc = run_crocoddyl(model, urdf, robot, cfg, x0, tgts, ours)
         q, qd = validate_mujoco(urdf, cfg, x0, ours["u"])
         mj = dict(max_joint_error=float(np.max(np.abs(q - ours["x"][:, :model.nv]))),
                   max_velocity_error=float(np.max(np.abs(qd - ours["x"][:, model.nv:]))))
         entry = dict(robot=robot["name"], ours={k: ours[k] for k in ("nominal", "batch")},
-                     crocoddyl=croc, mujoco_open_loop=mj,
+                     direct=direct, crocoddyl=croc, mujoco_open_loop=mj,
                      load_average=list(os.getloadavg()))
         if croc is not None:
             ratio = np.asarray(ours["batch"]["cost"]) / np.asarray(croc["batch"]["cost"])
             entry["cost_ratio"] = dict(max=float(ratio.max()), median=float(np.median(ratio)),
                                        within_1pct=int(np.sum(ratio <= 1.01)), n=len(ratio))
-        _say(json.dumps({k: v for k, v in entry.items() if k != "ours"}, default=str))
+        _say(json.dumps({k: v for k, v in entry.items() if k not in ("ours", "direct")},
+                        default=str))
         res["robots"].append(entry)
     return res
 
 
 def markdown(res: dict) -> str:
     m = res["machine"]
-    lines = ["# Trajectory optimisation: box-DDP vs Crocoddyl FDDP", "",
+    lines = ["# Trajectory optimisation: box-DDP vs Crocoddyl FDDP and direct shooting", "",
              f"Machine: {m['platform']}, {m['cpus']} CPUs, JAX device {m['device']}, load "
              f"average at start {m['load_average']}. Horizon {res['config']['horizon']}, "
              f"dt {res['config']['dt']}, tolerance {res['config']['tol']}.", ""]
@@ -254,8 +278,18 @@ def markdown(res: dict) -> str:
             lines += [f"| Crocoddyl FDDP | gravity torques | {c['nominal']['iterations']} | "
                       f"{c['nominal']['cost']:.6f} | {c['nominal']['time_s']:.4f} |",
                       f"| Crocoddyl FDDP | default (infeasible) | "
-                      f"{c['default_start']['iterations']} | {c['default_start']['cost']:.6f} | |",
-                      "", f"Crocoddyl {c['version']} (Pinocchio {c['pinocchio']}) evaluates the "
+                      f"{c['default_start']['iterations']} | {c['default_start']['cost']:.6f} | |"]
+        for d in r["direct"]:
+            v = d["variant"]
+            name = (f"toolkit direct {v['optimizer']}, {v.get('knots', 'T')} "
+                    f"{v.get('spline', 'linear')} knots"
+                    + (f", lr {v['learning_rate']}" if "learning_rate" in v else ""))
+            status = ("failed" if d["failed"] else "converged" if d["converged"]
+                      else "not converged")
+            lines.append(f"| {name} ({status}) | gravity torques | {d['iterations']} | "
+                         f"{d['cost']:.6f} | {d['time_s']:.4f} |")
+        if c is not None:
+            lines += ["", f"Crocoddyl {c['version']} (Pinocchio {c['pinocchio']}) evaluates the "
                       f"toolkit's solution at cost {c['cost_of_our_solution']:.10f}; its rollout "
                       f"of our torques differs from ours by {c['rollout_max_abs_diff']:.2e}."]
         n = len(o["batch"]["cost"])

@@ -15,6 +15,8 @@
 # the log of the SE(3) pose error; state and control regularisation), semi-implicit Euler
 # at dt = 10 ms, and Franka's torque limits (87 N·m on joints 1–4, 12 N·m on 5–7; 20 N on
 # the fingers) as the box, which the solution meets exactly. The torques are then played open loop in MuJoCo C from the same state.
+# `progress=True` shows the solver's iterations (a tqdm bar; silent under `jax.vmap`), and
+# `sol.log` keeps them as arrays for the convergence plot at the end.
 
 # %%
 import jax
@@ -48,7 +50,7 @@ problem = optim.Problem(
     running=[optim.Residual(place, 1.0), optim.Residual(optim.state_error(), 0.1),
              optim.Residual(optim.control_error(), 1e-3)],
     terminal=[optim.Residual(place, 1e3)], u_lower=-limit, u_upper=limit)
-sol = optim.solve(problem, x0, dict(target=target, x_ref=x0))
+sol = optim.solve(problem, x0, dict(target=target, x_ref=x0), progress=True)
 print(f"converged {bool(sol.converged)} after {int(sol.iterations)} iterations, "
       f"cost {float(sol.cost):.6f}")
 assert bool(sol.converged)
@@ -82,3 +84,21 @@ ax[2].set(title="hand position − target", xlabel="t (s)", ylabel="m")
 ax[2].legend(["x", "y", "z"])
 fig.tight_layout()
 fig.savefig("trajopt_panda.png", dpi=90)
+
+# %% [markdown]
+# Convergence from the per-iteration log (NaN past the last iteration): the cost above its
+# final value, the expected decrease d₁ (the stop criterion, tolerance 1e-9) and the
+# projected-gradient norm ‖∂J/∂u‖∞.
+
+# %%
+n = int(sol.iterations)
+its = np.arange(n + 1)
+fig, ax = plt.subplots(figsize=(6, 3.6))
+ax.semilogy(its[:-1], np.asarray(sol.log.cost[:n]) - float(sol.cost), label="cost − final")
+ax.semilogy(its, np.asarray(sol.log.stop[:n + 1]), label="d₁ (stop)")
+ax.semilogy(its, np.asarray(sol.log.grad_norm[:n + 1]), label="‖∂J/∂u‖∞ (projected)")
+ax.set(xlabel="iteration", title="box-DDP convergence")
+ax.legend()
+fig.tight_layout()
+fig.savefig("trajopt_panda_convergence.png", dpi=90)
+assert np.all(np.isnan(np.asarray(sol.log.cost[n + 1:])))
