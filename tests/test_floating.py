@@ -87,8 +87,8 @@ def floating_robot():
     mass = np.zeros(nb)
     mass[5:] = (2.0, 0.5, 0.3)
     inertia = np.zeros((nb, 3, 3))
-    inertia[5], inertia[6], inertia[7] = (np.diag(d) for d in ((0.1, 0.2, 0.25), (0.01, 0.02, 0.025),
-                                                                (0.01, 0.01, 0.01)))
+    inertia[5], inertia[6], inertia[7] = (np.diag(d) for d in (
+        (0.1, 0.2, 0.25), (0.01, 0.02, 0.025), (0.01, 0.01, 0.01)))
     com, trans = np.zeros((nb, 3)), np.zeros((nb, 3))
     com[5], com[6], com[7] = (0.05, 0.0, 0.02), (0.05, 0.05, 0.0), (0.0, 0.0, 0.1)
     trans[0], trans[6], trans[7] = (0.1, 0.2, 0.3), (0.2, 0.0, 0.1), (-0.1, 0.2, 0.0)
@@ -251,8 +251,9 @@ def test_integrate_gradient_at_singular_points(ball_robot, dtype, where):
     assert np.all(np.isfinite(Jv))
     if dtype == jnp.float64:
         h = 1e-6
-        fd = np.stack([(C.integrate(model, q, v.at[k].add(h)) - C.integrate(model, q, v.at[k].add(-h)))
-                       / (2 * h) for k in range(model.nv)], 1)
+        fd = np.stack([(C.integrate(model, q, v.at[k].add(h))
+                        - C.integrate(model, q, v.at[k].add(-h))) / (2 * h)
+                       for k in range(model.nv)], 1)
         assert np.max(np.abs(Jv - fd)) < 1e-8
     dq = jax.jacfwd(lambda x: dynamics.rnea(model, x, zero + 0.1, zero))(q)
     assert np.all(np.isfinite(dq))
@@ -307,7 +308,8 @@ def test_virtual_bodies_are_checked(floating_robot):
               model.mass, model.com, model.inertia)
     rows = virtual_chain("free", "root", "base")
     with pytest.raises(ModelError, match="free joint 'root': its parent must be the world"):
-        Topology(parents=(-1,) + tuple(range(6)), joint_types=("revolute",) + tuple(r[0] for r in rows),
+        Topology(parents=(-1,) + tuple(range(6)),
+                 joint_types=("revolute",) + tuple(r[0] for r in rows),
                  axes=((1.0, 0.0, 0.0),) + tuple(r[1] for r in rows),
                  joint_names=("j",) + tuple(r[2] for r in rows),
                  body_names=("b",) + tuple(r[3] for r in rows), multi_dof=(("free", 1, "root"),))
@@ -411,3 +413,21 @@ def test_simulate_on_raw_coordinates_matches_the_group_rollout(ball_robot):
     q_rk, v_rk = dynamics.rollout(model, q0, v0, jnp.zeros((200, model.nv)), 0.001, "rk4")
     assert np.max(np.abs(C.difference(model, q_sim[-1], q_rk[-1]))) < 1e-10
     assert np.max(np.abs(v_sim[-1] - v_rk[-1])) < 1e-10
+
+
+def test_configuration_maps_take_leading_batch_axes(ball_robot):
+    model, _ = ball_robot
+    q, v, a, _ = (jnp.asarray(x) for x in _states(model, 6, 8))
+    q, v = q.reshape(2, 3, model.nq), v.reshape(2, 3, model.nv)
+    batched = C.integrate(model, q, v, 0.1)
+    assert batched.shape == (2, 3, model.nq)
+    _close(batched[1, 2], C.integrate(model, q[1, 2], v[1, 2], 0.1))
+    _close(C.difference(model, q, batched), 0.1 * v)
+    _close(C.integrate(model, q[0, 0], v, 0.1)[1, 1], C.integrate(model, q[0, 0], v[1, 1], 0.1))
+    mj = C.to_mujoco(model, q, v)
+    assert mj["qpos"].shape == q.shape and mj["qvel"].shape == v.shape
+    _close(C.from_mujoco(model, mj["qpos"], mj["qvel"])["v"], v)
+    jq, jv = C.integrate_jacobians(model, q, v)
+    assert jq.shape == jv.shape == (2, 3, model.nv, model.nv)
+    with pytest.raises(ValueError, match="integrate: batch shapes do not broadcast"):
+        C.integrate(model, q, v[:, :2])

@@ -59,7 +59,8 @@ def solve_ik(model: Model, targets: Mapping[str, SE3 | jnp.ndarray], q0,
     """Levenberg–Marquardt IK: joint values reaching ``targets`` (frame name → ``SE3`` pose
     or (3,) position) starting from q0 (nq,); only the joints ``active`` (indices; default
     all) move. Free and spherical joints move in their raw coordinates (the residual reads
-    quaternions normalised; the result's are unit). Jittable (model, targets and q0 are pytrees; names and indices static)."""
+    quaternions normalised; the result's are unit). Jittable (model, targets and q0 are
+    pytrees; names and indices static)."""
     q0 = check_vector(model, q0, "q0", model.nq)
     if not targets:
         raise ValueError("solve_ik: targets is empty")

@@ -21,11 +21,11 @@ from lietorch_cartan.models.robots import (EXAMPLE_ROBOTS, example_robot_data_pa
 from lietorch_cartan.models.urdf import combine_inertials, from_urdf, to_urdf
 
 __all__ = [
-    "EXAMPLE_ROBOTS", "JOINT_TYPES", "MULTI_DOF", "Model", "ModelError", "Topology", "check_inertial",
-    "combine_inertials", "example_robot_data_path", "example_robot_urdf", "from_mjcf",
-    "from_mujoco", "from_urdf", "insect_leg", "load_example_robot", "mujoco_dof_index",
-    "mujoco_from_urdf", "mujoco_qpos_index", "pinocchio_configuration",
-    "pinocchio_indices", "planar_2link", "planar_chain", "random_tree", "rigid_body_only",
-    "spatial_chain", "to_mjcf", "to_urdf", "urdf_without_geometry", "configuration",
-    "virtual_chain",
+    "EXAMPLE_ROBOTS", "JOINT_TYPES", "MULTI_DOF", "Model", "ModelError", "Topology",
+    "check_inertial", "combine_inertials", "configuration", "example_robot_data_path",
+    "example_robot_urdf", "from_mjcf", "from_mujoco", "from_urdf", "insect_leg",
+    "load_example_robot", "mujoco_dof_index", "mujoco_from_urdf", "mujoco_qpos_index",
+    "pinocchio_configuration", "pinocchio_indices", "planar_2link", "planar_chain",
+    "random_tree", "rigid_body_only", "spatial_chain", "to_mjcf", "to_urdf",
+    "urdf_without_geometry", "virtual_chain",
 ]

@@ -15,12 +15,13 @@ Conventions (per joint, `Topology.joint_units`):
 The recursions run on the *chart* at q (`chart`): the same tree with each multi-DoF joint's
 placement moved to its current pose and its virtual 1-DoF coordinates at zero, where the
 virtual velocities are exactly v. The virtual chain's accelerations differ from v̇ by the
-velocity products inside the chain (`chain_acceleration`): for a free joint
+velocity products inside the chain (`velocity_products`): for a free joint
 (v × ω, ω_y ω_z, −ω_x ω_z, ω_x ω_y), for a spherical joint (ω_y ω_z, −ω_x ω_z, ω_x ω_y).
 
-``integrate``/``difference`` are the exponential and logarithm of each joint's group on the
-right (body frame): SE(3) for the free joint by default (``free="se3"``, Pinocchio's
-``integrate``), or R³ × SO(3) (``free="r3so3"``: p + R v dt, R exp(ω dt); MuJoCo's
+Every function takes per-sample shapes — q (nq,), v (nv,) — with any leading batch axes
+(`leading_batch`). ``integrate``/``difference`` are the exponential and logarithm of each
+joint's group on the right (body frame): SE(3) for the free joint by default
+(``free="se3"``, Pinocchio's ``integrate``), or R³ × SO(3) (``free="r3so3"``: p + R v dt, R exp(ω dt); MuJoCo's
 ``mj_integratePos`` in body-frame velocity). Both agree to first order, so derivatives in
 tangent coordinates (nv) do not depend on the choice; the chain rule to q is
 ∂f/∂q = ∂f/∂v · ∂difference(q, ·)/∂q. Quaternions are read normalised (q/|q|: any non-zero
@@ -30,6 +31,7 @@ quaternion is accepted by the dynamics) and ``integrate`` returns unit quaternio
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -50,6 +52,30 @@ def replace_unchecked(model: Model, **fields) -> Model:
     for f in dataclasses.fields(Model):
         object.__setattr__(new, f.name, fields.get(f.name, getattr(model, f.name)))
     return new
+
+
+def leading_batch(arrays: int):
+    """Decorator: ``fn(model, *xs, *rest)`` written for one sample (its first ``arrays``
+    arguments (n,) each, None allowed) applied over any leading batch axes of those
+    arguments (broadcast against each other) by ``jax.vmap``; outputs get the batch axes."""
+    def wrap(fn):
+        @functools.wraps(fn)
+        def batched(model, *args, **kwargs):
+            xs = [None if x is None else jnp.asarray(x) for x in args[:arrays]]
+            rest = args[arrays:]
+            try:
+                batch = jnp.broadcast_shapes(*(x.shape[:-1] for x in xs if x is not None))
+            except ValueError:
+                raise ValueError(f"{fn.__name__}: batch shapes do not broadcast: "
+                                 f"{[None if x is None else x.shape for x in xs]}") from None
+            if not batch or any(x is not None and x.ndim == 0 for x in xs):
+                return fn(model, *xs, *rest, **kwargs)
+            flat = [None if x is None else jnp.broadcast_to(x, batch + x.shape[-1:]).reshape(
+                (-1,) + x.shape[-1:]) for x in xs]
+            out = jax.vmap(lambda *x: fn(model, *x, *rest, **kwargs))(*flat)
+            return jax.tree.map(lambda o: o.reshape(batch + o.shape[1:]), out)
+        return batched
+    return wrap
 
 
 def _multi(model: Model):
@@ -121,6 +147,7 @@ def velocity_products(model: Model, v):
     return c
 
 
+@leading_batch(2)
 def dexp_inverse(model: Model, theta, v):
     """θ̇ (nv,) with q(t) = integrate(q₀, θ(t)) (``free="se3"``) moving at velocity v (nv,)
     at θ (nv,): per joint J_r(θ)⁻¹ v, J_r(θ) = J_l(−θ) the right Jacobian of its group's
@@ -147,6 +174,7 @@ def _pose(x):
     return SE3(SO3(_unit(x[3:])), x[:3])
 
 
+@leading_batch(2)
 def integrate(model: Model, q, v, dt=1.0, free: str = "se3"):
     """q ⊕ v·dt (nq,): each joint's group exponential on the right (module docstring);
     q (nq,), v (nv,)."""
@@ -171,6 +199,7 @@ def integrate(model: Model, q, v, dt=1.0, free: str = "se3"):
     return out
 
 
+@leading_batch(2)
 def difference(model: Model, q0, q1, free: str = "se3"):
     """v (nv,) with ``integrate(model, q0, v, 1, free) == q1``: each joint's group logarithm
     of q0⁻¹ q1 (rotation angles in [0, π])."""
@@ -210,6 +239,7 @@ def _group_blocks(model: Model, q, d, block):
     return out
 
 
+@leading_batch(2)
 def integrate_jacobians(model: Model, q, v):
     """(∂(q ⊕ v)/∂q, ∂(q ⊕ v)/∂v), each (nv, nv), in tangent coordinates at q and at q ⊕ v
     (``free="se3"``; Pinocchio's ``dIntegrate`` ARG0, ARG1): per joint Ad(exp(v))⁻¹ and the
@@ -221,6 +251,7 @@ def integrate_jacobians(model: Model, q, v):
     return jq, jv
 
 
+@leading_batch(2)
 def difference_jacobians(model: Model, q0, q1):
     """(∂d/∂q0, ∂d/∂q1), each (nv, nv), of d = difference(q0, q1) (``free="se3"``),
     in tangent coordinates at q0 and q1 (Pinocchio's ``dDifference`` ARG0, ARG1): per joint
@@ -240,6 +271,7 @@ def _multi_mask(model: Model) -> np.ndarray:
     return mask
 
 
+@leading_batch(2)
 def configuration_rate(model: Model, q, v):
     """q̇ (nq,) at q (nq,) moving with velocity v (nv,): v for 1-DoF joints, ½ q ⊗ (0, ω)
     for quaternions, R(q) v for a free joint's position (its world-aligned velocity in the
@@ -284,6 +316,7 @@ def random_configuration(model: Model, key, position_range: float = 1.0, dtype=N
     return q
 
 
+@leading_batch(1)
 def normalize(model: Model, q):
     """q (nq,) with every quaternion scaled to unit norm."""
     q = check_configuration(model, q)
@@ -305,6 +338,7 @@ def _placement(model: Model, first: int, dtype) -> SE3:
                model.joint_translation[first].astype(dtype))
 
 
+@leading_batch(4)
 def to_mujoco(model: Model, q, v=None, a=None, tau=None):
     """This toolkit's (q, v, a, τ) in MuJoCo's coordinates (qpos, qvel, qacc, qfrc), in the
     model's joint order (`robots.mujoco_dof_index` maps joint order): a free joint's qpos is
@@ -334,6 +368,7 @@ def to_mujoco(model: Model, q, v=None, a=None, tau=None):
     return out
 
 
+@leading_batch(4)
 def from_mujoco(model: Model, qpos, qvel=None, qacc=None, qfrc=None):
     """The inverse of `to_mujoco`: MuJoCo's (qpos, qvel, qacc, qfrc) in the model's joint
     order → this toolkit's (q, v, a, τ), a dict with keys q, v, a, tau of those given."""
@@ -361,6 +396,7 @@ def from_mujoco(model: Model, qpos, qvel=None, qacc=None, qfrc=None):
     return out
 
 
+@leading_batch(1)
 def to_pinocchio(model: Model, q):
     """q in Pinocchio's coordinates for its ``JointModelFreeFlyer``/``JointModelSpherical``
     (quaternions x, y, z, w), model's joint order; v, a and τ are Pinocchio's already."""
@@ -371,6 +407,7 @@ def to_pinocchio(model: Model, q):
     return q
 
 
+@leading_batch(1)
 def from_pinocchio(model: Model, q):
     """The inverse of `to_pinocchio`."""
     q = check_configuration(model, q)
