@@ -11,9 +11,9 @@ from scipy.spatial.transform import Rotation
 from lietorch_cartan.reproduce import claims
 
 
-def _run(fn, *args):
+def _run(fn, *args, **kwargs):
     with claims.collecting() as ledger:
-        fn(*args)
+        fn(*args, **kwargs)
     assert ledger.claims, f"{fn.__name__} recorded no claim"
     return ledger
 

@@ -2,7 +2,7 @@
 moving base, spatial arm, eq. 32 and quaternion numerics; Selig's point acceleration,
 curvature and planar X ≠ 0; Lasenby's eqs. 20, 53–54, frame noise and Savitzky–Golay bias):
 each check passes on the implementation and fails when the implementation it checks is
-deliberately broken. Helpers as in tests/test_claims.py."""
+deliberately broken. Helpers from tests/test_claims.py."""
 
 import math
 
@@ -10,21 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lietorch_cartan.reproduce import claims
-
-
-def _run(fn, *args, **kwargs):
-    with claims.collecting() as ledger:
-        fn(*args, **kwargs)
-    assert ledger.claims, f"{fn.__name__} recorded no claim"
-    return ledger
-
-
-def _verdicts(ledger, label):
-    got = [c.passed for c in ledger.claims if c.label.startswith(label)]
-    assert got, f"no claim labelled {label!r} in {[c.label for c in ledger.claims]}"
-    return got
-
+from test_claims import _run, _verdicts
 
 # ---- Colón ---------------------------------------------------------------------------------
 
