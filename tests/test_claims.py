@@ -177,16 +177,21 @@ def test_lasenby_frame_errata_fail_for_a_wrong_reciprocal_frame(monkeypatch):
     assert errata == {"eq. 20": False, "eq. 22": False}
 
 
-def test_lasenby_eq52_fails_without_the_central_body_weight(monkeypatch):
+@pytest.mark.parametrize("check", ["eq52_erratum", "eq53_54_errata"])
+def test_lasenby_external_wrench_errata_fail_without_the_weights(monkeypatch, check):
+    """Eq. 52 (the central body's weight) and eqs. 53–54, corrected against MuJoCo's world
+    wrench pass: an external wrench without the weights (g dropped from Σ m(ÿ − g) and its
+    moment) fails each."""
     import lietorch_cartan.mocap as mocap
     from lietorch_cartan.reproduce import lasenby
 
     data = mocap.simulate_leg(0.3, 100.0)
-    assert all(x.passed for x in _run(lasenby.eq52_erratum, data).errata)
+    errata = getattr(lasenby, check)
+    assert all(x.passed for x in _run(errata, data).errata)
     original = mocap.external_wrench
     monkeypatch.setattr(mocap, "external_wrench",
                         lambda links, masses, g, point: original(links, masses, 0.0 * g, point))
-    assert not any(x.passed for x in _run(lasenby.eq52_erratum, data).errata)
+    assert not any(x.passed for x in _run(errata, data).errata)
 
 
 # ---- ground-truth section -----------------------------------------------------------------

@@ -293,12 +293,7 @@ def test_mjcf_multi_dof_errors():
       <body name="b" pos="1 0 0"><freejoint name="f"/>
         <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></body></worldbody></mujoco>"""
     with pytest.raises(ModelError, match="free joint can only be used on top level.*'b'"):
-        from_mjcf(nested)
-    two = """<mujoco><worldbody><body name="a"><joint name="h" axis="1 0 0"/>
-      <joint name="j" type="ball"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
-      </body></worldbody></mujoco>"""
-    with pytest.raises(ModelError, match="body 'a' has 2 joints"):
-        from_mjcf(two)
+        from_mjcf(nested)  # a hinge and a ball on one body: test_models.test_mujoco_errors
 
 
 # ---- index maps -----------------------------------------------------------------------------

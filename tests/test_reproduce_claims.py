@@ -146,20 +146,6 @@ def test_selig_planar_x_nonzero_fails_for_a_wrong_coupling_sign(monkeypatch):
 
 # ---- Lasenby -------------------------------------------------------------------------------
 
-def test_lasenby_eq53_54_fail_without_gravity(monkeypatch):
-    """Eqs. 53–54 corrected against MuJoCo's world wrench pass; an external wrench without
-    the weights (g dropped from Σ m(ÿ − g) and its moment) fails both."""
-    import lietorch_cartan.mocap as mocap
-    from lietorch_cartan.reproduce import lasenby
-
-    data = mocap.simulate_leg(0.3, 100.0)
-    assert all(e.passed for e in _run(lasenby.eq53_54_errata, data).errata)
-    original = mocap.external_wrench
-    monkeypatch.setattr(mocap, "external_wrench",
-                        lambda links, masses, g, point: original(links, masses, 0.0 * g, point))
-    assert not any(e.passed for e in _run(lasenby.eq53_54_errata, data).errata)
-
-
 def test_lasenby_eq20_near_pi_fails_for_the_plain_sum(monkeypatch):
     """rotor_from_frames is exact up to π; replaced by eq. 20's plain normalised sum
     (column 0 of (★) only) the robust-form claim fails near π."""

@@ -229,6 +229,12 @@ def _kernel_model(model: Model) -> Model:
 _ZERO_GRAVITY = ((0.0, 0.0, 0.0), None)
 
 
+def _chart_coordinates(q):
+    """The free root's chart coordinates (*batch, nb) of configurations q (*batch, nq): the
+    six virtual base coordinates zero, the rest of q."""
+    return jnp.concatenate([jnp.zeros(q.shape[:-1] + (6,), q.dtype), q[..., 7:]], -1)
+
+
 @functools.partial(jax.jit, static_argnames=("batch",))  # one fused program, not eager ops
 def _floating_state(model: Model, q, qd, g, batch):
     """(chart coordinates (*batch, nb), velocities (*batch, nv), gravity in the base frame
@@ -238,8 +244,7 @@ def _floating_state(model: Model, q, qd, g, batch):
     rotation = Q.qmul(model.joint_rotation[0].astype(q.dtype),
                       q[..., 3:7] / jnp.linalg.norm(q[..., 3:7], axis=-1, keepdims=True))
     g_base = Q.qrotate(Q.qconj(rotation), jnp.broadcast_to(g, batch + (3,)))
-    qv = jnp.concatenate([jnp.zeros(batch + (6,), q.dtype), q[..., 7:]], -1)
-    return qv, qd, g_base, configuration.velocity_products(model, qd)
+    return _chart_coordinates(q), qd, g_base, configuration.velocity_products(model, qd)
 
 
 def _base_products_jacobian(model: Model, qd):
@@ -345,8 +350,8 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
     @jax.custom_jvp
     def kernel(q):
         if _floating(model):
-            qv = jnp.concatenate([jnp.zeros(q.shape[:-1] + (6,), q.dtype), q[..., 7:]], -1)
-            return _kernel_call(backend, _kernel_model(model), None, batch, "mass_matrix", qv)[0]
+            return _kernel_call(backend, _kernel_model(model), None, batch, "mass_matrix",
+                                _chart_coordinates(q))[0]
         return _kernel_call(backend, model, None, batch, "mass_matrix", q)[0]
 
     @kernel.defjvp
