@@ -38,7 +38,9 @@ Ours: the public functions of `lietorch_cartan.dynamics` (``rnea``, ``mass_matri
 ``forward_dynamics``, ``rnea_derivatives``, ``forward_dynamics_derivatives``) with each
 ``impl`` of ``impls`` on (batch, n) inputs (row ``ours-<impl>``); with ``vmap_rows: true``
 also ``jax.vmap`` of the per-sample call (row ``ours-<impl>-vmap``: what JAX teaches users
-to write, which must cost what the batched call costs). Peers get their own layout
+to write, which must cost what the batched call costs); with ``randomised_rows: true`` also
+``ours-<impl>-randomised``: every sample its own masses and inertias (the kernels'
+inertial-parameter input, domain randomisation). Peers get their own layout
 (Pinocchio's ``*InParallel``: (n, batch)).
 Writes ``results.json`` and ``results.md`` (µs per sample, samples/s, ratio of our best
 time to each peer's) into ``out_dir``; goals and their verdicts belong to the issues and the
@@ -80,6 +82,23 @@ def ours_function(fn: str, model, impl: str):
         return lambda q, v, a: dynamics.mass_matrix(model, q, impl=impl)
     f = getattr(dynamics, fn)
     return lambda q, v, x: f(model, q, v, x, impl=impl)
+
+
+def ours_randomised(fn: str, model, impl: str, args, seed: int = 0):
+    """``jax.vmap`` over samples that each carry their own masses and inertias (scaled by
+    U(0.8, 1.2) per body, jit arguments): domain randomisation, the kernels' inertial-
+    parameter input (row ``ours-<impl>-randomised``)."""
+    import equinox as eqx
+
+    scale = np.random.default_rng(seed).uniform(0.8, 1.2, (args[0].shape[1], model.nb))
+
+    def f(q, v, x, s):
+        m = eqx.tree_at(lambda m: (m.mass, m.inertia), model,
+                        (model.mass * s, model.inertia * s[:, None, None]))
+        return ours_function(fn, m, impl)(q, v, x)
+
+    return bind(jax.vmap(f), [np.ascontiguousarray(x.T) for x in args]
+                + [scale.astype(args[0].dtype)])
 
 
 def ours(fn: str, model, impl: str, args, vmapped: bool = False):
@@ -345,7 +364,7 @@ def program_cost(fn: str, model, dtype) -> dict:
     from lietorch_cartan.dynamics._fast.tree import tree_from_model
 
     g = (0.0, 0.0, -9.81)
-    prog = {"rnea": k.rnea_program(g), "mass_matrix": k.MASS_MATRIX,
+    prog = {"rnea": k.rnea_program(g), "mass_matrix": k.mass_matrix_program(),
             "forward_dynamics": k.forward_dynamics_program(g),
             "rnea_derivatives": k.rnea_jacobian_program(g),
             "forward_dynamics_derivatives": k.forward_dynamics_jacobian_program(g)}[fn]
@@ -431,6 +450,10 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
                         impls.update({f"ours-{b}-vmap": ours(fn, mcast, b, cast, vmapped=True)
                                       for b in cfg["impls"]
                                       if not _skipped(cfg, f"ours-{b}-vmap", robot, fn, dtype_name, B)})
+                    if cfg.get("randomised_rows"):
+                        impls.update({f"ours-{b}-randomised": ours_randomised(fn, mcast, b, cast)
+                                      for b in cfg["impls"] if not _skipped(
+                                          cfg, f"ours-{b}-randomised", robot, fn, dtype_name, B)})
                     if cfg.get("dispatch_floor"):
                         impls[FLOOR] = dispatch_floor(cast)
                     for p in peers:

@@ -339,6 +339,81 @@ def test_kernels_are_keyed_by_the_models_numbers(robot_zoo):
     assert engine_for(heavier, (0.0, 0.0, -9.81), "xla") is not engine_for(model, (0.0, 0.0, -9.81), "xla")
 
 
+def _mass_distributions(model, count, seed):
+    """``count`` random physically valid (mass, com, inertia) of ``model``'s bodies: masses
+    scaled by 0.5–1.5, centres of mass moved, inertias rotated and scaled (stacked)."""
+    rng = np.random.default_rng(seed)
+    nb = model.nb
+    mass = np.asarray(model.mass) * rng.uniform(0.5, 1.5, (count, nb))
+    com = np.asarray(model.com) + 0.05 * rng.normal(size=(count, nb, 3))
+    R = np.linalg.qr(rng.normal(size=(count, nb, 3, 3)))[0]
+    inertia = rng.uniform(0.5, 1.5, (count, nb, 1, 1)) * (R @ np.asarray(model.inertia)
+                                                          @ np.swapaxes(R, -1, -2))
+    return mass, com, inertia
+
+
+def symmetric_inertia(grads):
+    """(∂/∂m, ∂/∂c, ∂/∂I) with ∂/∂I's symmetric part: the derivative along symmetric
+    inertias (the kernels see I through (I + Iᵀ)/2; the reference through I itself)."""
+    dm, dc, dI = grads
+    return dm, dc, 0.5 * (dI + np.swapaxes(dI, -1, -2))
+
+
+def _with_inertia(model, mass, com, inertia):
+    return eqx.tree_at(lambda m: (m.mass, m.com, m.inertia), model, (mass, com, inertia))
+
+
+@pytest.mark.parametrize("impl", KERNELS)
+def test_traced_inertial_parameters_are_kernel_inputs(impl):
+    """vmap and grad over masses, centres of mass and inertias run the kernels (one kernel
+    for every mass distribution) and equal the reference: values, (q, v) derivatives,
+    parameter gradients (the regressor, forward and reverse mode) and a rollout's."""
+    model = _random_tree(0)
+    params = _mass_distributions(model, 3, seed=1)
+    q, qd, qdd = states(model.nv, 3, seed=2)
+    calls = {
+        "rnea": lambda m, impl: rnea(m, q, qd, qdd, impl=impl),
+        "mass_matrix": lambda m, impl: mass_matrix(m, q, impl=impl),
+        "forward_dynamics": lambda m, impl: forward_dynamics(m, q, qd, qdd, impl=impl),
+        "rnea_derivatives": lambda m, impl: rnea_derivatives(m, q, qd, qdd, impl=impl),
+        "forward_dynamics_derivatives": lambda m, impl: forward_dynamics_derivatives(
+            m, q, qd, qdd, impl=impl),
+    }
+    for name, call in calls.items():
+        if impl == "xla" and name.endswith("derivatives"):
+            continue  # the native case covers the derivative programs' inertia input
+        got, want = (jax.vmap(lambda *p: call(_with_inertia(model, *p), i))(*params)
+                     for i in (impl, "reference"))
+        for g, w in zip(jax.tree.leaves(got), jax.tree.leaves(want)):
+            assert rel(g, w) < TOL, name
+    one = tuple(x[0] for x in params)
+    for name in ("rnea", "mass_matrix", "forward_dynamics"):
+        def loss(p, impl):
+            return jnp.sum(jnp.sin(calls[name](_with_inertia(model, *p), impl)))
+
+        want = symmetric_inertia(jax.grad(loss)(one, "reference"))
+        for got in (jax.grad(loss)(one, impl), jax.jacfwd(loss)(one, impl)):
+            for g, w in zip(got, want):
+                assert rel(g, w) < 1e-10, name
+    tau = np.random.default_rng(3).normal(size=(3, 4, model.nv))
+
+    def final(p, impl):
+        return dynamics.rollout(_with_inertia(model, *p), q, qd, tau, 0.01, impl=impl)[1][:, -1].sum()
+
+    for g, w in zip(jax.grad(final)(one, impl), symmetric_inertia(jax.grad(final)(one, "reference"))):
+        assert rel(g, w) < 1e-10
+    # one kernel per geometry: another mass distribution builds nothing
+    built = len(native._registered)
+    jax.vmap(lambda *p: calls["forward_dynamics"](_with_inertia(model, *p), impl))(
+        *_mass_distributions(model, 3, seed=4))
+    assert len(native._registered) == built
+    # traced joint placements stay on the reference (auto) or are refused (a kernel)
+    shifted = np.asarray(model.joint_translation) + np.zeros((2, 1, 1))
+    with pytest.raises(ValueError, match="traced model geometry"):
+        jax.vmap(lambda t: rnea(eqx.tree_at(lambda m: m.joint_translation, model, t),
+                                q, qd, qdd, impl=impl))(shifted)
+
+
 def load_experiment(name: str):
     """The module of the script ``experiments/<name>.py``."""
     import importlib.util

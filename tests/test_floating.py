@@ -3,6 +3,7 @@ against Pinocchio's JointModelFreeFlyer / JointModelSpherical, the configuration
 against pinocchio.integrate / difference and closed forms, kernels against the reference,
 and unforced rollouts against the conservation laws."""
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -186,8 +187,30 @@ def test_kernels_take_a_free_root(floating_robot):
         _close(grad(q[0]), grad_ref(q[0]))
 
 
+def _heavier(model, scale):
+    """``model`` with masses and inertias scaled per body by ``scale`` (nb,) (traceable)."""
+    return eqx.tree_at(lambda m: (m.mass, m.inertia), model,
+                       (model.mass * scale, model.inertia * scale[:, None, None]))
+
+
+def test_free_root_kernels_take_traced_inertial_parameters(floating_robot):
+    """vmap and grad over the masses and inertias of a free-root model on the kernels
+    (its chart's geometry kernel, the parameters an input) equal the reference."""
+    model = floating_robot
+    q, v, a, tau = (jnp.asarray(x) for x in _states(model, 3, 5))
+    scales = jnp.asarray(np.random.default_rng(6).uniform(0.5, 1.5, (3, model.nb)))
+    for fn in (lambda m, i: dynamics.rnea(m, q, v, a, impl=i),
+               lambda m, i: dynamics.forward_dynamics(m, q, v, tau, impl=i),
+               lambda m, i: dynamics.mass_matrix(m, q, impl=i)):
+        _close(jax.vmap(lambda s: fn(_heavier(model, s), "native"))(scales),
+               jax.vmap(lambda s: fn(_heavier(model, s), "reference"))(scales))
+        loss = lambda s, i: jnp.sum(jnp.sin(fn(_heavier(model, s), i)))  # noqa: B023,E731
+        _close(jax.grad(loss)(scales[0], "native"), jax.grad(loss)(scales[0], "reference"))
+
+
 def test_pallas_free_root_in_interpreter(floating_robot, monkeypatch):
-    """The GPU kernels on the free root's chart (Pallas' interpreter, opt-in off GPU)."""
+    """The GPU kernels on the free root's chart (Pallas' interpreter, opt-in off GPU), with
+    folded and with traced (vmapped) inertial parameters."""
     monkeypatch.setenv("LIETORCH_CARTAN_PALLAS_INTERPRET", "1")
     model = floating_robot
     q, v, a, tau = (jnp.asarray(x) for x in _states(model, 3, 4))
@@ -195,6 +218,11 @@ def test_pallas_free_root_in_interpreter(floating_robot, monkeypatch):
            dynamics.rnea(model, q, v, a, impl="reference"))
     _close(dynamics.forward_dynamics(model, q, v, tau, impl="pallas"),
            dynamics.forward_dynamics(model, q, v, tau, impl="reference"))
+    scales = jnp.linspace(0.5, 1.5, 3)[:, None] * jnp.ones(model.nb)
+    _close(jax.vmap(lambda s: dynamics.forward_dynamics(_heavier(model, s), q, v, tau,
+                                                        impl="pallas"))(scales),
+           jax.vmap(lambda s: dynamics.forward_dynamics(_heavier(model, s), q, v, tau,
+                                                        impl="reference"))(scales))
 
 
 def test_spherical_joints_refused_by_kernels(ball_robot):

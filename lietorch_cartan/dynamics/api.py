@@ -13,8 +13,9 @@ axis into their batch).
 * ``"native"`` (CPU, C++ through XLA FFI), ``"xla"`` (jax.numpy on any device), ``"pallas"``
   (one GPU kernel): the recursions unrolled over the model's topology with its numbers
   folded in (`lietorch_cartan.dynamics._fast`);
-* ``"auto"`` (default): a kernel (native on CPU with a compiler, else xla) when the model is
-  concrete and every option of the call is one the kernels support, else the reference.
+* ``"auto"`` (default): a kernel (native on CPU with a compiler, else xla) when the model's
+  joint placements are concrete and every option of the call is one the kernels support,
+  else the reference.
 
 What each implementation supports (an explicit kernel asked for something it cannot do
 raises a ValueError naming the option and ``impl='reference'``):
@@ -22,7 +23,8 @@ raises a ValueError naming the option and ``impl='reference'``):
 =====================================  =========  ======  ======  ======
 option                                 reference  native  xla     pallas
 =====================================  =========  ======  ======  ======
-traced model (∂/∂ inertial parameters) yes        no      no      no
+traced masses, coms, inertias          yes        yes⁵    yes⁵    yes⁵
+traced joint placements                yes        no      no      no
 ``external_forces``                    yes        no      no      no
 ``representation="su2"``               yes        no      no      no
 ``forward_dynamics(method="crba")``    yes        no      no      no
@@ -42,6 +44,11 @@ reference's. ⁴ the kernels of the fixed-base chart with the root at the identi
 pose enters only through gravity in the base frame, Rᵀg, which the kernels take as a base
 acceleration (so it stays differentiable), and the virtual chain's velocity products are
 added (`models.configuration`); the (q, v) derivatives' base columns are formed from M.
+⁵ concrete inertial parameters are folded into the kernels; traced ones (``jax.grad`` or
+``jax.vmap`` over ``model.mass``/``com``/``inertia``: identification, domain randomisation)
+are a kernel input, one kernel per geometry for every mass distribution. First derivatives
+w.r.t. them are exact by linearity (τ = Y(q, q̇, q̈) π: the kernel at dπ; q̈: −M⁻¹ RNEA(q, q̇,
+q̈; dπ)), of any order on xla; ``mass_matrix``'s are the reference's.
 
 Configurations ``q`` are (*batch, nq) (nq > nv with free or spherical joints: quaternions,
 `models.configuration`), velocities, accelerations and forces (*batch, nv); derivatives
@@ -67,6 +74,7 @@ from lietorch_cartan.dynamics import rollout as _rollout
 from lietorch_cartan.dynamics._fast import functions as _kernels
 from lietorch_cartan.dynamics._fast.engine import engine_for
 from lietorch_cartan.dynamics._fast.programs import BACKENDS
+from lietorch_cartan.dynamics._fast.tree import inertia_rows
 from lietorch_cartan.groups import _quaternion as Q
 from lietorch_cartan.groups.base import hat3
 from lietorch_cartan.models import configuration
@@ -110,8 +118,10 @@ def _kernel_backend(name: str, model: Model, impl: str, unsupported: dict[str, b
     reasons = [what for what, present in unsupported.items() if present]
     if any(kind == "spherical" for kind, _, _ in model.topology.multi_dof):
         reasons.append("spherical joints (the kernels take a free root joint only)")
-    if _traced(model):
-        reasons.insert(0, "a traced model (derivatives w.r.t. or vmap over model parameters)")
+    if _traced((model.joint_rotation, model.joint_translation)):
+        reasons.insert(0, "a traced model geometry (derivatives w.r.t. or vmap over joint "
+                          "placements; traced masses, centres of mass and inertias are "
+                          "kernel inputs)")
     if impl == "auto":
         return None if reasons else "auto"
     if reasons:
@@ -175,13 +185,32 @@ def _flat(x, batch, core: int = 1):
     return jnp.broadcast_to(x, batch + shape).reshape((math.prod(batch),) + shape)
 
 
+_INERTIAL = ("mass", "com", "inertia")
+
+
+def _traced_inertia(model: Model) -> bool:
+    """Whether the inertial parameters are traced (then a kernel input, not folded)."""
+    return _traced([getattr(model, f) for f in _INERTIAL])
+
+
+def _engine_inputs(backend, model, gravity, batch, dtype):
+    """(the engine of ``model`` — its free root's chart —, the inputs after the states:
+    inertial parameters (N, 10 nb) when traced, gravity (N, 3) when not folded)."""
+    folded, g = gravity
+    traced = _traced_inertia(model)
+    chart = _kernel_model(model) if _floating(model) else model
+    eng = engine_for(chart, folded, backend, inertia_input=traced)
+    extra = [_flat(inertia_rows(model, dtype), batch)] if traced else []
+    return eng, extra + ([] if folded is not None else [_flat(g, batch)])
+
+
 def _kernel_call(backend, model, gravity, batch, function: str, *xs):
-    """Run the kernel ``function`` on the states xs (*batch, nv) with ``gravity`` (folded, g)
-    of `_gravity` (None for a function without gravity): outputs (*batch, ...)."""
-    folded, g = gravity if gravity is not None else (DEFAULT_GRAVITY, None)
-    eng = engine_for(model, folded, backend)
-    args = [_flat(x, batch) for x in xs] + ([] if folded is not None else [_flat(g, batch)])
-    out = _kernels.functions(eng)[function](*args)
+    """Run the kernel ``function`` on the states xs (*batch, nv or nb on a free root's
+    chart) with ``gravity`` (folded, g) of `_gravity` (None for a function without gravity):
+    outputs (*batch, ...)."""
+    eng, extra = _engine_inputs(backend, model, gravity if gravity is not None else
+                                (DEFAULT_GRAVITY, None), batch, xs[0].dtype)
+    out = _kernels.functions(eng)[function](*[_flat(x, batch) for x in xs], *extra)
     return jax.tree.map(lambda o: o.reshape(batch + o.shape[1:]), out)
 
 
@@ -210,7 +239,12 @@ def _floating(model: Model) -> bool:
 
 def _kernel_model(model: Model) -> Model:
     """The fixed-base chart of a free-root model with the root at the identity (cached per
-    model object), on which the kernels run (module docstring, ⁴)."""
+    model object), on which the kernels run (module docstring, ⁴); with traced inertial
+    parameters, the chart of the geometry (its inertial parameters zero: an input)."""
+    if _traced_inertia(model):  # a new object every trace: not cached
+        nb = model.topology.nb
+        return _kernel_model(configuration.replace_unchecked(
+            model, mass=np.zeros(nb), com=np.zeros((nb, 3)), inertia=np.zeros((nb, 3, 3))))
     hit = _kernel_models.get(id(model))
     if hit is not None and hit[0]() is model:
         return hit[1]
@@ -300,7 +334,7 @@ def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None
     if backend is not None and _floating(model):
         qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
         qdd = _shift(qdd, c, g_base, -1.0)
-        return _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch, "rnea", qv, qd,
+        return _kernel_call(backend, model, _ZERO_GRAVITY, batch, "rnea", qv, qd,
                             qdd)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "rnea", q, qd, qdd)
@@ -341,24 +375,31 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
     backend = _kernel_backend("mass_matrix", model, impl, {})
     (q,), batch, dtype = _inputs("mass_matrix", model, q=q)
 
-    def reference(q):
-        return _reference_call(lambda q: _crba.mass_matrix(model, q), batch, (q,), (1,))
+    def with_inertia(inertial):  # the model with (mass, com, inertia) as explicit arguments
+        mass, com, inertia = inertial  # I through its symmetric part, as the other kernels
+        return configuration.replace_unchecked(model, mass=mass, com=com, inertia=0.5 * (
+            inertia + jnp.swapaxes(inertia, -1, -2)))
+
+    def reference(q, *inertial):
+        m = with_inertia(inertial) if inertial else model
+        return _reference_call(lambda q: _crba.mass_matrix(m, q), batch, (q,), (1,))
 
     if backend is None:
         return reference(q)
 
     @jax.custom_jvp
-    def kernel(q):
-        if _floating(model):
-            return _kernel_call(backend, _kernel_model(model), None, batch, "mass_matrix",
-                                _chart_coordinates(q))[0]
-        return _kernel_call(backend, model, None, batch, "mass_matrix", q)[0]
+    def kernel(q, *inertial):
+        m = with_inertia(inertial) if inertial else model
+        return _kernel_call(backend, m, None, batch, "mass_matrix",
+                            _chart_coordinates(q) if _floating(model) else q)[0]
 
     @kernel.defjvp
-    def _jvp(primals, tangents):  # ∂M/∂q: the kernels have none; the reference's, any order
+    def _jvp(primals, tangents):  # the kernels have no ∂M; the reference's, any order
         return kernel(*primals), jax.jvp(reference, primals, tangents)[1]
 
-    return kernel(q)
+    # traced inertial parameters are explicit arguments (a custom_jvp differentiates those)
+    return kernel(q, *(getattr(model, f) for f in _INERTIAL)) if _traced_inertia(model) \
+        else kernel(q)
 
 
 def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external_forces=None,
@@ -374,7 +415,7 @@ def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external
     g, batch = _gravity("forward_dynamics", gravity, batch, dtype)
     if backend is not None and _floating(model):
         qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
-        a = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch, "forward_dynamics",
+        a = _kernel_call(backend, model, _ZERO_GRAVITY, batch, "forward_dynamics",
                          qv, qd, tau)
         return _shift(a, c, g_base, 1.0)
     if backend is not None:
@@ -397,7 +438,7 @@ def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl:
     if backend is not None and _floating(model):
         qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
         qdd = _shift(qdd, c, g_base, -1.0)
-        dq, dv, M = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch,
+        dq, dv, M = _kernel_call(backend, model, _ZERO_GRAVITY, batch,
                                  "rnea_jacobians", qv, qd, qdd)[1:]
         return (*_floating_rnea_jacobians(model, dq, dv, M, g_base, qd), M)
     if backend is not None:
@@ -422,7 +463,7 @@ def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVI
     g, batch = _gravity("forward_dynamics_derivatives", gravity, batch, dtype)
     if backend is not None and _floating(model):
         qv, qd, g_base, _ = _floating_state(model, q, qd, g[1], batch)
-        dq, dv, Minv = _kernel_call(backend, _kernel_model(model), _ZERO_GRAVITY, batch,
+        dq, dv, Minv = _kernel_call(backend, model, _ZERO_GRAVITY, batch,
                                     "forward_dynamics_jacobians", qv, qd, tau)[1:]
         return (*_floating_forward_dynamics_jacobians(model, dq, dv, g_base, qd), Minv)
     if backend is not None:
@@ -468,7 +509,7 @@ def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_eul
 
         return _reference_call(one, batch, (q0, qd0, tau, g[1]),
                                (1, 1, 2, _per_sample_gravity(g[1])))
-    folded, gv = g
+    gv = g[1]
     steps = jnp.moveaxis(jnp.broadcast_to(tau, batch + tau.shape[-2:]).reshape(
         (-1,) + tau.shape[-2:]), 1, 0)  # (T, N, nv)
     if _floating(model):
@@ -480,9 +521,8 @@ def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_eul
             return forward_dynamics(model, q, qd, t, flat_g, impl=backend)
     else:
         space = None
-        eng = engine_for(model, folded, backend)
+        eng, extra = _engine_inputs(backend, model, g, batch, dtype)
         fd_kernel = _kernels.functions(eng)["forward_dynamics"]
-        extra = [] if folded is not None else [_flat(gv, batch)]
 
         def fd(q, qd, t):
             return fd_kernel(q, qd, t, *extra)

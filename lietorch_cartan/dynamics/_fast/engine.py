@@ -4,7 +4,10 @@ Engines are keyed by the model's *numbers* (its `Tree`), not the model object: a
 model with the same topology and parameters (a reload, ``eqx.tree_at`` to an equal value)
 reuses the compiled kernels, and the number of native libraries loaded into the process is
 the number of distinct models. ``gravity`` is folded into the kernels when concrete; a
-traced gravity (``None`` here) is a kernel input of 3 rows per sample.
+traced gravity (``None`` here) is a kernel input of 3 rows per sample. An engine with
+``inertia_input`` is keyed by the model's geometry alone and takes the inertial parameters
+as an input of 10 rows per body (`tree.inertia_rows`): one kernel for every mass
+distribution (traced masses: gradients, domain randomisation, identification).
 """
 
 from __future__ import annotations
@@ -32,10 +35,12 @@ def resolve_backend(backend: str) -> str:
 
 
 class Engine:
-    def __init__(self, tree: Tree, gravity: tuple[float, float, float] | None, backend: str):
+    def __init__(self, tree: Tree, gravity: tuple[float, float, float] | None, backend: str,
+                 inertia_input: bool = False):
         self.tree = tree
         self.gravity = gravity
         self.backend = backend
+        self.inertia_input = inertia_input
         self._runners: dict[str, object] = {}
         self.functions: dict | None = None  # the differentiable wrappers of `functions`
 
@@ -65,12 +70,14 @@ def model_tree(model) -> Tree:
 
 
 @functools.cache
-def _engine(tree: Tree, gravity, backend: str) -> Engine:
-    return Engine(tree, gravity, backend)
+def _engine(tree: Tree, gravity, backend: str, inertia_input: bool) -> Engine:
+    return Engine(tree, gravity, backend, inertia_input)
 
 
-def engine_for(model, gravity: tuple[float, float, float] | None, backend: str) -> Engine:
-    """The Engine of ``model``'s numbers, ``gravity`` (floats, or None for a kernel input)
-    and the resolved ``backend``."""
+def engine_for(model, gravity: tuple[float, float, float] | None, backend: str,
+               inertia_input: bool = False) -> Engine:
+    """The Engine of ``model``'s numbers (its geometry's when ``inertia_input``),
+    ``gravity`` (floats, or None for a kernel input) and the resolved ``backend``."""
     g = None if gravity is None else tuple(float(x) for x in gravity)
-    return _engine(model_tree(model), g, resolve_backend(backend))
+    tree = tree_from_model(model, inertia=False) if inertia_input else model_tree(model)
+    return _engine(tree, g, resolve_backend(backend), inertia_input)

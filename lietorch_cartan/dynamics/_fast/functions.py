@@ -29,38 +29,48 @@ from lietorch_cartan.dynamics._fast import algorithms as alg
 from lietorch_cartan.dynamics._fast.dual import primal, seed, tangent
 from lietorch_cartan.dynamics._fast.engine import Engine
 from lietorch_cartan.dynamics._fast.programs import Program
+from lietorch_cartan.dynamics._fast.tree import INERTIA_ROWS, with_inertia
 
 
 def _gname(gravity) -> str:
     return "ginput" if gravity is None else "g" + "_".join(repr(float(g)) for g in gravity)
 
 
-def _gravity(gravity, rows):
-    """The build's gravity: the folded constants, or the last input's 3 rows."""
-    return tuple(gravity) if gravity is not None else tuple(rows[-1][k] for k in range(3))
+def _program(name: str, gravity, inertia: bool, outputs, build, inputs=(1, 1, 1)) -> Program:
+    """A program of the state inputs (q, qd, x or q alone), then the inertial parameters'
+    rows when ``inertia`` (`tree.with_inertia`), then gravity's when ``gravity`` is None
+    (folded when a tuple; False: a program without gravity). ``build(tree, *states[, g])``."""
+    k = len(inputs)
 
+    def run(tree, *rows):
+        if inertia:
+            tree = with_inertia(tree, rows[k])
+        if gravity is False:
+            return build(tree, *rows[:k])
+        return build(tree, *rows[:k], tuple(gravity) if gravity is not None
+                     else tuple(rows[-1][j] for j in range(3)))
 
-def _program(name: str, gravity, outputs, build) -> Program:
-    """A program of inputs (q, qd, x) (and gravity when ``gravity`` is None)."""
-    return Program(f"{name}_{_gname(gravity)}", (1, 1, 1), outputs,
-                   lambda tree, *rows: build(tree, *rows[:3], _gravity(gravity, rows)),
-                   gravity_input=gravity is None)
+    tag = ("_inertia" if inertia else "") + ("" if gravity is False else "_" + _gname(gravity))
+    return Program(f"{name}{tag}", inputs, outputs, run, gravity_input=gravity is None,
+                   inertia_input=inertia)
 
 
 @functools.cache
-def rnea_program(gravity) -> Program:
-    return _program("rnea", gravity, ((1,),),
+def rnea_program(gravity, inertia: bool = False) -> Program:
+    return _program("rnea", gravity, inertia, ((1,),),
                     lambda tree, q, qd, qdd, g: [alg.rnea(tree, q, qd, qdd, g)])
 
 
 @functools.cache
-def forward_dynamics_program(gravity) -> Program:
-    return _program("aba", gravity, ((1,),),
+def forward_dynamics_program(gravity, inertia: bool = False) -> Program:
+    return _program("aba", gravity, inertia, ((1,),),
                     lambda tree, q, qd, tau, g: [alg.aba(tree, q, qd, tau, g)])
 
 
-MASS_MATRIX = Program("crba", (1,), ((1, 1),), lambda tree, q: [
-    [x for r in alg.full_symmetric(tree, alg.crba(tree, q)) for x in r]])
+@functools.cache
+def mass_matrix_program(inertia: bool = False) -> Program:
+    return _program("crba", False, inertia, ((1, 1),), lambda tree, q: [
+        [x for r in alg.full_symmetric(tree, alg.crba(tree, q)) for x in r]], inputs=(1,))
 
 
 def _jacobians(tree, outs, inputs=("q", "v")):
@@ -73,7 +83,7 @@ def _flat(matrix) -> list:
 
 
 @functools.cache
-def rnea_jacobian_program(gravity) -> Program:
+def rnea_jacobian_program(gravity, inertia: bool = False) -> Program:
     """(q, qd, qdd) -> (τ, ∂τ/∂q, ∂τ/∂qd, M)."""
 
     def build(tree, q, qd, qdd, g):
@@ -82,11 +92,11 @@ def rnea_jacobian_program(gravity) -> Program:
         M = alg.full_symmetric(tree, alg.crba(tree, q))
         return [[primal(t) for t in tau], _flat(dq), _flat(dv), _flat(M)]
 
-    return _program("rnea_jac", gravity, ((1,), (1, 1), (1, 1), (1, 1)), build)
+    return _program("rnea_jac", gravity, inertia, ((1,), (1, 1), (1, 1), (1, 1)), build)
 
 
 @functools.cache
-def forward_dynamics_jacobian_program(gravity) -> Program:
+def forward_dynamics_jacobian_program(gravity, inertia: bool = False) -> Program:
     """(q, qd, τ) -> (q̈, ∂q̈/∂q, ∂q̈/∂qd, M⁻¹)."""
 
     def build(tree, q, qd, tau, g):
@@ -106,7 +116,21 @@ def forward_dynamics_jacobian_program(gravity) -> Program:
         Minv = solve_columns([[1.0 if i == j else 0.0 for i in range(n)] for j in range(n)])
         return [qdd, _flat(ddq), _flat(ddv), _flat(Minv)]
 
-    return _program("aba_jac", gravity, ((1,), (1, 1), (1, 1), (1, 1)), build)
+    return _program("aba_jac", gravity, inertia, ((1,), (1, 1), (1, 1), (1, 1)), build)
+
+
+@functools.cache
+def rnea_regressor_program(gravity) -> Program:
+    """(q, qd, qdd) -> Y (n, 10 n), τ = Y π: the RNEA's Jacobian w.r.t. the inertial
+    parameters π (`tree.inertia_rows`), exact since τ is linear in π: sparse forward mode
+    from π = 0 (body i's parameters reach the joints of its support only)."""
+
+    def build(tree, q, qd, qdd, g):
+        pi = seed([0.0] * (INERTIA_ROWS * tree.n), "pi")
+        tau = alg.rnea(with_inertia(tree, pi), q, qd, qdd, g)
+        return [[tangent(t, ("pi", k)) for t in tau for k in range(INERTIA_ROWS * tree.n)]]
+
+    return _program("rnea_regressor", gravity, False, ((1, INERTIA_ROWS),), build)
 
 
 def _first_order_only(f, backend: str, what: str):
@@ -126,43 +150,65 @@ def _first_order_only(f, backend: str, what: str):
 
 def functions(eng: Engine) -> dict:
     """The differentiable functions of ``eng`` (built once): rnea, forward_dynamics,
-    mass_matrix, rnea_jacobians, forward_dynamics_jacobians; inputs (N, n) (gravity (N, 3)
-    last when the engine takes it as an input)."""
+    mass_matrix, rnea_jacobians, forward_dynamics_jacobians; inputs (N, n), then the
+    inertial parameters (N, 10 n) when the engine takes them (`tree.inertia_rows`), then
+    gravity (N, 3) when it takes it.
+
+    τ is linear in the inertial parameters π, τ = Y(q, q̇, q̈) π, so its π-tangent is Y dπ (the
+    regressor kernel, `rnea_regressor_program`), and q̈'s follows from RNEA(q, q̇, q̈(π); π) = τ:
+    dq̈ = −M⁻¹ Y(q, q̇, q̈) dπ (exact; einsums, so reverse mode transposes them)."""
     if eng.functions is not None:
         return eng.functions
-    g = eng.gravity
+    g, pi = eng.gravity, eng.inertia_input
 
     def kernel(program, what):
         return _first_order_only(lambda *xs: eng.run(program, *xs), eng.backend, what)
 
-    rnea_jac = kernel(rnea_jacobian_program(g), "rnea / rnea_derivatives")
-    aba_jac = kernel(forward_dynamics_jacobian_program(g),
+    rnea_values = rnea_program(g, pi)
+    regressor = kernel(rnea_regressor_program(g), "the inertial-parameter derivatives")
+    rnea_jac = kernel(rnea_jacobian_program(g, pi), "rnea / rnea_derivatives")
+    aba_jac = kernel(forward_dynamics_jacobian_program(g, pi),
                      "forward_dynamics / forward_dynamics_derivatives")
 
-    def with_jacobians(program, jacobians, what):
-        """f(q, qd, x[, g]) = program's output, differentiated by the ``jacobians`` kernel
-        (value, ∂/∂q, ∂/∂qd, ∂/∂x): rnea's ∂/∂qdd is M, forward dynamics' ∂/∂τ is M⁻¹."""
+    def regressor_times(primals, x, dpi):
+        """Y(q, q̇, x) dπ with the primals' q, q̇ and gravity (N, n)."""
+        Y = regressor(*primals[:2], x, *primals[4:])[0]
+        return jnp.einsum("sik,sk->si", Y, dpi)
+
+    def with_jacobians(program, jacobians, inertia_tangent, what, tangent_needs_jacobians):
+        """f(q, qd, x[, π][, g]) = program's output, differentiated by the ``jacobians``
+        kernel (value, ∂/∂q, ∂/∂qd, ∂/∂x): rnea's ∂/∂qdd is M, forward dynamics' ∂/∂τ is M⁻¹;
+        ``inertia_tangent(primals, value, jacobians, dπ)`` the π-tangent."""
         @jax.custom_jvp
         def f(*xs):
             return eng.run(program, *xs)[0]
 
         @functools.partial(f.defjvp, symbolic_zeros=True)
         def _jvp(primals, tangents):
-            if len(tangents) > 3 and not isinstance(tangents[3], SymbolicZero):
+            active = [not isinstance(t, SymbolicZero) for t in tangents]
+            if g is None and active[-1]:
                 raise TypeError(f"{what}: the kernels take no derivative w.r.t. gravity; use "
                                 "impl='reference' to differentiate w.r.t. gravity")
-            y, *J = jacobians(*primals)
-            dy = [jnp.einsum("sij,sj->si", Ji, ti) for Ji, ti in zip(J, tangents)
-                  if not isinstance(ti, SymbolicZero)]
+            if any(active[:3]) or (pi and active[3] and tangent_needs_jacobians):
+                y, *J = jacobians(*primals)
+            else:
+                y, J = eng.run(program, *primals)[0], []
+            dy = [jnp.einsum("sij,sj->si", Ji, ti)
+                  for Ji, ti, a in zip(J, tangents, active) if a]
+            if pi and active[3]:
+                dy.append(inertia_tangent(primals, y, J, tangents[3]))
             return y, sum(dy[1:], dy[0]) if dy else jnp.zeros_like(y)
 
         return f
 
     eng.functions = {
-        "rnea": with_jacobians(rnea_program(g), rnea_jac, "rnea"),
-        "forward_dynamics": with_jacobians(forward_dynamics_program(g), aba_jac,
-                                           "forward_dynamics"),
-        "mass_matrix": kernel(MASS_MATRIX, "mass_matrix"),
+        "rnea": with_jacobians(rnea_values, rnea_jac,
+                               lambda p, y, J, dpi: regressor_times(p, p[2], dpi), "rnea", False),
+        "forward_dynamics": with_jacobians(
+            forward_dynamics_program(g, pi), aba_jac,
+            lambda p, y, J, dpi: -jnp.einsum("sij,sj->si", J[2], regressor_times(p, y, dpi)),
+            "forward_dynamics", True),
+        "mass_matrix": kernel(mass_matrix_program(pi), "mass_matrix"),
         "rnea_jacobians": rnea_jac,
         "forward_dynamics_jacobians": aba_jac,
     }

@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 
 from lietorch_cartan.dynamics._fast import scalar as s
-from lietorch_cartan.dynamics._fast.tree import Tree
+from lietorch_cartan.dynamics._fast.tree import INERTIA_ROWS, Tree
 
 BACKENDS = ("native", "xla", "pallas")
 
@@ -33,17 +33,21 @@ BACKENDS = ("native", "xla", "pallas")
 @dataclasses.dataclass(frozen=True)
 class Program:
     """``build(tree, *inputs) -> [output rows, ...]``; ``inputs`` (rows per input in units
-    of n = tree.n, then 3 rows of gravity when ``gravity_input``) and ``outputs`` (shape per
-    output in units of n: ``(1,)`` is (n,), ``(1, 1)`` (n, n))."""
+    of n = tree.n, then `tree.INERTIA_ROWS` · n rows of inertial parameters when
+    ``inertia_input``, then 3 rows of gravity when ``gravity_input``) and ``outputs`` (shape
+    per output in units of n: ``(1,)`` is (n,), ``(1, 1)`` (n, n))."""
 
     name: str
     inputs: tuple[int, ...]
     outputs: tuple[tuple[int, ...], ...]
     build: Callable[..., list[list]]
     gravity_input: bool = False
+    inertia_input: bool = False
 
     def in_rows(self, tree: Tree) -> list[int]:
-        return [k * tree.n for k in self.inputs] + ([3] if self.gravity_input else [])
+        return ([k * tree.n for k in self.inputs]
+                + ([INERTIA_ROWS * tree.n] if self.inertia_input else [])
+                + ([3] if self.gravity_input else []))
 
     def out_shapes(self, tree: Tree) -> list[tuple[int, ...]]:
         return [tuple(k * tree.n for k in shape) for shape in self.outputs]

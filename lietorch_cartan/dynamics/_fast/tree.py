@@ -8,7 +8,10 @@ depend on that choice; placements and inertias are re-expressed once, in float64
     R'_i = A_pᵀ R_i A_i,   p'_i = A_pᵀ p_i,   c'_i = A_iᵀ c_i,   Ī'_i = A_iᵀ Ī_i A_i.
 
 For axis-aligned joints A_i is a signed permutation, so the zeros and ones of the URDF
-survive and `scalar.lin` folds them. Rotation entries within 1e-14 of 0 or ±1 are snapped
+survive and `scalar.lin` folds them. A *geometry* tree (``tree_from_model(model,
+inertia=False)``) leaves the inertial parameters out (None): programs that take them as an
+input (`inertia_rows`, 10 per body) put the row values in their place (`with_inertia`), so
+one kernel serves every mass distribution of a geometry (traced, randomised, identified). Rotation entries within 1e-14 of 0 or ±1 are snapped
 (a URDF rpy of π/2 gives 6e-17): a change of the model far below float64 agreement tests.
 """
 
@@ -32,9 +35,9 @@ class Body:
     kind: str  # ROTATIONAL or PRISMATIC
     R: tuple[Vec3, Vec3, Vec3]  # rotation parent computation frame <- this one at q = 0
     p: Vec3  # this frame's origin in the parent computation frame
-    m: float
-    h: Vec3  # mass × centre of mass
-    Io: tuple[float, ...]  # rotational inertia about the origin (xx, yy, zz, xy, xz, yz)
+    m: float | None  # None in a geometry tree (an input of the program)
+    h: Vec3 | None  # mass × centre of mass
+    Io: tuple[float, ...] | None  # rotational inertia about the origin (xx, yy, zz, xy, xz, yz)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,18 +102,30 @@ def _snap(x: float) -> float:
     return float(x)
 
 
-def tree_from_model(model) -> Tree:
+_SYM6 = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+INERTIA_ROWS = 10  # per body: m, m c (3), I about the origin (6, `_SYM6`), computation frame
+
+
+def _inertial(frame: np.ndarray, mass, com, inertia, xp=np):
+    """(m, m c, I_o) of one body in its computation frame: c' = Aᵀc, Ī' = AᵀĪA,
+    I_o = Ī' + m (c'·c' 1 − c'c'ᵀ) (parallel axes)."""
+    c = frame.T @ com
+    Io = frame.T @ inertia @ frame + mass * ((c @ c) * xp.eye(3) - xp.outer(c, c))
+    return mass, mass * c, [Io[r, k] for r, k in _SYM6]
+
+
+def tree_from_model(model, inertia: bool = True) -> Tree:
     """The computation-frame tree of a ``lietorch_cartan.models.Model`` with concrete
-    parameters (TypeError naming the remedy if they are traced)."""
+    parameters (TypeError naming the remedy if they are traced); ``inertia=False``: the
+    geometry tree (placements only, concrete; the inertial parameters may be traced)."""
+    fields = ("joint_rotation", "joint_translation") + (("mass", "com", "inertia") if inertia
+                                                        else ())
     try:
-        rot, trans, mass, com, inertia = (
-            np.asarray(getattr(model, f), dtype=np.float64)
-            for f in ("joint_rotation", "joint_translation", "mass", "com", "inertia"))
+        rot, trans, *params = (np.asarray(getattr(model, f), dtype=np.float64) for f in fields)
     except Exception as err:  # tracers
         raise TypeError(
-            "the batched fast path specialises its kernels on the model's numbers, which "
-            "must be concrete; differentiate or vmap w.r.t. model parameters with "
-            "lietorch_cartan.dynamics.rnea/mass_matrix/forward_dynamics instead") from err
+            "the kernels specialise on the model's joint placements, which must be concrete; "
+            "differentiate or vmap w.r.t. them with impl='reference'") from err
     top = model.topology
     frames = [frame_for_axis(ax) for ax in top.axes]
     bodies = []
@@ -119,17 +134,41 @@ def tree_from_model(model) -> Tree:
         parent = top.parents[i]
         Ap = frames[parent] if parent >= 0 else np.eye(3)
         R = Ap.T @ _quat_to_matrix(rot[i]) @ A
-        c = A.T @ com[i]
-        Ibar = A.T @ inertia[i] @ A
-        Io = Ibar + mass[i] * ((c @ c) * np.eye(3) - np.outer(c, c))
+        m = h = Io = None
+        if params:
+            m, h, Io = _inertial(A, *(x[i] for x in params))
+            m, h, Io = float(m), tuple(float(x) for x in h), tuple(float(x) for x in Io)
         bodies.append(Body(
             parent=parent,
             kind=ROTATIONAL if top.joint_types[i] in ("revolute", "continuous") else PRISMATIC,
             R=tuple(tuple(_snap(R[r, k]) for k in range(3)) for r in range(3)),  # type: ignore[arg-type]
             p=tuple(float(x) for x in Ap.T @ trans[i]),  # type: ignore[arg-type]
-            m=float(mass[i]),
-            h=tuple(float(x) for x in mass[i] * c),  # type: ignore[arg-type]
-            Io=tuple(float(Io[r, k]) for r, k in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))),
-        ))
+            m=m, h=h, Io=Io))  # type: ignore[arg-type]
     return Tree(bodies=tuple(bodies), names=tuple(top.joint_names))
+
+
+def inertia_rows(model, dtype):
+    """The inertial parameters of ``model`` as a kernel input, (nb · INERTIA_ROWS,) of
+    ``dtype``: per body (m, m c, I_o) in its computation frame (traceable: the model's mass,
+    com and inertia may be tracers; the frames depend on the concrete axes only). The
+    inertia enters through its symmetric part, so its gradient is symmetric."""
+    import jax.numpy as jnp
+
+    mass, com, inertia = (jnp.asarray(x, dtype) for x in (model.mass, model.com, model.inertia))
+    inertia = 0.5 * (inertia + jnp.swapaxes(inertia, -1, -2))
+    rows = []
+    for i, axis in enumerate(model.topology.axes):
+        m, h, Io = _inertial(frame_for_axis(axis), mass[i], com[i], inertia[i], xp=jnp)
+        rows += [m, h[0], h[1], h[2], *Io]
+    return jnp.stack(rows)
+
+
+def with_inertia(tree: Tree, rows) -> Tree:
+    """The geometry ``tree`` with its inertial parameters read from ``rows`` (indexable,
+    `inertia_rows`' order: a program's input rows)."""
+    k = INERTIA_ROWS
+    return Tree(bodies=tuple(dataclasses.replace(
+        b, m=rows[k * i], h=tuple(rows[k * i + 1 + j] for j in range(3)),
+        Io=tuple(rows[k * i + 4 + j] for j in range(6))) for i, b in enumerate(tree.bodies)),
+        names=tree.names)
 
