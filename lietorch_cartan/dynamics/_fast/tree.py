@@ -10,8 +10,9 @@ depend on that choice; placements and inertias are re-expressed once, in float64
 For axis-aligned joints A_i is a signed permutation, so the zeros and ones of the URDF
 survive and `scalar.lin` folds them. A *geometry* tree (``tree_from_model(model,
 inertia=False)``) leaves the inertial parameters out (None): programs that take them as an
-input (`inertia_rows`, 10 per body) put the row values in their place (`with_inertia`), so
-one kernel serves every mass distribution of a geometry (traced, randomised, identified). Rotation entries within 1e-14 of 0 or ±1 are snapped
+input (`inertia_rows`, 10 per body, in the body frame) rotate the row values into the
+computation frame with the constant A_i folded (`with_inertia`), so one kernel serves every
+mass distribution of a geometry (traced, randomised, identified). Rotation entries within 1e-14 of 0 or ±1 are snapped
 (a URDF rpy of π/2 gives 6e-17): a change of the model far below float64 agreement tests.
 """
 
@@ -21,6 +22,7 @@ import dataclasses
 
 import numpy as np
 
+from lietorch_cartan.dynamics._fast import scalar as s
 from lietorch_cartan.dynamics._fast.scalar import Vec3
 
 ROTATIONAL = "rotational"  # revolute or continuous: about z
@@ -38,6 +40,7 @@ class Body:
     m: float | None  # None in a geometry tree (an input of the program)
     h: Vec3 | None  # mass × centre of mass
     Io: tuple[float, ...] | None  # rotational inertia about the origin (xx, yy, zz, xy, xz, yz)
+    frame: tuple[Vec3, Vec3, Vec3] | None = None  # A (a geometry tree's: `with_inertia`)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,11 +109,11 @@ _SYM6 = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 INERTIA_ROWS = 10  # per body: m, m c (3), I about the origin (6, `_SYM6`), computation frame
 
 
-def _inertial(frame: np.ndarray, mass, com, inertia, xp=np):
+def _inertial(frame: np.ndarray, mass, com, inertia):
     """(m, m c, I_o) of one body in its computation frame: c' = Aᵀc, Ī' = AᵀĪA,
     I_o = Ī' + m (c'·c' 1 − c'c'ᵀ) (parallel axes)."""
     c = frame.T @ com
-    Io = frame.T @ inertia @ frame + mass * ((c @ c) * xp.eye(3) - xp.outer(c, c))
+    Io = frame.T @ inertia @ frame + mass * ((c @ c) * np.eye(3) - np.outer(c, c))
     return mass, mass * c, [Io[r, k] for r, k in _SYM6]
 
 
@@ -134,8 +137,10 @@ def tree_from_model(model, inertia: bool = True) -> Tree:
         parent = top.parents[i]
         Ap = frames[parent] if parent >= 0 else np.eye(3)
         R = Ap.T @ _quat_to_matrix(rot[i]) @ A
-        m = h = Io = None
-        if params:
+        m = h = Io = frame = None
+        if not params:
+            frame = tuple(tuple(float(x) for x in row) for row in A)
+        else:
             m, h, Io = _inertial(A, *(x[i] for x in params))
             m, h, Io = float(m), tuple(float(x) for x in h), tuple(float(x) for x in Io)
         bodies.append(Body(
@@ -143,32 +148,38 @@ def tree_from_model(model, inertia: bool = True) -> Tree:
             kind=ROTATIONAL if top.joint_types[i] in ("revolute", "continuous") else PRISMATIC,
             R=tuple(tuple(_snap(R[r, k]) for k in range(3)) for r in range(3)),  # type: ignore[arg-type]
             p=tuple(float(x) for x in Ap.T @ trans[i]),  # type: ignore[arg-type]
-            m=m, h=h, Io=Io))  # type: ignore[arg-type]
+            m=m, h=h, Io=Io, frame=frame))  # type: ignore[arg-type]
     return Tree(bodies=tuple(bodies), names=tuple(top.joint_names))
 
 
 def inertia_rows(model, dtype):
     """The inertial parameters of ``model`` as a kernel input, (nb · INERTIA_ROWS,) of
-    ``dtype``: per body (m, m c, I_o) in its computation frame (traceable: the model's mass,
-    com and inertia may be tracers; the frames depend on the concrete axes only). The
-    inertia enters through its symmetric part, so its gradient is symmetric."""
+    ``dtype``: per body (m, m c, I_o about the joint origin, `_SYM6`) in the body frame, by
+    elementwise operations (the kernel rotates them, `with_inertia`); traceable (mass, com
+    and inertia may be tracers). The inertia enters through its symmetric part, so its
+    gradient is symmetric."""
     import jax.numpy as jnp
 
     mass, com, inertia = (jnp.asarray(x, dtype) for x in (model.mass, model.com, model.inertia))
-    inertia = 0.5 * (inertia + jnp.swapaxes(inertia, -1, -2))
-    rows = []
-    for i, axis in enumerate(model.topology.axes):
-        m, h, Io = _inertial(frame_for_axis(axis), mass[i], com[i], inertia[i], xp=jnp)
-        rows += [m, h[0], h[1], h[2], *Io]
-    return jnp.stack(rows)
+    m = mass[:, None, None]
+    Io = (0.5 * (inertia + jnp.swapaxes(inertia, -1, -2)) - m * com[:, :, None] * com[:, None, :]
+          + m * jnp.sum(com * com, -1)[:, None, None] * jnp.eye(3, dtype=dtype))
+    return jnp.concatenate([mass[:, None], mass[:, None] * com,
+                            jnp.stack([Io[:, r, k] for r, k in _SYM6], -1)], -1).reshape(-1)
 
 
 def with_inertia(tree: Tree, rows) -> Tree:
     """The geometry ``tree`` with its inertial parameters read from ``rows`` (indexable,
-    `inertia_rows`' order: a program's input rows)."""
-    k = INERTIA_ROWS
-    return Tree(bodies=tuple(dataclasses.replace(
-        b, m=rows[k * i], h=tuple(rows[k * i + 1 + j] for j in range(3)),
-        Io=tuple(rows[k * i + 4 + j] for j in range(6))) for i, b in enumerate(tree.bodies)),
-        names=tree.names)
-
+    `inertia_rows`' order: a program's input rows) and moved to the computation frames,
+    h' = Aᵀh, I_o' = AᵀI_oA (linear in the rows; the constant A folded)."""
+    k, bodies = INERTIA_ROWS, []
+    for i, b in enumerate(tree.bodies):
+        A = b.frame
+        At = tuple(zip(*A))
+        xx, yy, zz, xy, xz, yz = (rows[k * i + 4 + j] for j in range(6))
+        I = ((xx, xy, xz), (xy, yy, yz), (xz, yz, zz))
+        IA = [[s.lin(I[r], [A[l][c] for l in range(3)]) for c in range(3)] for r in range(3)]
+        bodies.append(dataclasses.replace(
+            b, m=rows[k * i], h=s.matvec(At, tuple(rows[k * i + 1 + j] for j in range(3))),
+            Io=tuple(s.lin(At[r], [IA[l][c] for l in range(3)]) for r, c in _SYM6)))
+    return Tree(bodies=tuple(bodies), names=tree.names)
