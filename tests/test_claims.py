@@ -1,7 +1,9 @@
 """The reproduction report's claims: verdicts on the small defaults, and mutation tests
 (each check fails when the implementation it checks is deliberately broken)."""
 
+import importlib
 import math
+import re
 
 import jax.numpy as jnp
 import numpy as np
@@ -210,17 +212,25 @@ def test_rollout_claims_fail_when_the_toolkit_drifts_from_mujoco():
 
 # ---- the report ----------------------------------------------------------------------------
 
+# Each section of the small-default report end to end, one test per section (CI's workers
+# share them out: together ~150 s on a 2-core machine); the index and errata layout once.
 @pytest.mark.slow
-def test_report_opens_with_the_claim_index_and_every_claim_passes(tmp_path):
-    """The algebra section of ``reproduce`` end to end: the index first, every verdict PASS,
-    the errata evaluated. (The Selig section's full run costs ~4 minutes of CI, over its
-    budget: its checks are exercised by the mutation tests above; the Colón, Lasenby and
-    ground-truth ones above and in test_groundtruth.py.)"""
+@pytest.mark.parametrize("section", ["algebra", "colon", "selig", "lasenby", "groundtruth"])
+def test_report_section_every_claim_passes(tmp_path, section):
+    """``reproduce`` of one section: its claims recorded and every verdict PASS, every
+    erratum's two forms evaluated and separated, the report opening with the claim index
+    (its counts the ledger's), every figure it shows written."""
     from lietorch_cartan.reproduce import reproduce
 
-    report, ledger = reproduce(tmp_path, ["algebra"])
+    report, ledger = reproduce(tmp_path, [section])
     failed = [(c.label, c.statement, c.error, c.tolerance) for c in ledger.failed]
     assert ledger.claims and not failed, failed
     assert all(e.passed for e in ledger.errata)
     text = report.read_text()
-    assert text.index("## Claim index") < text.index("## Lie algebra")
+    title = importlib.import_module(f"lietorch_cartan.reproduce.{section}").TITLE
+    n = len(ledger.claims)
+    assert text.index("## Claim index") < text.index("## Errata") < text.index(f"## {title}")
+    assert f"| **all** | {n} | {n} | 0 |" in text  # the index's counts are the ledger's
+    assert sum(line.endswith("| PASS |") for line in text.splitlines()) == n  # one row each
+    figures = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert all((tmp_path / f).stat().st_size > 10_000 for f in figures), figures

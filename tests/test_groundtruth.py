@@ -260,17 +260,6 @@ def test_notebook_runs(tmp_path):
 
 
 @pytest.mark.slow
-def test_reproduce_section(tmp_path):
-    from lietorch_cartan.reproduce import claims
-    from lietorch_cartan.reproduce import groundtruth as section
-
-    with claims.collecting() as ledger:
-        md = section.run(tmp_path, lambda _msg: None)
-    assert "groundtruth_errors.png" in md and (tmp_path / "groundtruth_errors.png").exists()
-    assert "| panda | rk4 |" in md and "fitted order" in md
-    assert ledger.claims and not ledger.failed, [c.label for c in ledger.failed]
-
-
 def test_compare_reports_nonfinite_samples_instead_of_folding_them_in(monkeypatch):
     """A simulator that returns NaN for one sample: the comparison names the sample, its
     first bad step and initial state, and computes the errors over the others."""

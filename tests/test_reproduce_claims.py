@@ -193,3 +193,45 @@ def test_lasenby_savgol_bias_band(scale, ok):
     rows = [("SG 11", 11, 3.35e-2 * scale), ("SG 21", 21, 0.119 * scale),
             ("SG 41", 41, 0.382 * scale)]
     assert [c.passed for c in _run(lasenby.savgol_bias_claims, rows, 0.01).claims] == [ok] * 3
+
+
+def test_selig_frame_claims_fail_where_perturbed(monkeypatch):
+    """§9–10 beyond the stationary instances pass; with a sign flipped in the printed eqs. 102
+    and 112, the Cornu spiral's curvature scaled by 1.1 in the closed form and Bishop's k₂
+    negated, exactly the claims on what was perturbed fail (the stationarity claims, which
+    hold for any κ = us and any k₂ ∝ k₁, and the converse's lower bound still pass)."""
+    from lietorch_cartan.curves import closed_form
+    from lietorch_cartan.reproduce import selig
+
+    assert all(c.passed for c in _run(selig.frame_claims).claims)
+    eq102, eq112 = selig.printed_eq102, selig.printed_eq112
+    fs, bishop = closed_form.frenet_serret_motion, closed_form.bishop_motion
+    monkeypatch.setattr(selig, "printed_eq102", lambda k, t: eq102(k, t) * np.array(
+        [[1, 1, -1, 1], [1, 1, 1, 1], [-1, 1, 1, 1], [1, 1, 1, 1]]))
+    monkeypatch.setattr(selig, "printed_eq112", lambda a, b: eq112(a, b) * np.array(
+        [[1, 1, 1, 1], [1, 1, -1, 1], [1, -1, 1, 1], [1, 1, 1, 1]]))
+    monkeypatch.setattr(closed_form, "frenet_serret_motion", lambda s, kappa, tau, **kw: fs(
+        s, tuple(1.1 * k for k in kappa), tau, **kw))
+    monkeypatch.setattr(closed_form, "bishop_motion", lambda s, k1, k2, **kw: bishop(
+        s, k1, tuple(-k for k in k2), **kw))
+    ledger = _run(selig.frame_claims)
+    assert _verdicts(ledger, "eq. 102") == [False]
+    assert _verdicts(ledger, "eq. 112") == [False]
+    assert _verdicts(ledger, "§9 (only if)") == [True]
+    assert _verdicts(ledger, "§9 (Cornu spiral)") == [False, True]
+    assert _verdicts(ledger, "§10 (w ≠ 0: sphere)") == [False]
+    assert _verdicts(ledger, "§10 (w = 0)") == [True, False, True]
+
+
+def test_lasenby_figs_5_6_fail_with_a_wrong_dynamics_model(monkeypatch, tmp_path):
+    """The Figs. 5–6 analogue: torques recovered from markers match MuJoCo's within the
+    filter's bias; with the inverse dynamics' gravity dropped they do not (the noise claim,
+    a ratio of two recoveries through the same dynamics, is indifferent to it)."""
+    from lietorch_cartan import dynamics
+    from lietorch_cartan.reproduce import lasenby
+
+    rnea = dynamics.rnea
+    monkeypatch.setattr(dynamics, "rnea", lambda model, q, v, a, gravity, **kw: rnea(
+        model, q, v, a, gravity=0.0 * gravity, **kw))
+    ledger = _run(lasenby.gait_study, tmp_path)
+    assert _verdicts(ledger, "Figs. 5–6 (synthetic)")[0] is False

@@ -646,6 +646,27 @@ def _first_integral_fd(omega_b, ts, h):
     return X
 
 
+def _matrix4(rows):
+    """(T, 4, 4) from four rows of four (T,) arrays or 0."""
+    T = next(len(x) for r in rows for x in r if np.ndim(x))
+    return np.stack([np.stack([np.broadcast_to(x, (T,)) for x in r], -1) for r in rows], -2)
+
+
+def printed_eq102(kappa, tau):
+    """Eq. 102 as printed: G⁻¹V̈G of the Frenet–Serret motion from κ, τ and their first two
+    derivatives ((κ, κ̇, κ̈), (τ, τ̇, τ̈), each (T,)), (T, 4, 4)."""
+    (k, dk, ddk), (t, dt, ddt) = kappa, tau
+    return _matrix4([[0, -ddk, dt * k - dk * t, 0], [ddk, 0, -ddt, -dk],
+                     [dk * t - dt * k, ddt, 0, 0], [0, 0, 0, 0]])
+
+
+def printed_eq112(k1, k2):
+    """Eq. 112 as printed: G⁻¹V̈G of the Bishop move from (k₁, k̇₁, k̈₁), (k₂, k̇₂, k̈₂)."""
+    (a, da, dda), (b, db, ddb) = k1, k2
+    return _matrix4([[0, -dda, -ddb, 0], [dda, 0, da * b - a * db, -da],
+                     [ddb, a * db - da * b, 0, -db], [0, 0, 0, 0]])
+
+
 def frame_claims() -> dict[str, float]:
     """§9–10 beyond the stationary instances. (i) Eq. 102 and eq. 112 — G⁻¹V̈G in terms of
     κ, τ (resp. k₁, k₂) — for *non-linear* curvature functions, against V̈ by finite
@@ -669,28 +690,17 @@ def frame_claims() -> dict[str, float]:
     ts = np.linspace(0.2, 1.8, 9)
     h = 0.01
     out = {}
-    z = np.zeros(len(ts))
     # (i) Frenet–Serret with κ = 1 + 0.5s + 0.3s², τ = 0.5 sin 2s (non-linear)
     kap = lambda s: (1 + 0.5 * s + 0.3 * s * s, 0.5 + 0.6 * s, 0.6 + 0 * s)  # noqa: E731
     tau = lambda s: (0.5 * np.sin(2 * s), np.cos(2 * s), -2 * np.sin(2 * s))  # noqa: E731
     X = _first_integral_fd(lambda s: np.array([tau(s)[0], 0.0, kap(s)[0]]), ts, h)
-    (k, dk, ddk), (tt, dt, ddt) = (f(ts) for f in (kap, tau))
-    printed102 = np.stack([np.stack([z, -ddk, dt * k - dk * tt, z], -1),
-                           np.stack([ddk, z, -ddt, -dk], -1),
-                           np.stack([dk * tt - dt * k, ddt, z, z], -1),
-                           np.stack([z, z, z, z], -1)], -2)
-    out["eq. 102 (non-linear κ, τ)"] = float(np.abs(X - printed102).max())
+    out["eq. 102 (non-linear κ, τ)"] = float(np.abs(X - printed_eq102(kap(ts), tau(ts))).max())
     out["non-linear κ, τ: variation of X"] = float(np.abs(X - X[0]).max())
     # Bishop with k₁ = 1 + 0.4s², k₂ = 0.5 cos s
     k1 = lambda s: (1 + 0.4 * s * s, 0.8 * s, 0.8 + 0 * s)  # noqa: E731
     k2 = lambda s: (0.5 * np.cos(s), -0.5 * np.sin(s), -0.5 * np.cos(s))  # noqa: E731
     X = _first_integral_fd(lambda s: np.array([0.0, -k2(s)[0], k1(s)[0]]), ts, h)
-    (a, da, dda), (b, db, ddb) = (f(ts) for f in (k1, k2))
-    printed112 = np.stack([np.stack([z, -dda, -ddb, z], -1),
-                           np.stack([dda, z, da * b - a * db, -da], -1),
-                           np.stack([ddb, a * db - da * b, z, -db], -1),
-                           np.stack([z, z, z, z], -1)], -2)
-    out["eq. 112 (non-linear k₁, k₂)"] = float(np.abs(X - printed112).max())
+    out["eq. 112 (non-linear k₁, k₂)"] = float(np.abs(X - printed_eq112(k1(ts), k2(ts))).max())
     # (ii) Cornu spiral
     u = 0.8
     s = jnp.linspace(0.0, 2.0, 21)  # the error table's samples: compiled programs reused
