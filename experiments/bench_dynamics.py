@@ -364,10 +364,11 @@ def program_cost(fn: str, model, dtype) -> dict:
     from lietorch_cartan.dynamics._fast.tree import tree_from_model
 
     g = (0.0, 0.0, -9.81)
+    fixed = 6 if model.topology.multi_dof else 0  # a free root's base: columns from M
     prog = {"rnea": k.rnea_program(g), "mass_matrix": k.mass_matrix_program(),
             "forward_dynamics": k.forward_dynamics_program(g),
-            "rnea_derivatives": k.rnea_jacobian_program(g),
-            "forward_dynamics_derivatives": k.forward_dynamics_jacobian_program(g)}[fn]
+            "rnea_derivatives": k.rnea_jacobian_program(g, False, fixed),
+            "forward_dynamics_derivatives": k.forward_dynamics_jacobian_program(g, False, fixed)}[fn]
     if model.topology.multi_dof:  # the kernels run the fixed-base chart (`dynamics.api`)
         from lietorch_cartan.dynamics.api import _kernel_model
 

@@ -198,8 +198,9 @@ def _engine_inputs(backend, model, gravity, batch, dtype):
     inertial parameters (N, 10 nb) when traced, gravity (N, 3) when not folded)."""
     folded, g = gravity
     traced = _traced_inertia(model)
-    chart = _kernel_model(model) if _floating(model) else model
-    eng = engine_for(chart, folded, backend, inertia_input=traced)
+    floating = _floating(model)
+    chart = _kernel_model(model) if floating else model
+    eng = engine_for(chart, folded, backend, inertia_input=traced, free_root=floating)
     extra = [_flat(inertia_rows(model, dtype), batch)] if traced else []
     return eng, extra + ([] if folded is not None else [_flat(g, batch)])
 

@@ -36,11 +36,12 @@ def resolve_backend(backend: str) -> str:
 
 class Engine:
     def __init__(self, tree: Tree, gravity: tuple[float, float, float] | None, backend: str,
-                 inertia_input: bool = False):
+                 inertia_input: bool = False, free_root: bool = False):
         self.tree = tree
         self.gravity = gravity
         self.backend = backend
         self.inertia_input = inertia_input
+        self.free_root = free_root  # a free root's chart: its 6 base coordinates not seeded
         self._runners: dict[str, object] = {}
         self.functions: dict | None = None  # the differentiable wrappers of `functions`
 
@@ -70,14 +71,16 @@ def model_tree(model) -> Tree:
 
 
 @functools.cache
-def _engine(tree: Tree, gravity, backend: str, inertia_input: bool) -> Engine:
-    return Engine(tree, gravity, backend, inertia_input)
+def _engine(tree: Tree, gravity, backend: str, inertia_input: bool, free_root: bool) -> Engine:
+    return Engine(tree, gravity, backend, inertia_input, free_root)
 
 
 def engine_for(model, gravity: tuple[float, float, float] | None, backend: str,
-               inertia_input: bool = False) -> Engine:
+               inertia_input: bool = False, free_root: bool = False) -> Engine:
     """The Engine of ``model``'s numbers (its geometry's when ``inertia_input``),
-    ``gravity`` (floats, or None for a kernel input) and the resolved ``backend``."""
+    ``gravity`` (floats, or None for a kernel input) and the resolved ``backend``;
+    ``free_root``: ``model`` is a free root's chart (`dynamics.api`), whose derivative
+    kernels leave the six base coordinates' ∂/∂q columns to the caller."""
     g = None if gravity is None else tuple(float(x) for x in gravity)
     tree = tree_from_model(model, inertia=False) if inertia_input else model_tree(model)
-    return _engine(tree, g, resolve_backend(backend), inertia_input)
+    return _engine(tree, g, resolve_backend(backend), inertia_input, free_root)

@@ -82,28 +82,40 @@ def _flat(matrix) -> list:
     return [x for row in matrix for x in row]
 
 
+def _seed_q(q, fixed: int) -> list:
+    """q seeded in the directions (q, j), j ≥ ``fixed``: the first ``fixed`` coordinates (a
+    free root's virtual base, whose ∂/∂q columns `dynamics.api` forms from M) not
+    differentiated, their columns constant zeros."""
+    return [q[j] for j in range(fixed)] + seed([q[j] for j in range(fixed, len(q))], "q", fixed)
+
+
+def _tag(name: str, fixed: int) -> str:
+    return f"{name}_fixed{fixed}" if fixed else name
+
+
 @functools.cache
-def rnea_jacobian_program(gravity, inertia: bool = False) -> Program:
-    """(q, qd, qdd) -> (τ, ∂τ/∂q, ∂τ/∂qd, M)."""
+def rnea_jacobian_program(gravity, inertia: bool = False, fixed: int = 0) -> Program:
+    """(q, qd, qdd) -> (τ, ∂τ/∂q, ∂τ/∂qd, M) (∂τ/∂q's first ``fixed`` columns zero)."""
 
     def build(tree, q, qd, qdd, g):
-        tau = alg.rnea(tree, seed(q, "q"), seed(qd, "v"), qdd, g)
+        tau = alg.rnea(tree, _seed_q(q, fixed), seed(qd, "v"), qdd, g)
         dq, dv = _jacobians(tree, tau)
         M = alg.full_symmetric(tree, alg.crba(tree, q))
         return [[primal(t) for t in tau], _flat(dq), _flat(dv), _flat(M)]
 
-    return _program("rnea_jac", gravity, inertia, ((1,), (1, 1), (1, 1), (1, 1)), build)
+    return _program(_tag("rnea_jac", fixed), gravity, inertia, ((1,), (1, 1), (1, 1), (1, 1)),
+                    build)
 
 
 @functools.cache
-def forward_dynamics_jacobian_program(gravity, inertia: bool = False) -> Program:
-    """(q, qd, τ) -> (q̈, ∂q̈/∂q, ∂q̈/∂qd, M⁻¹)."""
+def forward_dynamics_jacobian_program(gravity, inertia: bool = False, fixed: int = 0) -> Program:
+    """(q, qd, τ) -> (q̈, ∂q̈/∂q, ∂q̈/∂qd, M⁻¹) (∂q̈/∂q's first ``fixed`` columns zero)."""
 
     def build(tree, q, qd, tau, g):
         n = tree.n
         joints = alg.joint_states(tree, q)
         qdd = alg.aba(tree, q, qd, tau, g, joints=joints)
-        dtau = alg.rnea(tree, seed(q, "q"), seed(qd, "v"), qdd, g)
+        dtau = alg.rnea(tree, _seed_q(q, fixed), seed(qd, "v"), qdd, g)
         dq, dv = _jacobians(tree, dtau)
         L, Dinv = alg.ltdl(tree, alg.crba(tree, q, joints=joints))
 
@@ -116,7 +128,8 @@ def forward_dynamics_jacobian_program(gravity, inertia: bool = False) -> Program
         Minv = solve_columns([[1.0 if i == j else 0.0 for i in range(n)] for j in range(n)])
         return [qdd, _flat(ddq), _flat(ddv), _flat(Minv)]
 
-    return _program("aba_jac", gravity, inertia, ((1,), (1, 1), (1, 1), (1, 1)), build)
+    return _program(_tag("aba_jac", fixed), gravity, inertia, ((1,), (1, 1), (1, 1), (1, 1)),
+                    build)
 
 
 @functools.cache
@@ -159,15 +172,15 @@ def functions(eng: Engine) -> dict:
     dq̈ = −M⁻¹ Y(q, q̇, q̈) dπ (exact; einsums, so reverse mode transposes them)."""
     if eng.functions is not None:
         return eng.functions
-    g, pi = eng.gravity, eng.inertia_input
+    g, pi, fixed = eng.gravity, eng.inertia_input, 6 if eng.free_root else 0
 
     def kernel(program, what):
         return _first_order_only(lambda *xs: eng.run(program, *xs), eng.backend, what)
 
     rnea_values = rnea_program(g, pi)
     regressor = kernel(rnea_regressor_program(g), "the inertial-parameter derivatives")
-    rnea_jac = kernel(rnea_jacobian_program(g, pi), "rnea / rnea_derivatives")
-    aba_jac = kernel(forward_dynamics_jacobian_program(g, pi),
+    rnea_jac = kernel(rnea_jacobian_program(g, pi, fixed), "rnea / rnea_derivatives")
+    aba_jac = kernel(forward_dynamics_jacobian_program(g, pi, fixed),
                      "forward_dynamics / forward_dynamics_derivatives")
 
     def regressor_times(primals, x, dpi):
