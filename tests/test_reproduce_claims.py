@@ -235,3 +235,54 @@ def test_lasenby_figs_5_6_fail_with_a_wrong_dynamics_model(monkeypatch, tmp_path
         model, q, v, a, gravity=0.0 * gravity, **kw))
     ledger = _run(lasenby.gait_study, tmp_path)
     assert _verdicts(ledger, "Figs. 5–6 (synthetic)")[0] is False
+
+
+def test_selig_lie_algebra_claims_fail_for_a_broken_bracket_and_adjoint(monkeypatch):
+    """§2's checks pass; with a bracket that is not antisymmetric and an adjoint whose
+    translation block has the wrong sign, the claims on them fail, and those on the
+    exponential (eqs. 10–11, independent of both) still pass."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.groups import SE3
+    from lietorch_cartan.reproduce import selig
+
+    assert all(c.passed for c in _run(selig.lie_algebra_claims).claims)
+    bracket, ad = algebra.bracket, SE3.ad
+    monkeypatch.setattr(algebra, "bracket", lambda x, y, a: bracket(x, y, a) + 0.1 * x * y)
+    flip = jnp.block([[jnp.ones((3, 3)), jnp.ones((3, 3))], [-jnp.ones((3, 3)), jnp.ones((3, 3))]])
+    monkeypatch.setattr(SE3, "ad", staticmethod(lambda xi: ad(xi) * flip))
+    ledger = _run(selig.lie_algebra_claims)
+    for label in ("eq. 4", "eq. 6", "eq. 7", "eq. 8"):
+        assert _verdicts(ledger, label) == [False], label
+    for label in ("eq. 10", "eq. 11"):
+        assert _verdicts(ledger, label) == [True], label
+
+
+def test_lasenby_angular_velocity_claims_fail_for_the_body_rate_and_a_dropped_term(monkeypatch):
+    """Eqs. 35 and 42–47 pass; Ω = −2R̃Ṙ (the body-frame rate, not eq. 35's spatial one) and
+    Ω̇ without its B̈ term fail; eqs. 42–46 (not perturbed) still pass."""
+    from lietorch_cartan import ga
+    from lietorch_cartan.reproduce import lasenby
+
+    assert all(c.passed for c in _run(lasenby.angular_velocity_claims).claims)
+    acc = ga.angular_acceleration_from_bivector
+    monkeypatch.setattr(ga, "spatial_angular_velocity", ga.body_angular_velocity)
+    monkeypatch.setattr(ga, "angular_acceleration_from_bivector",
+                        lambda B, dB, ddB: acc(B, dB, ga.Bivector(0.0 * ddB.coeffs)))
+    ledger = _run(lasenby.angular_velocity_claims)
+    assert _verdicts(ledger, "eq. 35") == [False]
+    assert _verdicts(ledger, "eq. 47") == [False]
+    assert _verdicts(ledger, "eqs. 42–46") == [True]
+
+
+def test_colon_moving_frame_claims_fail_with_the_bracket_reversed(monkeypatch):
+    """Eq. 1 and Lemma 1 pass; with the bracket's order reversed ([Ω, X] → [X, Ω], the
+    Coriolis and transport terms' sign) both fail."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.reproduce import colon
+
+    assert all(c.passed for c in _run(colon.moving_frame_claims).claims)
+    bracket = algebra.bracket
+    monkeypatch.setattr(algebra, "bracket", lambda x, y, a: bracket(y, x, a))
+    ledger = _run(colon.moving_frame_claims)
+    assert _verdicts(ledger, "eq. 1") == [False]
+    assert _verdicts(ledger, "Lemma 1") == [False]

@@ -503,6 +503,48 @@ def gauge_change_claims(p=GAUGE) -> dict[str, float]:
     return out
 
 
+def moving_frame_claims(t: float = 0.4) -> dict[str, float]:
+    """Colón eq. 1 (the acceleration of a point in a rotating frame, written in so(3)):
+    A′ = Ẍ′ + [Ω̇, X′] + 2[Ω, Ẋ′] + [Ω, [Ω, X′]] with Ω = R⁻¹Ṙ, against the second derivative
+    of R X′ R⁻¹ (R(t) = ``SO3.exp`` of a quadratic, X′(t) generic; autodiff); and Lemma 1
+    (eq. 7), the covariant derivative D_t X = ∂ₜX + [Ξ, X] with Ξ = S⁻¹Ṡ in su(2):
+    S⁻¹ d/dt(S X S⁻¹) S (S(t) = ``SU2.exp``; brackets ``algebra.bracket``). O(1) values,
+    tolerance 1e-13."""
+    from ..algebra import bracket
+    from ..groups import SO3
+
+    k = jnp.asarray(np.random.default_rng(17).normal(size=(6, 3)))
+    poly = lambda c, t: c[0] + c[1] * t + c[2] * t * t  # noqa: E731
+    d = lambda f, t: jax.jvp(f, (t,), (1.0,))[1]  # noqa: E731
+    x = lambda t: poly(k[3:], t) + jnp.sin(t) * k[0]  # noqa: E731
+    out = {}
+    for name, G, algebra in (("so3", SO3, "so3"), ("su2", SU2, "su2")):
+        R = lambda t, G=G: G.exp(poly(k[:3], t))  # noqa: E731
+        hat, vee = G.hat, G.vee
+        X = lambda t, R=R, hat=hat: R(t).as_matrix() @ hat(x(t)) @ R(t).inverse().as_matrix()  # noqa: E731
+        M, dM = R(t).as_matrix(), d(lambda s: R(s).as_matrix(), t)
+        Om = vee(jnp.linalg.solve(M, dM))  # Ω = R⁻¹Ṙ (Ξ for su(2))
+        dOm = d(lambda s, R=R, vee=vee: vee(jnp.linalg.solve(
+            R(s).as_matrix(), d(lambda u: R(u).as_matrix(), s))), t)
+        br = lambda a, b, algebra=algebra: bracket(a, b, algebra)  # noqa: E731
+        Minv = jnp.linalg.inv(M)
+        if name == "so3":  # eq. 1: the body-frame acceleration of the moving point
+            A = vee(Minv @ d(lambda s: d(X, s), t) @ M)
+            rhs = (d(lambda s: d(x, s), t) + br(dOm, x(t)) + 2 * br(Om, d(x, t))
+                   + br(Om, br(Om, x(t))))
+            out["eq. 1: body acceleration in a rotating frame"] = float(jnp.abs(A - rhs).max())
+        else:  # Lemma 1: D_t X = ∂ₜX + [Ξ, X]
+            D = vee(Minv @ d(X, t) @ M)
+            out["Lemma 1 (eq. 7): D_t X"] = float(jnp.abs(D - (d(x, t) + br(Om, x(t)))).max())
+    check("Colón", "eq. 1", "A′ = Ẍ′ + [Ω̇, X′] + 2[Ω, Ẋ′] + [Ω, [Ω, X′]] in so(3) (Ω = R⁻¹Ṙ) = "
+          "the second derivative of R X′ R⁻¹ in the moving frame", "algebra.bracket, groups.SO3",
+          "closed form", out["eq. 1: body acceleration in a rotating frame"], 1e-13)
+    check("Colón", "Lemma 1 (eq. 7)", "D_t X = ∂ₜX + [Ξ, X], Ξ = S⁻¹Ṡ in su(2) = S⁻¹ d/dt"
+          "(S X S⁻¹) S", "algebra.bracket, groups.SU2", "closed form",
+          out["Lemma 1 (eq. 7): D_t X"], 1e-13)
+    return out
+
+
 # ---- a spatial arm where every term of §5 is non-trivial --------------------------------
 
 #: two links with non-parallel joint axes, centres of mass off the links, full inertia
@@ -893,6 +935,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     spatial, _ = spatial_claims()
     eq32 = eq32_claims()
     gauge = gauge_change_claims()
+    moving = moving_frame_claims()
     progress("closed form")
     closed = closed_form_agreement()
     start = time.perf_counter()
@@ -945,6 +988,10 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         "library's recursion on the same chain with a ball joint as the moving base:", "",
         "| check | max abs error |", "|---|---|",
     ] + [f"| {k} | {v:.1e} |" for k, v in gauge.items()] + [
+        "", "### Moving frames (eq. 1, Lemma 1)", "",
+        "R(t) = exp(r(t)) with r quadratic in t, a generic X′(t); against autodiff of R X′ R⁻¹:",
+        "", "| check | max abs error |", "|---|---|",
+    ] + [f"| {k} | {v:.1e} |" for k, v in moving.items()] + [
         "", "### Agreement with Pinocchio and MuJoCo C", "",
         "Random states q ∈ [−π, π], q̇, q̈, τ ~ N(0, 1), 4 per robot, float64; forward dynamics "
         "at the sampled τ. Relative error: max over samples of max|ours − peer| / max|peer|. "

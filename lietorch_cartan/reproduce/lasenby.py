@@ -447,6 +447,51 @@ def eq20_near_pi(n_axes: int = 20, seed: int = 5) -> tuple[str, dict]:
 
 # ---- rotor-from-frames error growth with noise, explained --------------------------------
 
+def angular_velocity_claims(sizes=(0.0, 1e-6, 0.3, 1.0, 3.0), seed: int = 7) -> dict:
+    """§2.4: Ω = −2ṘR̃ (eq. 35, ``ga.spatial_angular_velocity``) and Ω, Ω̇ from the rotor's
+    bivector B(t) (R = e^B) and its derivatives (eqs. 42–47, ``ga.angular_velocity_from_
+    bivector`` / ``angular_acceleration_from_bivector``), against the rotation-matrix route:
+    Ω̂ = Ṙ_M R_Mᵀ by forward-mode autodiff of R_M(t) (columns R eₖ R̃), and Ω̇ its derivative;
+    |B| from 0 (the series branch) to 3 (θ = 6 rad); O(1) values, tolerance 1e-12."""
+    from lietorch_cartan.ga import (Bivector, Rotor, Vector, angular_acceleration_from_bivector,
+                                    angular_velocity_from_bivector, exp,
+                                    spatial_angular_velocity)
+
+    c = np.random.default_rng(seed).normal(size=(4, 3))
+    direction = c[0] / np.linalg.norm(c[0])
+    err = {"eq. 35": 0.0, "eqs. 42–46": 0.0, "eq. 47": 0.0}
+    for size in sizes:
+        k = jnp.asarray(np.concatenate([size * direction[None], c[1:]]))
+        path = lambda t, k=k: k[0] + k[1] * t + k[2] * t * t + k[3] * jnp.sin(3 * t)  # noqa: E731
+
+        def omega_matrix(t, path=path):
+            R, dR = jax.jvp(lambda s: jnp.stack([exp(Bivector(path(s))).apply(
+                Vector(jnp.eye(3)[j])).coeffs for j in range(3)], -1), (t,), (1.0,))
+            W = dR @ R.T
+            return jnp.stack([W[2, 1], W[0, 2], W[1, 0]])
+
+        t = jnp.asarray(0.0)
+        d = lambda f, t: jax.jvp(f, (t,), (1.0,))[1]  # noqa: E731
+        B, dB = Bivector(path(t)), Bivector(d(path, t))
+        ddB = Bivector(d(lambda s: d(path, s), t))
+        w_ref, dw_ref = omega_matrix(t), d(omega_matrix, t)
+        R, dR = jax.jvp(lambda s: exp(Bivector(path(s))).coeffs, (t,), (1.0,))
+        err["eq. 35"] = max(err["eq. 35"], float(jnp.abs(
+            spatial_angular_velocity(Rotor(R), Rotor(dR)).coeffs - w_ref).max()))
+        err["eqs. 42–46"] = max(err["eqs. 42–46"], float(jnp.abs(
+            angular_velocity_from_bivector(B, dB).coeffs - w_ref).max()))
+        err["eq. 47"] = max(err["eq. 47"], float(jnp.abs(
+            angular_acceleration_from_bivector(B, dB, ddB).coeffs - dw_ref).max()))
+    what = f"|B| ∈ {{{', '.join(f'{x:g}' for x in sizes)}}}, against Ṙ_M R_Mᵀ by autodiff"
+    check("Lasenby", "eq. 35", f"Ω = −2ṘR̃ ({what})", "ga.spatial_angular_velocity",
+          "closed form", err["eq. 35"], 1e-12)
+    check("Lasenby", "eqs. 42–46", f"Ω from B and Ḃ ({what})", "ga.angular_velocity_from_bivector",
+          "closed form", err["eqs. 42–46"], 1e-12)
+    check("Lasenby", "eq. 47", f"Ω̇ from B, Ḃ and B̈ ({what}, differentiated)",
+          "ga.angular_acceleration_from_bivector", "closed form", err["eq. 47"], 1e-12)
+    return err
+
+
 def frames_noise_bound(n: int = 500, seed: int = 6) -> dict[str, float]:
     """Why the error grows with noise as the table shows: with fₖ = R eₖ + nₖ the linear map
     M = Σ fₖ(eᵏ)ᵀ that both methods read is R + δM, δM = Σ nₖ(eᵏ)ᵀ, ‖δM‖_F ≤ ‖N‖_F‖E⁻¹‖₂
@@ -741,6 +786,11 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
                  "relative rounding error is ε₆₄/⟨R⟩₀, ⟨R⟩₀ = cos(θ/2) → 0: it breaks down at "
                  "π. `rotor_from_frames` normalises the largest of the four candidate sums "
                  "(★) and is exact at every angle.\n\n" + near_pi)
+    progress("angular velocity from rotors")
+    w = angular_velocity_claims()
+    parts.append("### Angular velocity and acceleration from rotors (§2.4, eqs. 35, 42–47)\n\n"
+                 "Against the rotation-matrix route (Ṙ_M R_Mᵀ by autodiff), |B| from 0 to 3: "
+                 + ", ".join(f"{k}: {v:.1e}" for k, v in w.items()) + ".")
     progress("Savitzky–Golay")
     parts.append("### Savitzky–Golay filter\n\n" + savgol_study())
     progress("inverse dynamics from markers")

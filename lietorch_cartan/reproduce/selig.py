@@ -646,6 +646,97 @@ def _first_integral_fd(omega_b, ts, h):
     return X
 
 
+def lie_algebra_claims() -> dict[str, float]:
+    """§2's formulas (eqs. 4–8, 10–11, 13) on generic screws, and the first integrals of
+    eq. 56 (eqs. 57–58) along the solver's curve. Eq. 8, ad(s₁)s₂ = [S₁, S₂] (the 4×4
+    commutator), is the independent route for eq. 4's block matrix and eqs. 5–7; eqs. 10–11
+    against scipy's ``expm`` in the 4×4 and the adjoint representation; eq. 13 (printed
+    without the factor S) by autodiff; eq. 57, V̈ + [V̇, V] = C constant, and eq. 58,
+    ⟨V̈, V̈⟩_Q constant for every Q_p, on the RKMK4 solution (dt = 1e-3: its O(h⁴) global
+    error ≈ 1e-13 on O(1) jets; tolerance 1e-10)."""
+    import scipy.linalg
+
+    from lietorch_cartan import algebra
+    from lietorch_cartan.curves.stationary import integrate_stationary_acceleration
+    from lietorch_cartan.groups import SE3
+    from lietorch_cartan.groups.base import hat3
+
+    from .claims import erratum
+
+    rng = np.random.default_rng(11)
+    s1, s2, s3 = (jnp.asarray(rng.normal(size=6)) for _ in range(3))
+    bracket = lambda a, b: algebra.bracket(a, b, "se3")  # noqa: E731  (the implementation)
+    comm = lambda a, b: SE3.vee(SE3.hat(a) @ SE3.hat(b) - SE3.hat(b) @ SE3.hat(a))  # noqa: E731
+    ad1, ad2 = SE3.ad(s1), SE3.ad(s2)
+    block = jnp.block([[hat3(s1[:3]), jnp.zeros((3, 3))], [hat3(s1[3:]), hat3(s1[:3])]])
+    out = {
+        "eq. 8: ad(s₁)s₂ and [s₁, s₂] − [S₁, S₂]": float(max(
+            jnp.abs(ad1 @ s2 - comm(s1, s2)).max(), jnp.abs(bracket(s1, s2) - comm(s1, s2)).max())),
+        "eq. 4: ad(s) − [[Ω, 0], [U, Ω]]": float(jnp.abs(ad1 - block).max()),
+        "eq. 5: ad([s₁, s₂]) − [ad s₁, ad s₂]": float(jnp.abs(
+            SE3.ad(bracket(s1, s2)) - (ad1 @ ad2 - ad2 @ ad1)).max()),
+        "eq. 6: [s₁, s₂] + [s₂, s₁]": float(jnp.abs(bracket(s1, s2) + bracket(s2, s1)).max()),
+        "eq. 7: Jacobi": float(jnp.abs(bracket(s1, bracket(s2, s3)) + bracket(s2, bracket(s3, s1))
+                                       + bracket(s3, bracket(s1, s2))).max()),
+    }
+    translation = jnp.concatenate([jnp.zeros(3), s1[3:]])
+    out["eq. 10: e^S − (I + S), pure translation"] = float(max(
+        np.abs(scipy.linalg.expm(np.asarray(SE3.hat(translation))) - np.eye(4)
+               - np.asarray(SE3.hat(translation))).max(),
+        np.abs(SE3.exp(translation).as_matrix() - jnp.eye(4) - SE3.hat(translation)).max()))
+    unit, theta = jnp.concatenate([s1[:3] / jnp.linalg.norm(s1[:3]), jnp.zeros(3)]), 1.3
+    rodrigues = lambda S: (np.eye(len(S)) + np.sin(theta) * S  # noqa: E731
+                           + (1 - np.cos(theta)) * S @ S)
+    group = SE3.exp(theta * unit)
+    out["eq. 11: Rodrigues, 4×4 and adjoint"] = float(max(
+        [np.abs(scipy.linalg.expm(theta * np.asarray(M)) - rodrigues(np.asarray(M))).max()
+         for M in (SE3.hat(unit), SE3.ad(unit))]
+        + [np.abs(np.asarray(group.as_matrix()) - rodrigues(np.asarray(SE3.hat(unit)))).max(),
+           np.abs(np.asarray(group.adjoint()) - rodrigues(np.asarray(SE3.ad(unit)))).max()]))
+    # eq. 13: d/dt e^{θ(t)S}, S generic (fixed), θ = 0.4 + 0.8t + 0.3t², at t = 0.6
+    th = lambda t: 0.4 + 0.8 * t + 0.3 * t * t  # noqa: E731
+    G = lambda t: SE3.exp(th(t) * s2).as_matrix()  # noqa: E731
+    dG, dth = jax.jacfwd(G)(0.6), 0.8 + 0.6 * 0.6
+    erratum("Selig", "eq. 13", "d/dt e^{θ(t)S} = θ̇ e^{θ(t)S}", "d/dt e^{θ(t)S} = θ̇ S e^{θ(t)S}",
+            "autodiff of exp(θ(t)S) for a generic fixed screw S, θ quadratic, t = 0.6",
+            "groups.SE3.exp", np.abs(dG - dth * G(0.6)).max(),
+            np.abs(dG - dth * SE3.hat(s2) @ G(0.6)).max(), 1e-12)
+    # eqs. 57–58 along the solver's curve of stationary acceleration
+    ts = jnp.linspace(0.0, 2.0, 21)
+    r = integrate_stationary_acceleration(SE3.exp(s3), 0.5 * s1, 0.5 * s2, 0.5 * s3, ts,
+                                          dt=1e-3)
+    C = r.ddV + jax.vmap(bracket)(r.dV, r.V)
+    out["eq. 57: variation of V̈ + [V̇, V]"] = float(jnp.abs(C - C[0]).max())
+    norms = jnp.stack([algebra.inner(SE3, r.ddV, r.ddV, a, b)
+                       for a, b in ((1.0, 1.0), (0.0, 1.0), (-0.7, 2.5))])
+    out["eq. 58: variation of ⟨V̈, V̈⟩_Q, three Q_p"] = float(jnp.abs(
+        norms - norms[:, :1]).max())
+    where = "groups.SE3.hat / ad / exp, algebra.bracket"
+    for key, label, statement, method in (
+            ("eq. 8: ad(s₁)s₂ and [s₁, s₂] − [S₁, S₂]", "eq. 8", "ad(s₁)s₂ and the bracket "
+             "[s₁, s₂] equal the 4×4 commutator [S₁, S₂] on generic screws", "closed form"),
+            ("eq. 4: ad(s) − [[Ω, 0], [U, Ω]]", "eq. 4", "the adjoint of s = (ω, u) is the "
+             "block matrix [[Ω, 0], [U, Ω]]", "closed form"),
+            ("eq. 5: ad([s₁, s₂]) − [ad s₁, ad s₂]", "eq. 5", "ad is a homomorphism: "
+             "ad([s₁, s₂]) = [ad s₁, ad s₂]", "invariant"),
+            ("eq. 6: [s₁, s₂] + [s₂, s₁]", "eq. 6", "the bracket is antisymmetric", "invariant"),
+            ("eq. 7: Jacobi", "eq. 7", "the Jacobi identity", "invariant"),
+            ("eq. 10: e^S − (I + S), pure translation", "eq. 10", "e^S = I + S for a pure "
+             "translation (4×4, scipy expm and SE3.exp)", "closed form"),
+            ("eq. 11: Rodrigues, 4×4 and adjoint", "eq. 11", "e^{θS} = I + sin θ S + "
+             "(1 − cos θ)S² for a unit rotation, in the 4×4 and the adjoint representation "
+             "(scipy expm; SE3.exp and its adjoint)", "closed form")):
+        check("Selig", label, statement, where, method, out[key], 1e-13)
+    where = "curves.stationary.integrate_stationary_acceleration"
+    check("Selig", "eq. 57", "along a curve of stationary acceleration V̈ + [V̇, V] = C is "
+          "constant (eq. 56 integrated once)", where, "invariant",
+          out["eq. 57: variation of V̈ + [V̇, V]"], 1e-10)
+    check("Selig", "eq. 58", "⟨V̈, V̈⟩_Q is constant for Q_p, (α, β) = (1, 1), (0, 1), "
+          "(−0.7, 2.5)", where, "invariant",
+          out["eq. 58: variation of ⟨V̈, V̈⟩_Q, three Q_p"], 1e-10)
+    return out
+
+
 def _matrix4(rows):
     """(T, 4, 4) from four rows of four (T,) arrays or 0."""
     T = next(len(x) for r in rows for x in r if np.ndim(x))
@@ -797,6 +888,8 @@ def run(out_dir: pathlib.Path, progress) -> str:
     planar = planar_claims()
     progress("Frenet–Serret and Bishop: converse, Cornu, w = 0")
     frames = frame_claims()
+    progress("the Lie algebra (§2) and the first integrals")
+    basics = lie_algebra_claims()
     table = lambda d: "\n".join(["| check | value |", "|---|---|"]  # noqa: E731
                                   + [f"| {k} | {v:.1e} |" for k, v in d.items()])
     return f"""
@@ -866,6 +959,15 @@ stationary, but its curve is planar (a Cornu spiral: curvature √(1 + c²)|k₁
 no sphere.
 
 {table(frames)}
+
+### The Lie algebra se(3) (§2: eqs. 4–8, 10–11, 13) and the first integrals (eqs. 57–58)
+
+ad(s₁)s₂ = [S₁, S₂] (eq. 8, 4×4 commutator) is the independent route for eq. 4's block matrix
+and eqs. 5–7; eqs. 10–11 against scipy's expm; eq. 13 is printed without its factor S
+(errata). Along the RKMK4 curve (dt = 1e-3, 21 samples on [0, 2]) V̈ + [V̇, V] and ⟨V̈, V̈⟩_Q
+stay constant.
+
+{table(basics)}
 
 ### Interpolation: acceleration cost and jerk through the same data
 
