@@ -275,8 +275,8 @@ def test_lasenby_angular_velocity_claims_fail_for_the_body_rate_and_a_dropped_te
 
 
 def test_colon_moving_frame_claims_fail_with_the_bracket_reversed(monkeypatch):
-    """Eq. 1 and Lemma 1 pass; with the bracket's order reversed ([Ω, X] → [X, Ω], the
-    Coriolis and transport terms' sign) both fail."""
+    """Eqs. 1, 6 and Lemma 1 pass; with the bracket's order reversed ([Ω, X] → [X, Ω], the
+    Coriolis and transport terms' sign) eq. 1 and Lemma 1 fail, eq. 6 (no bracket) holds."""
     from lietorch_cartan import algebra
     from lietorch_cartan.reproduce import colon
 
@@ -286,3 +286,20 @@ def test_colon_moving_frame_claims_fail_with_the_bracket_reversed(monkeypatch):
     ledger = _run(colon.moving_frame_claims)
     assert _verdicts(ledger, "eq. 1") == [False]
     assert _verdicts(ledger, "Lemma 1") == [False]
+    assert _verdicts(ledger, "eq. 6") == [True]  # no bracket in it
+
+
+def test_colon_point_kinematics_fail_with_the_angular_velocity_reversed(monkeypatch):
+    """Lemmas 3 and 6 pass; with Ξ(i) negated in ``cartan_connections`` the point velocity
+    fails, and the acceleration — even in Ξ, [Ξ, [Ξ, X]] — still passes."""
+    import equinox as eqx
+
+    from lietorch_cartan.reproduce import colon
+
+    assert all(c.passed for c in _run(colon.point_kinematics_claims).claims)
+    original = colon.cartan_connections
+    monkeypatch.setattr(colon, "cartan_connections", lambda *a: eqx.tree_at(
+        lambda c: c.xi, original(*a), -original(*a).xi))
+    ledger = _run(colon.point_kinematics_claims)
+    assert _verdicts(ledger, "Lemma 3") == [False]
+    assert _verdicts(ledger, "Lemma 6") == [True]

@@ -504,7 +504,8 @@ def gauge_change_claims(p=GAUGE) -> dict[str, float]:
 
 
 def moving_frame_claims(t: float = 0.4) -> dict[str, float]:
-    """Colón eq. 1 (the acceleration of a point in a rotating frame, written in so(3)):
+    """Colón eq. 6 (conjugation of the Pauli matrices by e^{−iθσ₃/2}: scipy's expm and
+    ``SU2.exp``); eq. 1 (the acceleration of a point in a rotating frame, written in so(3)):
     A′ = Ẍ′ + [Ω̇, X′] + 2[Ω, Ẋ′] + [Ω, [Ω, X′]] with Ω = R⁻¹Ṙ, against the second derivative
     of R X′ R⁻¹ (R(t) = ``SO3.exp`` of a quadratic, X′(t) generic; autodiff); and Lemma 1
     (eq. 7), the covariant derivative D_t X = ∂ₜX + [Ξ, X] with Ξ = S⁻¹Ṡ in su(2):
@@ -536,6 +537,23 @@ def moving_frame_claims(t: float = 0.4) -> dict[str, float]:
         else:  # Lemma 1: D_t X = ∂ₜX + [Ξ, X]
             D = vee(Minv @ d(X, t) @ M)
             out["Lemma 1 (eq. 7): D_t X"] = float(jnp.abs(D - (d(x, t) + br(Om, x(t)))).max())
+    # eq. 6: e^{−iθσ₃/2} σ_k e^{iθσ₃/2} for the plain Pauli matrices, by scipy's expm and by
+    # SU2.exp(−θ e₃) (e^{−iθσ₃/2} = e^{−θσ̄₃}, σ̄₃ = (i/2)σ₃)
+    import scipy.linalg
+
+    pauli = np.array([[[0, 1], [1, 0]], [[0, -1j], [1j, 0]], [[1, 0], [0, -1]]])
+    err6 = 0.0
+    for theta in (0.3, 1.1, 2.9):
+        c, sn = np.cos(theta), np.sin(theta)
+        rhs = (c * pauli[0] + sn * pauli[1], -sn * pauli[0] + c * pauli[1], pauli[2])
+        for E in (scipy.linalg.expm(-0.5j * theta * pauli[2]),
+                  np.asarray(SU2.exp(jnp.asarray([0.0, 0.0, -theta])).as_matrix())):
+            err6 = max(err6, max(float(np.abs(E @ P @ np.linalg.inv(E) - r).max())
+                                 for P, r in zip(pauli, rhs)))
+    out["eq. 6: e^{−iθσ₃/2} σ_k e^{iθσ₃/2}"] = err6
+    check("Colón", "eq. 6", "e^{−iθσ₃/2}σ₁e^{iθσ₃/2} = σ₁ cos θ + σ₂ sin θ, σ₂ ↦ −σ₁ sin θ + "
+          "σ₂ cos θ, σ₃ fixed (Pauli matrices; scipy expm and SU2.exp)", "groups.SU2",
+          "closed form", err6, 1e-13)
     check("Colón", "eq. 1", "A′ = Ẍ′ + [Ω̇, X′] + 2[Ω, Ẋ′] + [Ω, [Ω, X′]] in so(3) (Ω = R⁻¹Ṙ) = "
           "the second derivative of R X′ R⁻¹ in the moving frame", "algebra.bracket, groups.SO3",
           "closed form", out["eq. 1: body acceleration in a rotating frame"], 1e-13)
@@ -703,6 +721,43 @@ def spatial_claims(p=SPATIAL, state=EXAMPLE) -> tuple[str, dict]:
              f"{_vec(d.qfrc_inverse)}).", "", "| check | max abs difference |", "|---|---|"]
     rows += [f"| {k} | {v:.1e} |" for k, v in err.items() if k != "smallest term |·|"]
     return "\n".join(rows), err
+
+
+def point_kinematics_claims(p=SPATIAL, state=EXAMPLE) -> dict[str, float]:
+    """Colón Lemma 3 (eq. 14: v = [Ξ(i), X] + v_O(i)) and Lemma 6 (A = [∂ₜΞ(i), X] +
+    [Ξ(i), [Ξ(i), X]] + A_O(i)) for points X fixed in each link of the spatial arm, with
+    ``kinematics.cartan_connections`` (so3 and su2), against the first and second time
+    derivatives of the points' world positions along q(t) = q + tq̇ + ½t²q̈ through
+    ``kinematics.forward_kinematics`` (autodiff), rotated into link coordinates. O(1)
+    values: 1e-13."""
+    from ..algebra import bracket
+    from ..kinematics import forward_kinematics
+    from ..models import from_mjcf
+
+    model = from_mjcf(spatial_mjcf(p))
+    q, qd, qdd = (jnp.asarray(state[k], float) for k in ("q", "qd", "qdd"))
+    X = jnp.asarray(np.random.default_rng(19).normal(size=(model.nb, 3)))
+    world = lambda t: forward_kinematics(model, q + t * qd + 0.5 * t * t * qdd)  # noqa: E731
+    points = lambda t: world(t) @ X  # noqa: E731  (nb, 3)
+    d = lambda f, t: jax.jvp(f, (t,), (1.0,))[1]  # noqa: E731
+    R = world(0.0).rotation.as_matrix()
+    v_ref = jnp.einsum("bji,bj->bi", R, d(points, 0.0))
+    a_ref = jnp.einsum("bji,bj->bi", R, d(lambda s: d(points, s), 0.0))
+    out = {}
+    for rep in ("so3", "su2"):
+        c = cartan_connections(model, q, qd, qdd, rep)
+        br = jax.vmap(lambda a, b, rep=rep: bracket(a, b, rep))
+        v = br(c.xi, X) + c.v_origin
+        a = br(c.xi_dot, X) + br(c.xi, br(c.xi, X)) + c.a_origin
+        out[f"Lemma 3 ({rep})"] = float(jnp.abs(v - v_ref).max())
+        out[f"Lemma 6 ({rep})"] = float(jnp.abs(a - a_ref).max())
+    for lemma, eq in (("Lemma 3", "v = [Ξ(i), X] + v_O(i) (eq. 14)"),
+                      ("Lemma 6", "A = [∂ₜΞ(i), X] + [Ξ(i), [Ξ(i), X]] + A_O(i)")):
+        check("Colón", f"{lemma} (points)", f"{eq} for points fixed in each link of the spatial "
+              "arm, so3 and su2, = the derivative of the world position (autodiff of forward "
+              "kinematics)", "kinematics.cartan_connections", "closed form",
+              max(out[f"{lemma} (so3)"], out[f"{lemma} (su2)"]), 1e-13)
+    return out
 
 
 def eq32_claims(state=EXAMPLE, inertia=((0.05, 0.0, 0.012), (0.0, 0.04, 0.0),
@@ -935,7 +990,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     spatial, _ = spatial_claims()
     eq32 = eq32_claims()
     gauge = gauge_change_claims()
-    moving = moving_frame_claims()
+    moving = moving_frame_claims() | point_kinematics_claims()
     progress("closed form")
     closed = closed_form_agreement()
     start = time.perf_counter()
@@ -988,8 +1043,9 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         "library's recursion on the same chain with a ball joint as the moving base:", "",
         "| check | max abs error |", "|---|---|",
     ] + [f"| {k} | {v:.1e} |" for k, v in gauge.items()] + [
-        "", "### Moving frames (eq. 1, Lemma 1)", "",
-        "R(t) = exp(r(t)) with r quadratic in t, a generic X′(t); against autodiff of R X′ R⁻¹:",
+        "", "### Moving frames and points (eq. 1, Lemmas 1, 3, 6)", "",
+        "R(t) = exp(r(t)) with r quadratic in t, a generic X′(t); against autodiff of R X′ R⁻¹; "
+        "points fixed in the spatial arm's links against autodiff of forward kinematics:",
         "", "| check | max abs error |", "|---|---|",
     ] + [f"| {k} | {v:.1e} |" for k, v in moving.items()] + [
         "", "### Agreement with Pinocchio and MuJoCo C", "",
