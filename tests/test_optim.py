@@ -103,6 +103,48 @@ def test_frame_placement_is_the_matrix_log_of_the_pose_error(arm):
     np.testing.assert_allclose(r, [L[2, 1], L[0, 2], L[1, 0], *L[:3, 3]], atol=1e-10)
 
 
+def test_acceleration_residuals_against_autodiff_of_the_motion(arm):
+    """joint_acceleration is forward dynamics; frame_acceleration is d/dt of the tip's
+    spatial velocity V = vee(Ġ G⁻¹) along q(t) = q + tq̇ + ½t²q̈ (autodiff of frame_pose)."""
+    from lietorch_cartan.groups import SE3
+
+    x, u = jnp.array([0.3, -0.7, 0.9, -0.4]), jnp.array([1.5, -0.8])
+    a = optim.joint_acceleration(arm, GRAVITY)(x, u, None)
+    want = dynamics.forward_dynamics(arm, x[:2], x[2:], u, GRAVITY, impl="reference")
+    np.testing.assert_allclose(a, want, rtol=1e-12, atol=1e-12)
+
+    def V(t):
+        G = lambda s: frame_pose(arm, x[:2] + s * x[2:] + 0.5 * s * s * a, "tip").as_matrix()  # noqa: E731
+        return SE3.vee(jax.jacfwd(G)(t) @ jnp.linalg.inv(G(t)))
+
+    Vdot = optim.frame_acceleration(arm, "tip", GRAVITY)(x, u, None)
+    np.testing.assert_allclose(Vdot, jax.jacfwd(V)(0.0), rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="nowhere"):
+        optim.frame_acceleration(arm, "nowhere")
+
+
+def test_minimum_joint_acceleration_reaches_a_first_order_optimum(arm):
+    """The reach with a joint-acceleration term (½w‖q̈‖², Gauss–Newton through the
+    analytical forward-dynamics derivatives) converges, and its projected gradient against
+    jax.grad of the cost through the reference rollout is at the solver's tolerance."""
+    tip = optim.frame_placement(arm, "tip")
+    problem = optim.Problem(arm, T, DT, gravity=GRAVITY, running=[
+        optim.Residual(tip, 1.0), optim.Residual(optim.joint_acceleration(arm, GRAVITY), 1e-3)],
+        terminal=[optim.Residual(tip, 100.0)])
+    params = _params(*TARGET, X0)
+    sol = optim.solve(problem, X0, params)
+    assert bool(sol.converged) and not bool(sol.failed)
+
+    def cost(us):
+        q, qd = dynamics.rollout(arm, X0[:2], X0[2:], us, DT, gravity=GRAVITY, impl="reference")
+        return problem.total_cost(jnp.concatenate([q, qd], axis=1), us, params)
+
+    value, grad = jax.value_and_grad(cost)(sol.u)
+    np.testing.assert_allclose(value, sol.cost, rtol=1e-12)
+    g0 = jax.grad(cost)(jnp.zeros_like(sol.u))
+    assert np.max(np.abs(grad)) < 1e-6 * np.max(np.abs(g0))
+
+
 def test_box_qp_matches_scipy():
     rng = np.random.default_rng(1)
     for _ in range(5):

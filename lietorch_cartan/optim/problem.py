@@ -14,7 +14,8 @@ Cost terms are plain JAX functions of (x, u, p) (u is zeros at the terminal node
 :class:`Residual` (½·w·‖r(x, u, p)‖², Gauss–Newton Hessian wᵣJᵀJ as Crocoddyl's residual
 costs) or :class:`Cost` (a scalar w·c(x, u, p), exact Hessian by ``jax.hessian``). Ready-made
 residuals: :func:`frame_placement` (log of the SE(3) pose error), :func:`state_error`,
-:func:`control_error`.
+:func:`control_error`, :func:`joint_acceleration` and :func:`frame_acceleration` (the
+frame's spatial acceleration, Selig eqs. 17, 39).
 """
 
 from __future__ import annotations
@@ -70,6 +71,40 @@ def control_error(reference: str | None = None) -> Callable:
     if reference is None:
         return lambda x, u, p: u
     return lambda x, u, p: u - p[reference]
+
+
+def joint_acceleration(model: Model, gravity=DEFAULT_GRAVITY) -> Callable:
+    """Residual q̈ = forward_dynamics(q, q̇, u) (nv,) (``gravity`` the problem's): with a
+    weight, the minimum-joint-acceleration cost ½w‖q̈‖² (Gauss–Newton through the
+    analytical derivatives of forward dynamics)."""
+    from lietorch_cartan.dynamics import forward_dynamics
+
+    nv = model.nv
+
+    def residual(x, u, p):
+        return forward_dynamics(model, x[:nv], x[nv:], u, jnp.asarray(gravity, x.dtype))
+
+    return residual
+
+
+def frame_acceleration(model: Model, frame: str, gravity=DEFAULT_GRAVITY) -> Callable:
+    """Residual V̇ (6,), (ω̇, v̇): the time derivative of the frame's spatial velocity
+    V = ĠG⁻¹ = J(q)q̇ (Selig eq. 17), V̇ = ∇_V V (eq. 39: the covariant acceleration of
+    the bi-invariant connection) = J q̈ + (d/dε J(q + εq̇)) q̇, q̈ from forward dynamics."""
+    from lietorch_cartan.dynamics import forward_dynamics
+    from lietorch_cartan.kinematics import frame_jacobian
+
+    frame_jacobian(model, jnp.zeros(model.nv), frame)  # raises on an unknown frame name
+    nv = model.nv
+
+    def residual(x, u, p):
+        q, v = x[:nv], x[nv:]
+        a = forward_dynamics(model, q, v, u, jnp.asarray(gravity, x.dtype))
+        J, dJ = jax.jvp(lambda e: frame_jacobian(model, q + e * v, frame),
+                        (jnp.zeros((), x.dtype),), (jnp.ones((), x.dtype),))
+        return J @ a + dJ @ v
+
+    return residual
 
 
 def _terms(terms, where: str) -> tuple:
