@@ -303,3 +303,24 @@ def test_colon_point_kinematics_fail_with_the_angular_velocity_reversed(monkeypa
     ledger = _run(colon.point_kinematics_claims)
     assert _verdicts(ledger, "Lemma 3") == [False]
     assert _verdicts(ledger, "Lemma 6") == [True]
+
+
+def test_invariant_form_claims_fail_for_a_non_invariant_metric(monkeypatch):
+    """Eq. 23, its infinitesimal form and Q_∞'s semi-definiteness pass for Q_p; with a
+    symmetric non-invariant term added to Q_p they fail, and Colón's Killing-form identity
+    on su(2) (no Q_p in it) still passes."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.algebra import metric
+    from lietorch_cartan.reproduce import algebra as section
+
+    assert all(c.passed for c in _run(section.invariant_form_claims).claims)
+    original = algebra.bi_invariant_metric
+    bump = jnp.zeros((6, 6)).at[4, 4].set(0.5)
+    for where in (algebra, metric):  # the package's name and the one inner() calls
+        monkeypatch.setattr(where, "bi_invariant_metric", lambda a, b, dtype=jnp.float64:
+                            original(a, b, dtype) + bump.astype(dtype))
+    ledger = _run(section.invariant_form_claims)
+    assert _verdicts(ledger, "eq. 23") == [False]
+    assert _verdicts(ledger, "eqs. 22–23") == [False]
+    assert _verdicts(ledger, "§2 (after eq. 21)")[1] is False  # Q_∞ no longer ≤ 0
+    assert _verdicts(ledger, "§2, K ad-invariant") == [True]

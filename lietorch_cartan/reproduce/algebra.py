@@ -53,6 +53,61 @@ def ad_invariance(n: int = 256, seed: int = 0) -> list[tuple[float, float, float
     return out
 
 
+def invariant_form_claims(seed: int = 2) -> dict[str, float]:
+    """Selig eq. 23 (⟨Ad(G)s₁, Ad(G)s₂⟩ = ⟨s₁, s₂⟩, ``algebra.inner`` and
+    ``SE3.adjoint_action`` on random G) and its infinitesimal form (⟨[x, y], z⟩ +
+    ⟨y, [x, z]⟩ = 0, i.e. ad(x)ᵀQ_p + Q_p ad(x) = 0), the text after eq. 21 (Q_∞ is degenerate and semi-definite,
+    every Q_p with β ≠ 0 non-degenerate and indefinite: the eigenvalues of
+    ``algebra.bi_invariant_metric``), and Colón §2's K([X, Y], Z) = −K(Y, [X, Z]) on su(2)
+    (``algebra.killing_form``, ``algebra.bracket``). O(1) values: 1e-13."""
+    x, y, z = np.random.default_rng(seed).normal(size=(3, 6))
+    out = {}
+    pencil = [(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (-0.7, 2.5)]
+    inner = lambda a, b, Q: float(a @ Q @ b)  # noqa: E731
+    br = lambda a, b: np.asarray(algebra.bracket(jnp.asarray(a), jnp.asarray(b), "se3"))  # noqa: E731
+    G = SE3.sample_uniform(jax.random.PRNGKey(seed), (64,))
+    G = SE3(G.rotation, 3.0 * G.translation)
+    s1, s2 = jnp.asarray(x), jnp.asarray(y)
+    out["eq. 23: ⟨Ad(G)s₁, Ad(G)s₂⟩ − ⟨s₁, s₂⟩, four Q_p"] = max(float(jnp.abs(
+        algebra.inner(SE3, G.adjoint_action(s1), G.adjoint_action(s2), a, b)
+        - algebra.inner(SE3, s1, s2, a, b)).max()) for a, b in pencil)
+    out["ad-invariance: ⟨[x, y], z⟩ + ⟨y, [x, z]⟩, four Q_p"] = max(
+        abs(inner(br(x, y), z, Q) + inner(y, br(x, z), Q)) + float(np.abs(
+            np.asarray(SE3.ad(jnp.asarray(x))).T @ Q + Q @ np.asarray(SE3.ad(jnp.asarray(x)))).max())
+        for Q in (np.asarray(algebra.bi_invariant_metric(a, b)) for a, b in pencil))
+    eig = {ab: np.linalg.eigvalsh(np.asarray(algebra.bi_invariant_metric(*ab))) for ab in pencil}
+    out["Q_∞: smallest |eigenvalue| (degenerate)"] = float(np.abs(eig[(1.0, 0.0)]).min())
+    out["Q_∞: largest eigenvalue (≤ 0: semi-definite)"] = float(eig[(1.0, 0.0)].max())
+    out["β ≠ 0: min over Q_p of min(−λ_min, λ_max, min |λ|) (indefinite, non-degenerate)"] = min(
+        float(min(-e.min(), e.max(), np.abs(e).min())) for ab, e in eig.items() if ab[1] != 0)
+    K = np.asarray(algebra.killing_form("su2"))
+    X, Y, Z = (v[:3] for v in (x, y, z))
+    brs = lambda a, b: np.asarray(algebra.bracket(jnp.asarray(a), jnp.asarray(b), "su2"))  # noqa: E731
+    out["Colón: K([X, Y], Z) + K(Y, [X, Z])"] = abs(float(brs(X, Y) @ K @ Z + Y @ K @ brs(X, Z)))
+    # |t| ≤ 3√3: Ad entries ≤ ~6, products ≤ ~100 ⇒ 1e-11 (as eq. 22)
+    check("Selig", "eq. 23", "⟨Ad(G)s₁, Ad(G)s₂⟩ = ⟨s₁, s₂⟩ for Q_p, 64 random G, four (α, β)",
+          "algebra.inner, SE3.adjoint_action", "invariant",
+          out["eq. 23: ⟨Ad(G)s₁, Ad(G)s₂⟩ − ⟨s₁, s₂⟩, four Q_p"], 1e-11)
+    check("Selig", "eqs. 22–23 (infinitesimal)", "⟨[x, y], z⟩ = −⟨y, [x, z]⟩ and ad(x)ᵀQ_p + "
+          "Q_p ad(x) = 0, four (α, β)", "algebra.bi_invariant_metric, algebra.bracket",
+          "invariant", out["ad-invariance: ⟨[x, y], z⟩ + ⟨y, [x, z]⟩, four Q_p"], 1e-13)
+    check("Selig", "§2 (after eq. 21)", "Q_∞ is degenerate (an eigenvalue 0)",
+          "algebra.bi_invariant_metric", "closed form",
+          out["Q_∞: smallest |eigenvalue| (degenerate)"], 1e-15)
+    check("Selig", "§2 (after eq. 21)", "Q_∞ is semi-definite (largest eigenvalue ≤ 0: −2I ⊕ 0)",
+          "algebra.bi_invariant_metric", "closed form",
+          max(out["Q_∞: largest eigenvalue (≤ 0: semi-definite)"], 0.0), 1e-15)
+    check("Selig", "§2 (after eq. 21)", "every Q_p with β ≠ 0 is non-degenerate and indefinite "
+          "(eigenvalues of both signs, none 0; (0, 1), (1, 1), (−0.7, 2.5))",
+          "algebra.bi_invariant_metric", "closed form",
+          out["β ≠ 0: min over Q_p of min(−λ_min, λ_max, min |λ|) (indefinite, non-degenerate)"],
+          0.1, bound="lower")
+    check("Colón", "§2, K ad-invariant", "K([X, Y], Z) = −K(Y, [X, Z]) on su(2)",
+          "algebra.killing_form, algebra.bracket", "invariant",
+          out["Colón: K([X, Y], Z) + K(Y, [X, Z])"], 1e-13)
+    return out
+
+
 def su2_homomorphism(n: int = 256, seed: int = 1) -> dict[str, float]:
     """Residuals of SU2 → SO3: to_so3(ab) = to_so3(a) to_so3(b), S X S⁻¹ = (R ξ)·σ̄, and
     SU2.exp(ξ).to_so3() = SO3.exp(ξ)."""
@@ -202,6 +257,11 @@ def run(out_dir: pathlib.Path, progress) -> str:
           "algebra.bi_invariant_metric, SE3.adjoint", "invariant",
           max(r for *_, r in inv), 1e-11)
     progress("Q_p invariance")
+
+    forms = invariant_form_claims()
+    lines += ["", "### Invariant forms: eq. 23, the Q_p pencil's signature, Colón's K", "",
+              "| check | value |", "|---|---|"]
+    lines += [f"| {k} | {v:.1e} |" for k, v in forms.items()]
 
     hom = su2_homomorphism()
     lines += ["", "### SU(2) → SO(3) homomorphism (normalised Pauli basis), 256 samples", "",
