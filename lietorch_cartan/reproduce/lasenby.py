@@ -492,6 +492,208 @@ def angular_velocity_claims(sizes=(0.0, 1e-6, 0.3, 1.0, 3.0), seed: int = 7) -> 
     return err
 
 
+# ---- §1.2–1.4: rotors, rotated axes and the forward kinematics of the two linkages ---------
+
+def _rodrigues(n, theta):
+    """Right-handed rotation matrices by θ about unit n (..., 3): 1 + sin θ K + (1 − cos θ)K²."""
+    n, theta = np.asarray(n, float), np.asarray(theta, float)[..., None, None]
+    z = np.zeros(n.shape[:-1])
+    K = np.stack([np.stack([z, -n[..., 2], n[..., 1]], -1), np.stack([n[..., 2], z, -n[..., 0]],
+                  -1), np.stack([-n[..., 1], n[..., 0], z], -1)], -2)
+    return np.eye(3) + np.sin(theta) * K + (1 - np.cos(theta)) * K @ K
+
+
+def _sandwich(R, v):
+    """R v R̃ by geometric products (not ``Rotor.apply``'s matrix), its vector part (..., 3)."""
+    from lietorch_cartan.ga import Vector
+
+    return np.asarray((R * Vector(jnp.asarray(v)) * R.reverse()).full().coeffs[..., 1:4])
+
+
+def _sandwich_matrix(R):
+    """The matrix of a ↦ R a R̃ (..., 3, 3), columns R eₖ R̃ by geometric products."""
+    shape = R.coeffs.shape[:-1] + (3,)
+    return np.stack([_sandwich(R, np.broadcast_to(np.eye(3)[k], shape)) for k in range(3)], -1)
+
+
+def rotation_and_linkage_claims(n: int = 200, seed: int = 8) -> dict:
+    """§1.2–1.4 against rotation matrices (numpy Rodrigues / scipy), random angles and axes:
+    eq. 1 (R = exp(−Inθ/2) rotates by θ about n, right-handed: R a R̃ by geometric products and
+    ``Rotor.apply``), eq. 2 (R(a∧b)R̃ = (RaR̃)∧(RbR̃) = I((Ma)×(Mb))), eqs. 3–4 (R₂R₁ = R₁R₂′),
+    §1.2's Euler angles (R₃R₂R₁ about rotated axes = R₁′R₂′R₃′ = ``insect_leg_rotors``' R_A,
+    matrix A₁A₂A₃ of active z–x–z rotations), eqs. 5–7 (``two_rod_leg``), eqs. 11–14
+    (``insect_leg_points``) against the matrix chain about rotated axes, eq. 15
+    (``insect_leg_dh``, ψ̃ = ψ + π/2) against the same chain; ψ̃ = ψ − π/2 must fail (the
+    printed sign is lost). O(1) values through a few dozen flops: tolerance 1e-12 (≈ 5000
+    ε₆₄); the counter-example is off by twice the horizontal reach, ≥ 0.1 over n samples."""
+    from scipy.spatial.transform import Rotation
+
+    from lietorch_cartan import ga
+    from lietorch_cartan.ga import Rotor, Vector
+
+    rng = np.random.default_rng(seed)
+    e = np.eye(3)
+    ex = lambda k: np.tile(e[k], (n, 1))  # noqa: E731
+    err = {}
+    # eq. 1: general axes (from_axis_angle) and the basis axes (axis_rotor), θ ∈ (−2π, 2π)
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+    theta = rng.uniform(-2 * np.pi, 2 * np.pi, n)
+    a = rng.normal(size=(n, 3))
+    M = _rodrigues(axis, theta)
+    scipy_M = Rotation.from_rotvec(theta[:, None] * axis).as_matrix()
+    R = ga.Rotor.from_axis_angle(axis, theta)
+    ref = np.einsum("nij,nj->ni", M, a)
+    errs = [np.abs(M - scipy_M).max(), np.abs(_sandwich(R, a) - ref).max(),
+            np.abs(np.asarray(R.apply(Vector(a)).coeffs) - ref).max()]
+    for k in range(3):
+        Rk, Mk = ga.axis_rotor(k, theta), _rodrigues(ex(k), theta)
+        errs.append(np.abs(_sandwich_matrix(Rk) - Mk).max())
+    err["eq. 1 (rotor)"] = float(max(errs))
+    # eq. 2 on rotors of scipy's random rotations
+    r = Rotation.random(n, random_state=rng)
+    R, M = Rotor.from_quaternion(r.as_quat(scalar_first=True)), r.as_matrix()
+    b = rng.normal(size=(n, 3))
+    A, Bv = Vector(jnp.asarray(a)), Vector(jnp.asarray(b))
+    ref = np.cross(np.einsum("nij,nj->ni", M, a), np.einsum("nij,nj->ni", M, b))
+    wedge = A ^ Bv
+    sandwich = (R * wedge * R.reverse()).full().coeffs[..., 4:7]
+    middle = (R * A * Bv * R.reverse()).full().coeffs[..., 4:7]  # ⟨R a b R̃⟩₂
+    rhs = (R.apply(A) ^ R.apply(Bv)).coeffs
+    err["eq. 2"] = float(max(np.abs(np.asarray(x) - ref).max() for x in (
+        R.apply(wedge).coeffs, sandwich, middle, rhs)))
+    # eqs. 3–4: R₂ about the rotated axis R₁e₂R̃₁, R₂′ about e₂
+    theta2 = rng.uniform(-np.pi, np.pi, n)
+    n2 = np.einsum("nij,nj->ni", M, ex(1))
+    R2 = Rotor.from_axis_angle(n2, theta2)
+    R2p = ga.axis_rotor(1, theta2)
+    ref = _rodrigues(n2, theta2) @ M
+    err["eqs. 3–4"] = float(max(np.abs(np.asarray((R2 * R).coeffs - (R * R2p).coeffs)).max(),
+                                np.abs(_sandwich_matrix(R2 * R) - ref).max(),
+                                np.abs(M @ _rodrigues(ex(1), theta2) - ref).max()))
+    # §1.2: Euler angles φ, θ, ψ about e₃, the rotated e₁′, the rotated e₃″
+    phi, th, psi, alpha, beta = rng.uniform(-np.pi, np.pi, (5, n))
+    R1 = Rotor.from_axis_angle(ex(2), phi)
+    R2 = Rotor.from_axis_angle(_sandwich(R1, ex(0)), th)
+    R3 = Rotor.from_axis_angle(_sandwich(R2 * R1, ex(2)), psi)
+    R_A = ga.insect_leg_rotors(phi, th, psi, alpha, beta)[0]  # R₁′R₂′R₃′ (eq. 9)
+    A_T = _rodrigues(ex(2), phi) @ _rodrigues(ex(0), th) @ _rodrigues(ex(2), psi)
+    err["§1.2 (Euler angles)"] = float(max(
+        np.abs(np.asarray((R3 * R2 * R1).coeffs - R_A.coeffs)).max(),
+        np.abs(_sandwich_matrix(R_A) - A_T).max(),
+        np.abs(Rotation.from_euler("ZXZ", np.stack([phi, th, psi], 1)).as_matrix() - A_T).max()))
+    # eqs. 5–7: the two-rod leg, knee about the rotated e₂
+    x_a = rng.normal(size=(n, 3))
+    d1, d2 = 0.45, 0.43
+    x_b, x_c = ga.two_rod_leg(x_a, R, theta2, d1, d2)
+    xb = x_a + d1 * np.einsum("nij,nj->ni", M, ex(0))
+    xc = xb + d2 * np.einsum("nij,nj->ni", _rodrigues(n2, theta2) @ M, ex(0))
+    err["eq. 5"] = float(np.abs(np.asarray(x_b) - xb).max())
+    err["eqs. 6–7"] = float(np.abs(np.asarray(x_c) - xc).max())
+    # eqs. 11–14: the insect leg, femur and tibia about the rotated e₁′, e₁″
+    M_B = _rodrigues(np.einsum("nij,nj->ni", A_T, ex(0)), alpha)
+    M_C = _rodrigues(np.einsum("nij,nj->ni", M_B @ A_T, ex(0)), beta)
+    chain = [A_T, M_B @ A_T, M_C @ M_B @ A_T]
+    ref, x = [], x_a
+    for length, Mk in zip(LENGTHS, chain):
+        x = x + length * np.einsum("nij,nj->ni", Mk, ex(1))
+        ref.append(x)
+    got = ga.insect_leg_points(phi, th, psi, alpha, beta, LENGTHS, x_a)
+    err["eqs. 11–14"] = float(max(np.abs(np.asarray(g) - y).max() for g, y in zip(got, ref)))
+    foot = ref[2] - x_a
+    err["eq. 15"] = float(np.abs(np.asarray(ga.insect_leg_dh(
+        phi, th, psi + np.pi / 2, alpha, beta, LENGTHS)) - foot).max())
+    err["eq. 15 (ψ̃ = ψ − π/2)"] = float(np.abs(np.asarray(ga.insect_leg_dh(
+        phi, th, psi - np.pi / 2, alpha, beta, LENGTHS)) - foot).max())
+
+    what = f"{n} random"
+    for label, statement, where in (
+            ("eq. 1 (rotor)", f"R = exp(−Inθ/2) rotates a by θ about n, right-handed: R a R̃ "
+             f"= Rodrigues (= scipy from_rotvec) ({what} n, θ, a; basis axes too)",
+             "ga.Rotor.from_axis_angle, ga.axis_rotor, Rotor.apply"),
+            ("eq. 2", f"R(a∧b)R̃ = ⟨RabR̃⟩₂ = (RaR̃)∧(RbR̃) = I((Ma)×(Mb)) ({what} R, a, b)",
+             "ga outer / geometric product, Rotor.apply"),
+            ("eqs. 3–4", f"R₂R₁ = R₁R₂′, R₂ about R₁e₂R̃₁, R₂′ about e₂; matrix "
+             f"Rod(θ₂, M₁e₂)M₁ = M₁Rod(θ₂, e₂) ({what})", "ga.Rotor.from_axis_angle, "
+             "ga.axis_rotor"),
+            ("§1.2 (Euler angles)", f"R₃R₂R₁ (about e₃, e₁′, e₃″) = R₁′R₂′R₃′ (eq. 9's R_A); "
+             f"its matrix is A₁A₂A₃ (active, fixed axes) = scipy 'ZXZ' ({what})",
+             "ga.insect_leg_rotors"),
+            ("eq. 5", f"two-rod leg: x_b = x_a + d₁R₁e₁R̃₁ = x_a + d₁M₁e₁ ({what})",
+             "ga.two_rod_leg"),
+            ("eqs. 6–7", f"two-rod leg: x_c (eq. 7, R₂′ about e₂) = x_b + d₂M₂M₁e₁, M₂ about "
+             f"the rotated M₁e₂ (eq. 6) ({what})", "ga.two_rod_leg"),
+            ("eqs. 11–14", f"insect leg: x_B, x_C, x_P (eq. 14, R_A R_B′ R_C′) = the matrix "
+             f"chain about the rotated e₁′, e₁″ (eqs. 11–13) ({what} angles)",
+             "ga.insect_leg_points"),
+            ("eq. 15", f"DH form with ψ̃ = ψ + π/2 = the foot of eqs. 11–14 ({what} angles)",
+             "ga.insect_leg_dh")):
+        check("Lasenby", label, statement, where, "closed form", err[label], 1e-12)
+    check("Lasenby", "eq. 15 (ψ̃ = ψ − π/2)", "… the other sign of π/2 (lost in the printed "
+          f"text) misses the foot: max error ≥ 0.1 ({what} angles)", "ga.insect_leg_dh",
+          "closed form", err["eq. 15 (ψ̃ = ψ − π/2)"], 0.1, bound="lower")
+    return err
+
+
+def rotor_derivative_claims(times=(0.0, 0.4, 1.3), seed: int = 9) -> dict:
+    """§2.3: eq. 34 (Ṙ† = −R†ṘR†, R† = R̃), eq. 36 (Ṙ = −½Ω_S R, with Ω_S from
+    ``ga.spatial_angular_velocity`` and from the matrix route Ṁ Mᵀ, M's columns R eₖ R̃ by
+    geometric products), eqs. 38–39 (ẏ = (y − d)·Ω_S + ḋ, ``ga.point_velocity``) and the
+    acceleration after eq. 39 (``ga.point_acceleration``, Ω̇_S by autodiff), against
+    forward-mode autodiff of the rotor path R = exp(B(t)) and of y = R x R̃ + d (eq. 38).
+    Errors relative to the largest reference entry (|ÿ| reaches ~250 here), a few dozen
+    flops and one or two autodiff passes: tolerance 1e-12 (≈ 5000 ε₆₄)."""
+    from lietorch_cartan import ga
+    from lietorch_cartan.ga import Bivector, Rotor, Vector
+
+    c = jnp.asarray(np.random.default_rng(seed).normal(size=(7, 3)))
+    path = lambda t: c[0] + c[1] * t + c[2] * t * t + c[3] * jnp.sin(3 * t)  # noqa: E731
+    com = lambda t: c[4] * t * t + jnp.sin(t) * c[5]  # noqa: E731
+    x = c[6]
+    d = lambda f, t: jax.jvp(f, (t,), (jnp.ones_like(t),))[1]  # noqa: E731
+    rotor = lambda t: ga.exp(Bivector(path(t)))  # noqa: E731
+
+    def omega(t):
+        return ga.spatial_angular_velocity(rotor(t), Rotor(d(lambda s: rotor(s).coeffs, t)))
+
+    def point(t):  # eq. 38
+        return rotor(t).apply(Vector(x)).coeffs + com(t)
+
+    err = {"eq. 34": 0.0, "eq. 36": 0.0, "eqs. 38–39": 0.0, "§2.3.1 (acceleration)": 0.0}
+
+    def rel(label, got, ref):  # max |got − ref| / max |ref|
+        e = float(jnp.abs(got - ref).max() / jnp.abs(ref).max())
+        err[label] = max(err[label], e)
+
+    for t in times:
+        t = jnp.asarray(t)
+        R, dR = rotor(t), Rotor(d(lambda s: rotor(s).coeffs, t))
+        dR_rev = d(lambda s: rotor(s).reverse().coeffs, t)
+        rel("eq. 34", -(R.reverse() * dR * R.reverse()).coeffs, dR_rev)
+        Mt, dM = jax.jvp(lambda s: jnp.stack([(rotor(s) * Vector(jnp.eye(3)[k]) * rotor(
+            s).reverse()).full().coeffs[1:4] for k in range(3)], -1), (t,), (1.0,))
+        W = dM @ Mt.T
+        w_matrix = Bivector(jnp.stack([W[2, 1], W[0, 2], W[1, 0]]))
+        for w in (omega(t), w_matrix):
+            rel("eq. 36", (-0.5 * (w * R)).coeffs, dR.coeffs)
+        y, dy, ddy = point(t), d(point, t), d(lambda s: d(point, s), t)
+        w, dw = omega(t), Bivector(d(lambda s: omega(s).coeffs, t))
+        rel("eqs. 38–39", ga.point_velocity(y, com(t), w, d(com, t)), dy)
+        rel("§2.3.1 (acceleration)",
+            ga.point_acceleration(y, com(t), w, dw, d(lambda s: d(com, s), t)), ddy)
+    what = f"R = exp(B(t)), t ∈ {{{', '.join(f'{s:g}' for s in times)}}}, relative, vs autodiff"
+    check("Lasenby", "eq. 34", f"Ṙ† = −R†ṘR† ({what} of R̃(t))", "ga geometric product, reverse",
+          "closed form", err["eq. 34"], 1e-12)
+    check("Lasenby", "eq. 36", f"Ṙ = −½Ω_S R, Ω_S from −2ṘR̃ and from Ṁ Mᵀ ({what} of R(t))",
+          "ga.spatial_angular_velocity", "closed form", err["eq. 36"], 1e-12)
+    check("Lasenby", "eqs. 38–39", f"y = R x R̃ + d: ẏ = (y − d)·Ω_S + ḋ ({what} of y(t))",
+          "ga.point_velocity", "closed form", err["eqs. 38–39"], 1e-12)
+    check("Lasenby", "§2.3.1 (acceleration)", "ÿ = (y − d)·Ω̇_S + [(y − d)·Ω_S]·Ω_S + d̈ "
+          f"({what} of y(t) twice)", "ga.point_acceleration", "closed form",
+          err["§2.3.1 (acceleration)"], 1e-12)
+    return err
+
+
 def frames_noise_bound(n: int = 500, seed: int = 6) -> dict[str, float]:
     """Why the error grows with noise as the table shows: with fₖ = R eₖ + nₖ the linear map
     M = Σ fₖ(eᵏ)ᵀ that both methods read is R + δM, δM = Σ nₖ(eᵏ)ᵀ, ‖δM‖_F ≤ ‖N‖_F‖E⁻¹‖₂
@@ -772,6 +974,14 @@ def gait_study(out_dir: pathlib.Path, duration: float = 2.0, sigma: float = 0.00
 def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     out_dir = pathlib.Path(out_dir)
     parts = []
+    progress("rotors and forward kinematics")
+    fk = rotation_and_linkage_claims()
+    parts.append("### Rotors, rotated axes and forward kinematics (§1.2–1.4, eqs. 1–7, "
+                 "11–15)\n\nThe toolkit's rotors, rotor products and the linkage functions "
+                 "against right-handed rotation matrices (Rodrigues, scipy) about the rotated "
+                 "axes, 200 random cases each. The sign in eq. 15's ψ̃ = ψ ± π/2 is lost in "
+                 "the printed text; the numbers fix it as +π/2 (−π/2 misses the foot).\n\n"
+                 + _table(["claim", "max error"], [[k, f"{v:.1e}"] for k, v in fk.items()]))
     progress("geometric IK")
     parts.append("### Insect-leg IK: geometric vs arctan\n\n" + ik_study())
     eq30_erratum()
@@ -791,6 +1001,10 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     parts.append("### Angular velocity and acceleration from rotors (§2.4, eqs. 35, 42–47)\n\n"
                  "Against the rotation-matrix route (Ṙ_M R_Mᵀ by autodiff), |B| from 0 to 3: "
                  + ", ".join(f"{k}: {v:.1e}" for k, v in w.items()) + ".")
+    dr = rotor_derivative_claims()
+    parts.append("### Rotor and point derivatives (§2.3, eqs. 34, 36, 38–39)\n\nAgainst "
+                 "forward-mode autodiff of R = exp(B(t)) and y = R x R̃ + d, relative errors: "
+                 + ", ".join(f"{k}: {v:.1e}" for k, v in dr.items()) + ".")
     progress("Savitzky–Golay")
     parts.append("### Savitzky–Golay filter\n\n" + savgol_study())
     progress("inverse dynamics from markers")
