@@ -18,3 +18,4 @@ direct:               # optim.solve_direct on the nominal target, same start as 
 robots:
   - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,
      reference: arm_up, target: [0.6, 0.2, 0.5]}
+compare_efforts: true   # the nominal reach with ½‖τ‖², ½‖q̈‖², ½‖V̇‖² as its effort term

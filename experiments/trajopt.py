@@ -2,7 +2,10 @@
 Crocoddyl's ``arm_manipulation_fwddyn`` problem, then a batch of random targets, then the
 optimised torques played open loop in MuJoCo C; on the nominal target also the toolkit's
 direct single shooting with optax (``optim.solve_direct``: L-BFGS / Adam on spline knots,
-the variants of the config's ``direct`` section) from the same start.
+the variants of the config's ``direct`` section) from the same start, and (with
+``compare_efforts: true``) the reach with its effort term ½‖τ‖², ½‖q̈‖² or ½‖V̇‖² (the end
+effector's spatial acceleration), each solution measured in every effort and in the end
+effector's covariant jerk (a table and a plot).
 
 Usage: python experiments/trajopt.py [configs/trajopt_cpu.yaml] [--quick]
 
@@ -71,6 +74,91 @@ def build_problem(model, cfg: dict, robot: dict) -> optim.Problem:
         running=[optim.Residual(place, w["placement"]), optim.Residual(optim.state_error(), w["state"]),
                  optim.Residual(optim.control_error(), w["control"])],
         terminal=[optim.Residual(place, w["terminal"])])
+
+
+EFFORTS = ("torque", "joint_acceleration", "frame_acceleration")
+_SYMBOL = {"torque": "τ", "joint_acceleration": "q̈", "frame_acceleration": "V̇"}
+
+
+def build_objective(model, cfg: dict, robot: dict, effort: str) -> optim.Problem:
+    """The reach with its effort term ½w_u‖e‖² chosen: ``"torque"`` (e = τ, Crocoddyl's
+    control regularisation: the problem of `build_problem`), ``"joint_acceleration"``
+    (e = q̈) or ``"frame_acceleration"`` (e = V̇, the end effector's spatial acceleration,
+    Selig eq. 39)."""
+    if effort == "torque":
+        return build_problem(model, cfg, robot)
+    w = cfg["weights"]
+    place = optim.frame_placement(model, robot["frame"])
+    term = (optim.joint_acceleration(model) if effort == "joint_acceleration"
+            else optim.frame_acceleration(model, robot["frame"]))
+    return optim.Problem(
+        model, cfg["horizon"], cfg["dt"],
+        running=[optim.Residual(place, w["placement"]), optim.Residual(optim.state_error(), w["state"]),
+                 optim.Residual(term, w["control"])],
+        terminal=[optim.Residual(place, w["terminal"])])
+
+
+def trajectory_measures(model, frame: str, x, u, dt: float) -> dict:
+    """Of one trajectory x (T+1, 2nv), u (T, nv): ∫‖τ‖², ∫‖q̈‖², ∫‖V̇‖² (the frame's spatial
+    acceleration), ∫‖jerk‖² with Selig's covariant jerk ∇_V∇_V V = V̈ − ½[V, V̇] (eq. 40,
+    its sign corrected for spatial V; V̈ by central differences of V̇), by the rectangle rule."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.kinematics import frame_jacobian
+
+    nv = model.nv
+    xs, us = jnp.asarray(x[:-1]), jnp.asarray(u)
+    qdd = jax.vmap(optim.joint_acceleration(model), (0, 0, None))(xs, us, None)
+    Vdot = jax.vmap(optim.frame_acceleration(model, frame), (0, 0, None))(xs, us, None)
+    V = jax.vmap(lambda x: frame_jacobian(model, x[:nv], frame) @ x[nv:])(xs)
+    Vddot = (Vdot[2:] - Vdot[:-2]) / (2 * dt)
+    jerk = Vddot - 0.5 * jax.vmap(lambda a, b: algebra.bracket(a, b, "se3"))(V[1:-1], Vdot[1:-1])
+    integral = lambda y: float(dt * jnp.sum(y * y))  # noqa: E731
+    return dict(torque=integral(us), joint_acceleration=integral(qdd),
+                frame_acceleration=integral(Vdot), frame_jerk=integral(jerk),
+                frame_acceleration_norm=np.linalg.norm(np.asarray(Vdot), axis=-1).tolist())
+
+
+def compare_efforts(model, cfg: dict, robot: dict, x0, target) -> list[dict]:
+    """The nominal reach solved with each effort term of ``EFFORTS`` (box-DDP, same start),
+    every solution measured by every effort (`trajectory_measures`)."""
+    params = dict(target=SE3(SO3.identity(), jnp.asarray(target)), x_ref=x0)
+    rows = []
+    for effort in EFFORTS:
+        problem = build_objective(model, cfg, robot, effort)
+        t = time.perf_counter()
+        sol = jax.block_until_ready(optim.solve(problem, x0, params, max_iter=cfg["max_iter"],
+                                                tol=cfg["tol"]))
+        place = optim.frame_placement(model, robot["frame"])(sol.x[-1], None, params)
+        rows.append(dict(effort=effort, converged=bool(sol.converged),
+                         iterations=int(sol.iterations), cost=float(sol.cost),
+                         first_call_s=time.perf_counter() - t,
+                         final_placement_error=float(jnp.linalg.norm(place)),
+                         **trajectory_measures(model, robot["frame"], np.asarray(sol.x),
+                                               np.asarray(sol.u), cfg["dt"])))
+        _say(f"effort {effort}: " + json.dumps({k: v for k, v in rows[-1].items()
+                                                 if k != "frame_acceleration_norm"}))
+    return rows
+
+
+def plot_efforts(rows: list[dict], dt: float, path: pathlib.Path) -> None:
+    """‖V̇(t)‖ of the end effector for each effort term."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for r in rows:
+        a = np.asarray(r["frame_acceleration_norm"])
+        ax.plot(dt * np.arange(len(a)), a, label=f"min ½‖{_SYMBOL[r['effort']]}‖²")
+    ax.set_xlabel("time (s)")
+    ax.set_yscale("log")
+    ax.set_ylabel("end-effector ‖V̇‖ (ω̇ rad/s² and v̇ m/s² together)")
+    ax.set_title("Reach: the effort term's effect on the end effector's acceleration")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def targets(robot: dict, cfg: dict) -> np.ndarray:
@@ -248,14 +336,17 @@ def run(cfg: dict, quick: bool = False) -> dict:
         q, qd = validate_mujoco(urdf, cfg, x0, ours["u"])
         mj = dict(max_joint_error=float(np.max(np.abs(q - ours["x"][:, :model.nv]))),
                   max_velocity_error=float(np.max(np.abs(qd - ours["x"][:, model.nv:]))))
+        efforts = (compare_efforts(model, cfg, robot, x0, tgts[0])
+                   if cfg.get("compare_efforts") else [])
         entry = dict(robot=robot["name"], ours={k: ours[k] for k in ("nominal", "batch")},
-                     direct=direct, crocoddyl=croc, mujoco_open_loop=mj,
+                     direct=direct, crocoddyl=croc, mujoco_open_loop=mj, efforts=efforts,
                      load_average=list(os.getloadavg()))
         if croc is not None:
             ratio = np.asarray(ours["batch"]["cost"]) / np.asarray(croc["batch"]["cost"])
             entry["cost_ratio"] = dict(max=float(ratio.max()), median=float(np.median(ratio)),
                                        within_1pct=int(np.sum(ratio <= 1.01)), n=len(ratio))
-        _say(json.dumps({k: v for k, v in entry.items() if k not in ("ours", "direct")},
+        _say(json.dumps({k: v for k, v in entry.items()
+                         if k not in ("ours", "direct", "efforts")},
                         default=str))
         res["robots"].append(entry)
     return res
@@ -307,6 +398,18 @@ def markdown(res: dict) -> str:
         lines += ["", f"Open-loop torques in MuJoCo C (same dt, Euler): max joint error "
                   f"{mj['max_joint_error']:.2e} rad, max velocity error "
                   f"{mj['max_velocity_error']:.2e} rad/s.", ""]
+        if r.get("efforts"):
+            lines += ["The same reach with each effort term (weight w_u on ½‖τ‖², ½‖q̈‖² or "
+                      "½‖V̇‖², V̇ the end effector's spatial acceleration), every solution "
+                      "measured by every effort (∫ over the horizon; jerk V̈ − ½[V, V̇], "
+                      "Selig eq. 40 corrected):", "",
+                      "| minimised | converged | iterations | ∫‖τ‖² | ∫‖q̈‖² | ∫‖V̇‖² | "
+                      "∫‖jerk‖² | final placement error |", "|---|---|---|---|---|---|---|---|"]
+            lines += [f"| {e['effort']} | {e['converged']} | {e['iterations']} | "
+                      f"{e['torque']:.4g} | {e['joint_acceleration']:.4g} | "
+                      f"{e['frame_acceleration']:.4g} | {e['frame_jerk']:.4g} | "
+                      f"{e['final_placement_error']:.2e} |" for e in r["efforts"]]
+            lines += ["", f"![effort terms]({r['robot']}_efforts.png)", ""]
     return "\n".join(lines)
 
 
@@ -320,6 +423,9 @@ def main(argv=None):
     out = pathlib.Path(cfg["out_dir"])
     out.mkdir(parents=True, exist_ok=True)
     (out / "trajopt.json").write_text(json.dumps(res, indent=1, default=float))
+    for r in res["robots"]:
+        if r.get("efforts"):
+            plot_efforts(r["efforts"], cfg["dt"], out / f"{r['robot']}_efforts.png")
     (out / "trajopt.md").write_text(markdown(res))
     _say(f"wrote {out / 'trajopt.md'}")
 
