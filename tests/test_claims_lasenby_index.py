@@ -124,3 +124,21 @@ def test_rotor_derivative_claims_fail_exactly_where_broken(monkeypatch, mutation
     ledger, failing = _failing(lasenby.rotor_derivative_claims, RATES)
     assert failing == fails
     assert _verdicts(ledger, "eq. 3") == ["eq. 34" not in fails, "eq. 36" not in fails]
+
+
+def test_angular_momentum_claims_fail_for_a_wrong_inertia_or_commutator_sign(monkeypatch):
+    """Eqs. 40–41 pass; an inertia operator scaled by 1.01 fails eq. 40, and the gyroscopic
+    commutator with its sign flipped fails eq. 41 while eq. 40 holds."""
+    from lietorch_cartan import ga
+    from lietorch_cartan.reproduce import lasenby
+
+    assert all(c.passed for c in _run(lasenby.angular_momentum_claims).claims)
+    apply = ga.apply_inertia
+    monkeypatch.setattr(ga, "apply_inertia", lambda J, B: apply(1.01 * J, B))
+    ledger = _run(lasenby.angular_momentum_claims)
+    assert _verdicts(ledger, "eq. 40") == [False]
+    monkeypatch.setattr(ga, "apply_inertia", apply)
+    monkeypatch.setattr(ga, "inertial_torque", lambda R, J, w, wd: R.apply(ga.Bivector(
+        -ga.commutator(apply(J, w), w).coeffs + apply(J, wd).coeffs)))
+    ledger = _run(lasenby.angular_momentum_claims)
+    assert _verdicts(ledger, "eq. 40") == [True] and _verdicts(ledger, "eq. 41") == [False]

@@ -694,6 +694,48 @@ def rotor_derivative_claims(times=(0.0, 0.4, 1.3), seed: int = 9) -> dict:
     return err
 
 
+def angular_momentum_claims(n_points: int = 9, seed: int = 12) -> dict:
+    """§2.3: eq. 40, the inertia operator 𝓘(B) = Σ m x∧(x·B) of a cloud of point masses by
+    geometric products, against ``ga.apply_inertia`` with the inertia tensor of the same
+    cloud; eq. 41, τ = L̇ for L = R𝓘(Ω_B)R̃ (body rotating about its centre of mass), with
+    ``ga.inertial_torque`` against autodiff of L(t) along a rotor path (Ω_B = −2R̃Ṙ). O(1)
+    values: 1e-12."""
+    from lietorch_cartan.ga import (Bivector, Vector, apply_inertia, body_angular_velocity,
+                                    exp, inertial_torque)
+    from lietorch_cartan.ga import Rotor
+
+    rng = np.random.default_rng(seed)
+    x, m = rng.normal(size=(n_points, 3)), rng.uniform(0.2, 1.0, n_points)
+    J = np.einsum("k,kij->ij", m, np.einsum("ki,ki->k", x, x)[:, None, None] * np.eye(3)
+                  - x[:, :, None] * x[:, None, :])
+    B = Bivector(jnp.asarray(rng.normal(size=3)))
+    cloud = sum(float(mk) * (Vector(jnp.asarray(xk)) ^ (Vector(jnp.asarray(xk)) | B)).coeffs
+                for mk, xk in zip(m, x))
+    err = {"eq. 40": float(jnp.abs(cloud - apply_inertia(jnp.asarray(J), B).coeffs).max())}
+    c = jnp.asarray(rng.normal(size=(3, 3)))
+    path = lambda t: c[0] + c[1] * t + c[2] * jnp.sin(2 * t)  # noqa: E731
+    rotor = lambda t: exp(Bivector(path(t)))  # noqa: E731
+
+    def omega_b(t):
+        R, dR = jax.jvp(lambda s: rotor(s).coeffs, (t,), (1.0,))
+        return body_angular_velocity(Rotor(R), Rotor(dR)).coeffs
+
+    def momentum(t):
+        return rotor(t).apply(apply_inertia(jnp.asarray(J), Bivector(omega_b(t)))).coeffs
+
+    t = jnp.asarray(0.3)
+    dL = jax.jvp(momentum, (t,), (1.0,))[1]
+    tau = inertial_torque(rotor(t), jnp.asarray(J), Bivector(omega_b(t)),
+                          Bivector(jax.jvp(omega_b, (t,), (1.0,))[1])).coeffs
+    err["eq. 41"] = float(jnp.abs(tau - dL).max() / jnp.abs(dL).max())
+    check("Lasenby", "eq. 40", f"𝓘(B) = Σ m x∧(x·B) ({n_points} point masses, geometric "
+          "products) = the inertia tensor's action", "ga.apply_inertia", "closed form",
+          err["eq. 40"], 1e-12)
+    check("Lasenby", "eq. 41", "τ = R[𝓘(Ω̇_B) + 𝓘(Ω_B)×Ω_B]R̃ = L̇, L = R𝓘(Ω_B)R̃ (autodiff along "
+          "a rotor path; relative)", "ga.inertial_torque", "closed form", err["eq. 41"], 1e-12)
+    return err
+
+
 def frames_noise_bound(n: int = 500, seed: int = 6) -> dict[str, float]:
     """Why the error grows with noise as the table shows: with fₖ = R eₖ + nₖ the linear map
     M = Σ fₖ(eᵏ)ᵀ that both methods read is R + δM, δM = Σ nₖ(eᵏ)ᵀ, ‖δM‖_F ≤ ‖N‖_F‖E⁻¹‖₂
@@ -1005,6 +1047,10 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     parts.append("### Rotor and point derivatives (§2.3, eqs. 34, 36, 38–39)\n\nAgainst "
                  "forward-mode autodiff of R = exp(B(t)) and y = R x R̃ + d, relative errors: "
                  + ", ".join(f"{k}: {v:.1e}" for k, v in dr.items()) + ".")
+    am = angular_momentum_claims()
+    parts.append("### Angular momentum and torque (§2.3, eqs. 40–41)\n\n𝓘 of a point-mass "
+                 "cloud by geometric products against the inertia tensor; τ against L̇ by "
+                 "autodiff: " + ", ".join(f"{k}: {v:.1e}" for k, v in am.items()) + ".")
     progress("Savitzky–Golay")
     parts.append("### Savitzky–Golay filter\n\n" + savgol_study())
     progress("inverse dynamics from markers")
