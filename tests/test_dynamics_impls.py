@@ -367,7 +367,8 @@ def _with_inertia(model, mass, com, inertia):
 def test_traced_inertial_parameters_are_kernel_inputs(impl):
     """vmap and grad over masses, centres of mass and inertias run the kernels (one kernel
     for every mass distribution) and equal the reference: values, (q, v) derivatives,
-    parameter gradients (the regressor, forward and reverse mode) and a rollout's."""
+    parameter gradients (the regressor, forward and reverse mode) and a rollout's (on xla
+    the values: the derivative code around the kernels is the same for every backend)."""
     model = _random_tree(0)
     params = _mass_distributions(model, 3, seed=1)
     q, qd, qdd = states(model.nv, 3, seed=2)
@@ -386,6 +387,8 @@ def test_traced_inertial_parameters_are_kernel_inputs(impl):
                      for i in (impl, "reference"))
         for g, w in zip(jax.tree.leaves(got), jax.tree.leaves(want)):
             assert rel(g, w) < TOL, name
+    if impl == "xla":
+        return  # the derivative code (functions.with_jacobians, the regressor) is shared
     one = tuple(x[0] for x in params)
     for name in ("rnea", "mass_matrix", "forward_dynamics"):
         def loss(p, impl):

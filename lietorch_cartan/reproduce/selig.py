@@ -890,6 +890,10 @@ def run(out_dir: pathlib.Path, progress) -> str:
     frames = frame_claims()
     progress("the Lie algebra (§2) and the first integrals")
     basics = lie_algebra_claims()
+    progress("exponential motions (eqs. 16–17, 64–74, 87–90)")
+    motions = exponential_motion_claims()
+    progress("first variation on a non-stationary curve (eq. 51)")
+    variation = first_variation_claims()
     table = lambda d: "\n".join(["| check | value |", "|---|---|"]  # noqa: E731
                                   + [f"| {k} | {v:.1e} |" for k, v in d.items()])
     return f"""
@@ -969,6 +973,30 @@ stay constant.
 
 {table(basics)}
 
+### Velocities of exponential motions (eqs. 16–17, 64–65, 67–74, 87–90)
+
+G = exp(S(t)) with S quadratic in t: ĠG⁻¹ (Taylor-mode autodiff of the matrices) is S_d =
+dexp(S)Ṡ (eq. 17) and the ad-series of eq. 16. The planar generators s₁ = (0, i), s₂ = (0, j),
+s₃ = (k, 0): eqs. 71–73 against scipy's expm and the toolkit's exp, eq. 74 with its ad. A
+screw of pitch h splits into commuting rotation and translation (eqs. 64–65). The motions
+e^{{tA₁}}e^{{tA₂}} (eqs. 66, 86, 91) with generic (oblique, offset) axes: V, V̇, V̈, G⁻¹V̈G from
+eqs. 67–69 and 87–90 (scipy expm, matrix commutators) against the toolkit's jets and
+autodiff of its G(t); eqs. 87–89 are read with ω₁, ω₂ for the printed s₁, s₂ and eq. 89's
+lost bracket restored (typographical: the printed symbols have no value of their own).
+
+{table(motions)}
+
+### The first variation on a non-stationary curve (eq. 51 with eqs. 53–56)
+
+Oblique bevel gears in SE(3) (eq. 86, not stationary), G_ε = exp(εη(t))G(t) with the η of the
+stationarity table (η, η̇ = 0 at t = 0, 2): dJ/dε at 0 by forward mode of J(ε), V_ε from
+autodiff of the 4×4 matrices (no linearisation), against ∫⟨η, V⁽³⁾ + [V̈, V]⟩_Q dt, the
+integrand of eq. 51 reduced by eqs. 53–56 (with the printed eq. 40 the ∇-form reduces to
+exactly this); both by Simpson on 401 samples, relative to ‖Q‖₂∫|η||V⁽³⁾ + [V̈, V]|dt (the
+residual falls 16-fold from 201 to 401 samples: quadrature, h⁴).
+
+{table(variation)}
+
 ### Interpolation: acceleration cost and jerk through the same data
 
 G0, G1, V0, V1 generic, T = 1.3; costs by Simpson's rule on 101 samples. ω̇ is the rotational
@@ -978,3 +1006,230 @@ constant V (zero cost) but misses the end velocities.
 
 {costs}
 """
+
+
+# ---- velocities of exponential motions (eqs. 16–17, 64–74, 87–90) -----------------------
+
+def _spatial_jet(G_of, vee, order: int = 2):
+    """(V, V̇, V̈)[:order + 1] at t, V = ĠG⁻¹, from the Taylor-mode derivatives (``jax.
+    experimental.jet``) of the matrix G_of(t): V̇ = G̈G⁻¹ − V², V̈ = G⃛G⁻¹ − G̈G⁻¹V − V̇V − VV̇
+    (the independent route: no formula of the paper, not the toolkit's velocities)."""
+    from jax.experimental import jet
+
+    def derivatives(t):
+        G, (d1, d2, d3) = jet.jet(G_of, (t,), ((1.0, 0.0, 0.0),))
+        Gi = np.linalg.inv(np.asarray(G))
+        V = np.asarray(d1) @ Gi
+        dV = np.asarray(d2) @ Gi - V @ V
+        ddV = np.asarray(d3) @ Gi - np.asarray(d2) @ Gi @ V - dV @ V - V @ dV
+        return [np.asarray(vee(jnp.asarray(M))) for M in (V, dV, ddV)][:order + 1]
+
+    return derivatives
+
+
+def exponential_motion_claims(t0: float = 0.7) -> dict[str, float]:
+    """Eq. 17 (ĠG⁻¹ = S_d = dexp(S)Ṡ) and eq. 16 (its ad-series) on G = exp(S(t)), S quadratic
+    in t, in SE(3) and SE(2); eqs. 71–73 (the planar exponentials, s₁, s₂ the translations
+    along i, j, s₃ the rotation about k) in the 4×4/3×3 and the adjoint representation,
+    against scipy's ``expm`` and the toolkit's exp; eq. 74's brackets with the toolkit's ad;
+    eq. 64 (a finite-pitch screw = a rotation plus a translation along its axis, commuting)
+    and eq. 65 (``coaxial_screw``); eqs. 67–69 (``translation_rotation``, generic v, ω, axis
+    off the origin) and eqs. 87–90 (``bevel_gears``, oblique axes, SO(3) and SE(3), and
+    ``two_screws`` with offsets and pitches) in closed form (scipy ``expm`` of the matrices,
+    the 4×4/3×3 commutators) against the toolkit's jets and Taylor-mode autodiff of its G(t)
+    (``_spatial_jet``). Exact autodiff, O(1) values, series to order 30 (remainder ≲ 3³¹/32!
+    ≈ 1e-21): 1e-12."""
+    import scipy.linalg
+
+    from lietorch_cartan import algebra
+    from lietorch_cartan.curves import closed_form as cf
+    from lietorch_cartan.curves.invariants import first_integral
+    from lietorch_cartan.groups import SE2, SE3, SO3
+
+    expm = lambda M: scipy.linalg.expm(np.asarray(M))  # noqa: E731
+    comm = lambda A, B: A @ B - B @ A  # noqa: E731
+    out = {}
+    # eqs. 16–17: G = exp(S(t)), S quadratic in t (generic, [S, Ṡ] ≠ 0)
+    s0, s1, s2 = (jnp.array(v) for v in ([0.3, -0.2, 0.5, 0.1, 0.4, -0.3],
+                                          [0.7, 0.4, -0.6, 0.5, -0.2, 0.8],
+                                          [-0.5, 0.9, 0.3, -0.4, 0.6, 0.2]))
+    e17, e16 = 0.0, 0.0
+    for group, name, idx in ((SE3, "se3", slice(None)), (SE2, "se2", np.array([2, 3, 4]))):
+        S = lambda t, idx=idx: (s0 + t * s1 + t * t * s2)[idx]  # noqa: E731
+        V = _spatial_jet(lambda t, S=S, g=group: g.exp(S(t)).as_matrix(), group.vee,
+                         0)(t0)[0]
+        dS = jax.jacfwd(S)(t0)
+        e17 = max(e17, float(jnp.abs(V - algebra.dexp(S(t0), name) @ dS).max()))
+        if group is SE3:
+            e16 = float(jnp.abs(V - algebra.dexp_series(SE3.ad(S(t0)), 30) @ dS).max())
+    out["eq. 17: ĠG⁻¹ − dexp(S)Ṡ, SE(3) and SE(2)"] = e17
+    out["eq. 16: ĠG⁻¹ − Σ ad(S)ⁱṠ/(i+1)!, SE(3)"] = e16
+    # eqs. 71–74: s₁ = (0, i), s₂ = (0, j), s₃ = (k, 0); SE2 coordinates (ω, vx, vy)
+    theta = 1.3
+    e71 = 0.0
+    for group, basis in ((SE2, np.eye(3)[[1, 2, 0]]), (SE3, np.eye(6)[[3, 4, 2]])):
+        for k, s in enumerate(jnp.asarray(basis)):
+            g = group.exp(theta * s)
+            for A, M in ((group.hat(s), g.as_matrix()), (group.ad(s), g.adjoint())):
+                A = np.asarray(A)
+                I = np.eye(len(A))
+                closed = (I + theta * A if k < 2
+                          else I + np.sin(theta) * A + (1 - np.cos(theta)) * A @ A)
+                e71 = max(e71, np.abs(expm(theta * A) - closed).max(),
+                          np.abs(np.asarray(M) - closed).max())
+    out["eqs. 71–73: e^{θ ad sᵢ} − closed form (scipy, toolkit exp)"] = float(e71)
+    e74 = 0.0
+    for group, basis in ((SE2, np.eye(3)[[1, 2, 0]]), (SE3, np.eye(6)[[3, 4, 2]])):
+        a1, a2, a3 = (np.asarray(group.ad(jnp.asarray(s))) for s in basis)
+        e74 = max(e74, np.abs(comm(a1, a2)).max(), np.abs(comm(a1, a3) + a2).max(),
+                  np.abs(comm(a2, a3) - a1).max())
+    out["eq. 74: [ad s₁, ad s₃] + ad s₂, [ad s₂, ad s₃] − ad s₁"] = float(e74)
+    # eq. 64: X = (ω, q × ω + hω) = (ω, q × ω) + (0, hω), the two commuting; eq. 65
+    w, q, h = np.array([0.6, -0.8, 0.5]), np.array([0.3, 1.1, -0.4]), 0.35
+    X = np.asarray(cf.screw(jnp.asarray(w), jnp.asarray(q), h))
+    rot = np.concatenate([w, np.cross(q, w)])
+    tr = np.concatenate([np.zeros(3), h * w])
+    hat = lambda s: np.asarray(SE3.hat(jnp.asarray(s)))  # noqa: E731
+    split = [np.abs(X - rot - tr).max(), np.abs(comm(hat(rot), hat(tr))).max(),
+             np.abs(algebra.bracket(jnp.asarray(rot), jnp.asarray(tr), "se3")).max()]
+    for a, b in ((1.3, 0.7), (-0.4, 2.1)):
+        E = expm(hat(a * rot + b * tr))
+        split += [np.abs(expm(hat(a * rot)) @ expm(hat(b * tr)) - E).max(),
+                  np.abs(np.asarray(SE3.exp(jnp.asarray(a * rot)).as_matrix()
+                                    @ SE3.exp(jnp.asarray(b * tr)).as_matrix()) - E).max(),
+                  np.abs(np.asarray(SE3.exp(jnp.asarray(a * rot + b * tr)).as_matrix())
+                         - E).max()]
+    out["eq. 64: X − rotation − translation, their bracket, exp split"] = float(max(split))
+    th1, th2 = (0.2, -0.5, 0.3, 0.4), (0.1, 0.6, -0.2, 0.5)
+    u = w / np.linalg.norm(w)
+    r_u, t_u = np.concatenate([u, np.cross(q, u)]), np.concatenate([np.zeros(3), u])
+    poly = lambda c, t: sum(ck * t**k for k, ck in enumerate(c))  # noqa: E731
+    G65, V65 = cf.coaxial_screw(t0, u, q, th1, th2)
+    dpoly = lambda c: sum(k * ck * t0 ** (k - 1) for k, ck in enumerate(c) if k)  # noqa: E731
+    Vauto = _spatial_jet(lambda t: cf.coaxial_screw(t, u, q, th1, th2)[0].as_matrix(),
+                         SE3.vee, 0)(t0)[0]
+    out["eq. 65: coaxial screw G, V − closed form"] = float(max(
+        np.abs(np.asarray(G65.as_matrix()) - expm(hat(poly(th1, t0) * r_u + poly(th2, t0)
+                                                       * t_u))).max(),
+        np.abs(np.asarray(V65) - dpoly(th1) * r_u - dpoly(th2) * t_u).max(),
+        np.abs(np.asarray(Vauto) - dpoly(th1) * r_u - dpoly(th2) * t_u).max()))
+
+    def product_closed_form(A1, A2, t, vee):
+        """Eqs. 87–90 (67–69 with A1 = ad v, A2 = ad ω) for G = e^{tA1}e^{tA2}, matrices."""
+        E1, E2 = expm(t * A1), expm(t * A2)
+        Ad = lambda E, M: E @ M @ np.linalg.inv(E)  # noqa: E731
+        b2 = comm(A1, comm(A1, A2))
+        return ([vee(A1 + Ad(E1, A2)), vee(Ad(E1, comm(A1, A2))), vee(Ad(E1, b2))],
+                vee(Ad(np.linalg.inv(E2), b2)), E1 @ E2)
+
+    def motion_error(fn, A1, A2, group):
+        vee = lambda M: np.asarray(group.vee(jnp.asarray(M)))  # noqa: E731
+        jet_cf, X_cf, G_cf = product_closed_form(A1, A2, t0, vee)
+        G, *jet = fn(t0)
+        auto = _spatial_jet(lambda t: fn(t)[0].as_matrix(), group.vee)(t0)
+        return max([np.abs(np.asarray(G.as_matrix()) - G_cf).max()]
+                   + [np.abs(np.asarray(a) - c).max() for a, c in zip(jet, jet_cf)]
+                   + [np.abs(np.asarray(a) - c).max() for a, c in zip(auto, jet_cf)]
+                   + [np.abs(np.asarray(first_integral(G, jet[2])) - X_cf).max()])
+
+    v, om, p = [1.0, 0.3, -0.2], [0.2, 0.4, -1.0], [0.5, -0.3, 0.2]
+    out["eqs. 67–69: translation × rotation, V, V̇, V̈ − closed form"] = float(motion_error(
+        lambda t: cf.translation_rotation(t, v, om, p, jet=True),
+        hat(np.concatenate([np.zeros(3), v])), hat(np.concatenate([om, np.cross(p, om)])), SE3))
+    w1, w2, al1, al2 = np.array([0.0, 0.6, 0.8]), np.array([0.5, -0.3, 0.7]), 1.3, 0.7
+    d1, q1, h1 = np.array([0.2, 0.0, 0.9]), np.array([0.1, -0.4, 0.0]), 0.3
+    d2, q2, h2 = np.array([1.1, 0.3, 0.0]), np.array([0.0, 0.5, 0.2]), -0.2
+    screw = lambda d, q, h: hat(np.concatenate([d, np.cross(q, d) + h * d]))  # noqa: E731
+    out["eqs. 87–90: bevel gears / two screws, V, V̇, V̈, G⁻¹V̈G − closed form"] = float(max(
+        motion_error(lambda t: cf.bevel_gears(t, w1, w2, al1, al2, jet=True),
+                     np.asarray(SO3.hat(jnp.asarray(al1 * w1))),
+                     np.asarray(SO3.hat(jnp.asarray(al2 * w2))), SO3),
+        motion_error(lambda t: cf.bevel_gears(t, w1, w2, al1, al2, group=SE3, jet=True),
+                     screw(al1 * w1, np.zeros(3), 0.0), screw(al2 * w2, np.zeros(3), 0.0), SE3),
+        motion_error(lambda t: cf.two_screws(t, d1, q1, h1, d2, q2, h2, jet=True),
+                     screw(d1, q1, h1), screw(d2, q2, h2), SE3)))
+    rows = (
+        ("eq. 17", "ĠG⁻¹ = S_d = dexp(S)Ṡ for G = exp(S(t)), S quadratic in t, [S, Ṡ] ≠ 0 "
+         "(autodiff of the 4×4 / 3×3 matrices)", "algebra.dexp (SE3 / SE2.jacobian_left)",
+         "finite differences"),
+        ("eq. 16", "S_d = Σ ad(S)ⁱṠ/(i+1)! (series to order 30 with the toolkit's ad)",
+         "algebra.dexp_series, groups.SE3.ad", "finite differences"),
+        ("eqs. 71–73", "e^{θ ad s₁,₂} = I + θ ad s₁,₂ (translations), e^{θ ad s₃} = I + sin θ "
+         "ad s₃ + (1 − cos θ) ad(s₃)² (rotation), in SE(2) and SE(3), matrix and adjoint "
+         "representations (scipy expm; the toolkit's exp)", "groups.SE2 / SE3 exp, hat, ad",
+         "closed form"),
+        ("eq. 74", "ad s₁, ad s₂ commute; [ad s₁, ad s₃] = −ad s₂, [ad s₂, ad s₃] = ad s₁ "
+         "(SE(2) and SE(3))", "groups.SE2.ad, groups.SE3.ad", "closed form"),
+        ("eq. 64", "a screw of pitch h is the rotation (ω, q × ω) plus the translation (0, hω) "
+         "along its axis; they commute, so e^{θ₁ rot + θ₂ tr} = e^{θ₁ rot}e^{θ₂ tr}",
+         "curves.closed_form.screw, algebra.bracket, groups.SE3.exp", "closed form"),
+        ("eq. 65", "coaxial screw: G = e^{θ₁ rot + θ₂ tr} (scipy expm), V = θ̇₁ rot + θ̇₂ tr "
+         "(and autodiff), θ₁, θ₂ cubics", "curves.closed_form.coaxial_screw", "closed form"),
+        ("eqs. 67–69", "G = e^{t ad v}e^{t ad ω} (v, ω oblique, axis off the origin): V, V̇, "
+         "V̈ (= 0) as printed, against the toolkit's jet and autodiff of G",
+         "curves.closed_form.translation_rotation", "closed form"),
+        ("eqs. 87–90", "two exponentials (bevel gears with oblique axes in SO(3), SE(3); two "
+         "offset screws with pitch): V, V̇, V̈ and G⁻¹V̈G = α₁²α₂e^{−α₂t ad ω₂}[ad ω₁, [ad ω₁, "
+         "ad ω₂]]e^{α₂t ad ω₂}, reading ω₁, ω₂ for the printed s₁ (eq. 87), s₂ (eq. 88) and "
+         "restoring eq. 89's bracket", "curves.closed_form.bevel_gears / two_screws",
+         "closed form"))
+    for (label, statement, where, method), value in zip(rows, out.values()):
+        check("Selig", label, statement, where, method, value, 1e-12)
+    return out
+
+
+def first_variation_claims(n: int = 401, T: float = 2.0) -> dict[str, float]:
+    """Eq. 51 reduced by eqs. 53–56: on a NON-stationary curve (bevel gears with oblique axes,
+    eq. 86 in SE(3)) and for G_ε = exp(εη(t))G(t) with η, η̇ = 0 at the ends, dJ/dε at 0 of
+    J = ½∫⟨V̇_ε, V̇_ε⟩_Q dt (V_ε = Ġ_εG_ε⁻¹ by autodiff of the 4×4 matrices, d/dε by forward
+    mode: no linearisation) equals ∫⟨η, V⁽³⁾ + [V̈, V]⟩_Q dt (the toolkit's V, V̈ jet, V⁽³⁾
+    by autodiff of V̈), for Q_p with (α, β) = (1, 1), (0, 1). Both sides by Simpson on n = 401
+    samples of different smooth integrands: h⁴ ≈ 6e-10 times bounds ≲ 1e3 ⇒ 1e-6 relative to
+    ‖Q‖₂∫|η||V⁽³⁾ + [V̈, V]|dt; and |dJ/dε| ≥ 1e-2 of that (the curve is not stationary)."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.curves import closed_form as cf
+    from lietorch_cartan.curves.invariants import simpson
+    from lietorch_cartan.groups import SE3
+
+    ts = jnp.linspace(0.0, T, n)
+    c0 = jnp.array([0.4, -0.3, 0.2, 0.5, 0.1, -0.6])
+    c1 = jnp.array([-0.2, 0.5, 0.3, 0.1, -0.4, 0.2])
+    eta = lambda t: (t * (T - t) / T**2) ** 3 * 20.0 * (c0 + t * c1)  # noqa: E731
+    curve = lambda t: cf.bevel_gears(t, [0.0, 0.0, 1.0], [0.6, 0.0, 0.8], 1.0, 0.7,  # noqa
+                                     group=SE3, jet=True)
+
+    def dV_eps(eps, t):
+        G = lambda u: SE3.exp(eps * eta(u)).as_matrix() @ curve(u)[0].as_matrix()  # noqa
+        V = lambda u: SE3.vee(jax.jacfwd(G)(u) @ jnp.linalg.inv(G(u)))  # noqa: E731
+        return jax.jacfwd(V)(t)
+
+    @jax.jit
+    def sides(Q):
+        J = lambda eps: 0.5 * simpson(jnp.einsum(  # noqa: E731
+            "ti,ij,tj->t", *(lambda d: (d, Q, d))(jax.vmap(lambda t: dV_eps(eps, t))(ts))), ts)
+        _, V, _, ddV = jax.vmap(curve)(ts)
+        dddV = jax.vmap(jax.jacfwd(lambda t: curve(t)[3]))(ts)
+        E = dddV + jax.vmap(lambda a, b: algebra.bracket(a, b, "se3"))(ddV, V)
+        e = jax.vmap(eta)(ts)
+        scale = jnp.linalg.norm(Q, 2) * simpson(jnp.linalg.norm(e, axis=-1)
+                                                * jnp.linalg.norm(E, axis=-1), ts)
+        return jax.jacfwd(J)(0.0), simpson(jnp.einsum("ti,ij,tj->t", e, Q, E), ts), scale
+
+    out = {}
+    for a, b in ((1.0, 1.0), (0.0, 1.0)):
+        lhs, rhs, scale = sides(algebra.bi_invariant_metric(a, b))
+        out[f"eq. 51: error of dJ/dε = ∫⟨η, V⁽³⁾ + [V̈, V]⟩ (relative), α = {a:g}, "
+            f"β = {b:g}"] = float(abs(lhs - rhs) / scale)
+        out[f"eq. 51: size of dJ/dε (relative), α = {a:g}, β = {b:g}"] = float(abs(lhs) / scale)
+    where = "curves.closed_form.bevel_gears (jet), algebra.bracket, algebra.bi_invariant_metric"
+    for key, value in out.items():
+        metric = key.split("), ")[-1]
+        if key.startswith("eq. 51: error"):
+            check("Selig", "eq. 51 (first variation)", "oblique bevel gears (not stationary): "
+                  "dJ/dε under end-fixing variations exp(εη)G = ∫⟨η, V⁽³⁾ + [V̈, V]⟩_Q dt "
+                  f"(eq. 51 with eqs. 53–56), {metric}", where, "finite differences", value,
+                  1e-6)
+        else:
+            check("Selig", "eq. 51 (non-zero)", f"the same dJ/dε is ≠ 0 (≥ 1e-2), {metric}",
+                  where, "finite differences", value, 1e-2, bound="lower")
+    return out

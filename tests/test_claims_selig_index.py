@@ -1,0 +1,115 @@
+"""Mutation tests for the Selig claims of ``selig.exponential_motion_claims`` (eqs. 16–17,
+64–65, 67–74, 87–90) and ``first_variation_claims`` (eq. 51): each deliberately broken
+implementation fails exactly the claims that check it (that every claim passes unbroken is
+tests/test_claims.py::test_report_section_every_claim_passes[selig])."""
+
+import jax.numpy as jnp
+import pytest
+from test_claims import _run, _verdicts
+
+LABELS = ("eq. 17", "eq. 16", "eqs. 71–73", "eq. 74", "eq. 64", "eq. 65", "eqs. 67–69",
+          "eqs. 87–90")
+
+
+def _failing(ledger):
+    """The labels whose claims failed; each label is recorded exactly once."""
+    assert sorted(c.label for c in ledger.claims) == sorted(LABELS)
+    return {label for label in LABELS if not all(_verdicts(ledger, label))}
+
+
+def _body_dexp(monkeypatch):
+    """dexp(−S) = the right Jacobian: the body velocity G⁻¹Ġ passed off as ĠG⁻¹."""
+    from lietorch_cartan import algebra
+
+    original = algebra.dexp
+    monkeypatch.setattr(algebra, "dexp", lambda xi, name, order=None: original(-xi, name, order))
+
+
+def _se2_ad_sign(monkeypatch):
+    from lietorch_cartan.groups import SE2
+
+    original = SE2.ad
+    monkeypatch.setattr(SE2, "ad", staticmethod(lambda xi: -original(xi)))
+
+
+def _se3_ad_sign(monkeypatch):
+    from lietorch_cartan.groups import SE3
+
+    original = SE3.ad
+    monkeypatch.setattr(SE3, "ad", staticmethod(lambda xi: -original(xi)))
+
+
+def _product_dV_sign(monkeypatch):
+    """V̇ = Ad(e^{ts₁})[s₂, s₁] (the bracket reversed) in the product-of-exponentials jet."""
+    from lietorch_cartan.curves import closed_form as cf
+
+    original = cf.product_of_exponentials
+
+    def wrong(t, s1, s2, group=cf.SE3, jet=False):
+        out = original(t, s1, s2, group, jet)
+        return out if not jet else (out[0], out[1], -out[2], out[3])
+
+    monkeypatch.setattr(cf, "product_of_exponentials", wrong)
+
+
+def _screw_pitch_off_axis(monkeypatch):
+    """The pitch term h·eₓ instead of h·ω: no longer a translation along the axis."""
+    from lietorch_cartan.curves import closed_form as cf
+
+    original = cf.screw
+
+    def wrong(direction, point=(0.0, 0.0, 0.0), pitch=0.0):
+        return original(direction, point, 0.0) + pitch * jnp.array([0, 0, 0, 1.0, 0, 0])
+
+    monkeypatch.setattr(cf, "screw", wrong)
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (_body_dexp, {"eq. 17"}),
+    (_se2_ad_sign, {"eqs. 71–73", "eq. 74"}),
+    (_se3_ad_sign, {"eq. 16", "eqs. 71–73", "eq. 74"}),
+    (_product_dV_sign, {"eqs. 67–69", "eqs. 87–90"}),
+    (_screw_pitch_off_axis, {"eq. 64", "eqs. 87–90"}),
+])
+def test_exponential_motion_claims_fail_when_broken(monkeypatch, mutate, fails):
+    from lietorch_cartan.reproduce import selig
+
+    mutate(monkeypatch)
+    assert _failing(_run(selig.exponential_motion_claims)) == fails
+
+
+# ---- eq. 51: the first variation on a non-stationary curve ---------------------------------
+
+def _product_ddV_sign(monkeypatch):
+    """V̈ = −Ad(e^{ts₁})[s₁, [s₁, s₂]] in the product-of-exponentials jet (so V⁽³⁾ too)."""
+    from lietorch_cartan.curves import closed_form as cf
+
+    original = cf.product_of_exponentials
+
+    def wrong(t, s1, s2, group=cf.SE3, jet=False):
+        out = original(t, s1, s2, group, jet)
+        return out if not jet else (out[0], out[1], out[2], -out[3])
+
+    monkeypatch.setattr(cf, "product_of_exponentials", wrong)
+
+
+def _non_invariant_metric(monkeypatch):
+    """Q_p plus a form that is not Ad-invariant: eq. 49, hence the integration by parts, fails."""
+    from lietorch_cartan import algebra
+
+    original = algebra.bi_invariant_metric
+    skew = jnp.zeros((6, 6)).at[0, 3].set(1.0).at[3, 0].set(1.0)
+    monkeypatch.setattr(algebra, "bi_invariant_metric", lambda a, b: original(a, b) + skew)
+
+
+@pytest.mark.parametrize("mutate", [None, _product_ddV_sign, _non_invariant_metric])
+def test_first_variation_claims_pass_and_fail_when_broken(monkeypatch, mutate):
+    """Both metrics pass unbroken; broken, the formula fails and dJ/dε stays ≠ 0."""
+    from lietorch_cartan.reproduce import selig
+
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(selig.first_variation_claims, n=201)  # quadrature residual ≈ 3e-7 < 1e-6
+    assert len(ledger.claims) == 4
+    assert _verdicts(ledger, "eq. 51 (first variation)") == [mutate is None] * 2
+    assert _verdicts(ledger, "eq. 51 (non-zero)") == [True, True]
