@@ -6,9 +6,32 @@ jax.config.update("jax_enable_x64", True)
 
 
 import functools  # noqa: E402
+import gc  # noqa: E402
 from typing import NamedTuple  # noqa: E402
 
 import pytest  # noqa: E402
+
+
+def _memory_maps() -> int:
+    try:
+        with open("/proc/self/maps") as maps:
+            return sum(1 for _ in maps)
+    except OSError:  # not Linux
+        return 0
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _release_compiled_programs():
+    """Between test modules, past 15000 memory maps, drop JAX's compiled executables.
+
+    Every large XLA:CPU executable keeps a few memory maps while JAX caches it; a CI worker
+    running half the suite passed the kernel's vm.max_map_count (65530) and segfaulted inside
+    the compiler (``backend_compile_and_load``, 2026-12-17; 44k maps after three test files
+    in one process). ``jax.clear_caches`` returns them (6.6k → 1.1k measured)."""
+    yield
+    if _memory_maps() > 15000:
+        jax.clear_caches()
+        gc.collect()
 
 
 class RobotCase(NamedTuple):

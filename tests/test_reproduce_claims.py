@@ -123,6 +123,8 @@ def test_selig_curvature_fails_for_a_non_invariant_metric(monkeypatch):
     assert not any(_verdicts(ledger, "eq. 24") + _verdicts(ledger, "eqs. 43, 50")
                    + _verdicts(ledger, "eq. 49"))
     assert _verdicts(ledger, "eq. 50 (so(3))") == [True]  # SO(3) does not use Q_p
+    assert _verdicts(ledger, "eq. 45") == [True]  # any Koszul connection is torsion-free
+    assert _verdicts(ledger, "eq. 39") == [False]  # ∇_X X = 0 needs an invariant metric
 
 
 def test_selig_planar_x_nonzero_fails_for_a_wrong_coupling_sign(monkeypatch):

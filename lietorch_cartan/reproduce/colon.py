@@ -198,7 +198,7 @@ def worked_example() -> tuple[str, dict[str, float]]:
 #: the worked example's checks: error key → (label, statement, implemented in)
 _EXAMPLE_CLAIMS = {
     "Ξ(2), ∂ₜΞ(2) vs cartan_connections": (
-        "Thm. 1 / Lemma 5, eqs. 27, 30", "Ξ(2), ∂ₜΞ(2) by 2×2 su(2) matrices = the recursion",
+        "Thm. 1 / Lemmas 2, 5, eqs. 9, 27, 30", "Ξ(2), ∂ₜΞ(2) by 2×2 su(2) matrices = the recursion",
         "kinematics.cartan_connections"),
     "A_O(2) vs cartan_connections": (
         "Lemma 6, eq. 33", "A_O(2) = R(1)⁻¹(∂ₜΞ(1)X(1) + Ξ(1)(Ξ(1)X(1)))R(1) = the recursion",

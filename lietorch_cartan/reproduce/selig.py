@@ -449,12 +449,13 @@ def point_acceleration_claims(t0: float = 0.7) -> dict[str, float]:
     eq31 = np.cross(dw, x) + du + np.cross(w, np.cross(w, x)) + np.cross(w, u)
     hat = lambda s: np.asarray(SE3.hat(jnp.asarray(s)))  # noqa: E731
     eq30 = (hat(dv) + hat(v) @ hat(v)) @ p
-    out = {"eq. 28 (ṙ = ω × r + v)": float(np.abs(eq28 - dp[:3]).max()),
+    out = {"eq. 27 ((ṙ, 0) = S_d (r, 1))": float(np.abs(hat(v) @ p - dp).max()),
+           "eq. 28 (ṙ = ω × r + v)": float(np.abs(eq28 - dp[:3]).max()),
            "eq. 30 ((Ṡ_d + S_d²) r)": float(np.abs(eq30 - ddp).max()),
            "eq. 31 (r̈ componentwise)": float(np.abs(eq31 - ddp[:3]).max()),
            "V̇ alone (ω̇ × r + v̇) vs r̈": float(np.abs(np.cross(dw, x) + du - ddp[:3]).max())}
     where = "algebra.dexp (S_d, eq. 15), groups.SE3"
-    for key in list(out)[:3]:
+    for key in list(out)[:4]:
         check("Selig", key.split(" (")[0], f"{key}: the point velocity/acceleration from the "
               "velocity screw = forward-mode derivatives of G(t)r₀", where, "closed form",
               out[key], 1e-12)
@@ -469,7 +470,7 @@ def point_acceleration_claims(t0: float = 0.7) -> dict[str, float]:
 def curvature_claims(n: int = 8, seed: int = 4) -> dict[str, float]:
     """The Levi-Civita connection of Q_p on left-invariant fields from the Koszul formula,
     2⟨∇_X Y, Z⟩ = ⟨[X, Y], Z⟩ − ⟨[Y, Z], X⟩ + ⟨[Z, X], Y⟩ (solved with Q_p: non-degenerate for
-    β ≠ 0), against ∇_X Y = ½[X, Y] (eq. 24); the curvature by its definition eq. 43,
+    β ≠ 0), against ∇_X Y = ½[X, Y] (eq. 24), torsion-free (eq. 45), ∇_X X = 0 (eq. 39); the curvature by its definition eq. 43,
     R(X, Y)W = −∇_X∇_Y W + ∇_Y∇_X W + ∇_[X,Y] W, with that connection, against eq. 50,
     ¼[[X, Y], W]; eq. 49 (⟨[X, Y], Z⟩ = ⟨X, [Y, Z]⟩); and the sectional curvature of SO(3)
     with ⟨x, y⟩ = x·y, −⟨R(X, Y)Y, X⟩ = 1/4 for orthonormal X, Y (SU(2) = S³ of radius 2:
@@ -483,7 +484,8 @@ def curvature_claims(n: int = 8, seed: int = 4) -> dict[str, float]:
     X, Y, W = (rng.normal(size=(n, 6)) for _ in range(3))
     br = lambda a, b: np.asarray(group_bracket(SE3, jnp.asarray(a), jnp.asarray(b)))  # noqa
     E = np.eye(6)
-    res = {"eq. 49": 0.0, "eq. 24 (Koszul)": 0.0, "eq. 43 = eq. 50": 0.0}
+    res = {"eq. 49": 0.0, "eq. 24 (Koszul)": 0.0, "eq. 43 = eq. 50": 0.0,
+           "eq. 45 (torsion-free)": 0.0, "eq. 39 (∇_X X = 0)": 0.0}
     for alpha, beta in ((1.0, 1.0), (0.0, 1.0), (-0.7, 2.5)):
         Q = np.asarray(algebra.bi_invariant_metric(alpha, beta))
         ip = lambda a, b, Q=Q: np.einsum("...i,ij,...j->...", a, Q, b)  # noqa: E731
@@ -494,6 +496,9 @@ def curvature_claims(n: int = 8, seed: int = 4) -> dict[str, float]:
             return np.linalg.solve(Q, rhs[..., None])[..., 0]
 
         res["eq. 49"] = max(res["eq. 49"], np.abs(ip(br(X, Y), W) - ip(X, br(Y, W))).max())
+        res["eq. 45 (torsion-free)"] = max(res["eq. 45 (torsion-free)"], np.abs(
+            nabla(X, Y) - nabla(Y, X) - br(X, Y)).max())
+        res["eq. 39 (∇_X X = 0)"] = max(res["eq. 39 (∇_X X = 0)"], np.abs(nabla(X, X)).max())
         res["eq. 24 (Koszul)"] = max(res["eq. 24 (Koszul)"],
                                      np.abs(nabla(X, Y) - 0.5 * br(X, Y)).max())
         R = -nabla(X, nabla(Y, W)) + nabla(Y, nabla(X, W)) + nabla(br(X, Y), W)
@@ -517,7 +522,11 @@ def curvature_claims(n: int = 8, seed: int = 4) -> dict[str, float]:
             ("eq. 43 = eq. 50", "eqs. 43, 50", "the curvature eq. 43 of that connection is "
              "¼[[X, Y], W]"),
             ("sectional curvature of SO(3) − 1/4", "eq. 50 (so(3))", "sectional curvature "
-             "of SO(3), ⟨x, y⟩ = x·y: 1/4 (SU(2) = S³ of radius 2)")):
+             "of SO(3), ⟨x, y⟩ = x·y: 1/4 (SU(2) = S³ of radius 2)"),
+            ("eq. 45 (torsion-free)", "eq. 45", "the connection is torsion-free: ∇_X Y − ∇_Y X "
+             "= [X, Y]"),
+            ("eq. 39 (∇_X X = 0)", "eq. 39", "∇_V V = ½[V, V] + V̇ = V̇: the Koszul connection "
+             "of Q_p has ∇_X X = 0 on left-invariant fields")):
         check("Selig", label, statement, where, "invariant", res[key], 1e-12)
     return {k: float(v) for k, v in res.items()}
 
