@@ -47,8 +47,8 @@ added (`models.configuration`); the (q, v) derivatives' base columns are formed 
 ⁵ concrete inertial parameters are folded into the kernels; traced ones (``jax.grad`` or
 ``jax.vmap`` over ``model.mass``/``com``/``inertia``: identification, domain randomisation)
 are a kernel input, one kernel per geometry for every mass distribution. First derivatives
-w.r.t. them are exact by linearity (τ = Y(q, q̇, q̈) π: the kernel at dπ; q̈: −M⁻¹ RNEA(q, q̇,
-q̈; dπ)), of any order on xla; ``mass_matrix``'s are the reference's.
+w.r.t. them are exact by linearity (τ = Y(q, q̇, q̈) π, the regressor Y from a kernel;
+q̈: −M⁻¹ Y(q, q̇, q̈) dπ); ``mass_matrix``'s are the reference's.
 
 Configurations ``q`` are (*batch, nq) (nq > nv with free or spherical joints: quaternions,
 `models.configuration`), velocities, accelerations and forces (*batch, nv); derivatives
@@ -74,7 +74,7 @@ from lietorch_cartan.dynamics import rollout as _rollout
 from lietorch_cartan.dynamics._fast import functions as _kernels
 from lietorch_cartan.dynamics._fast.engine import engine_for
 from lietorch_cartan.dynamics._fast.programs import BACKENDS
-from lietorch_cartan.dynamics._fast.tree import inertia_rows
+from lietorch_cartan.dynamics._fast.tree import INERTIAL_FIELDS, inertia_rows
 from lietorch_cartan.groups import _quaternion as Q
 from lietorch_cartan.groups.base import hat3
 from lietorch_cartan.models import configuration
@@ -185,12 +185,9 @@ def _flat(x, batch, core: int = 1):
     return jnp.broadcast_to(x, batch + shape).reshape((math.prod(batch),) + shape)
 
 
-_INERTIAL = ("mass", "com", "inertia")
-
-
 def _traced_inertia(model: Model) -> bool:
     """Whether the inertial parameters are traced (then a kernel input, not folded)."""
-    return _traced([getattr(model, f) for f in _INERTIAL])
+    return _traced([getattr(model, f) for f in INERTIAL_FIELDS])
 
 
 def _engine_inputs(backend, model, gravity, batch, dtype):
@@ -238,23 +235,28 @@ def _floating(model: Model) -> bool:
     return bool(model.topology.multi_dof)
 
 
+def _root_chart(model: Model) -> Model:
+    """The chart of ``model`` at its neutral configuration, the root at the identity."""
+    with jax.ensure_compile_time_eval():  # concrete also when first asked inside a trace
+        chart, _ = configuration.chart(model, configuration.neutral(model))
+        return configuration.replace_unchecked(
+            chart, joint_rotation=chart.joint_rotation.at[0].set(
+                jnp.asarray([1.0, 0.0, 0.0, 0.0])),
+            joint_translation=chart.joint_translation.at[0].set(0.0))
+
+
 def _kernel_model(model: Model) -> Model:
     """The fixed-base chart of a free-root model with the root at the identity (cached per
     model object), on which the kernels run (module docstring, ⁴); with traced inertial
     parameters, the chart of the geometry (its inertial parameters zero: an input)."""
     if _traced_inertia(model):  # a new object every trace: not cached
         nb = model.topology.nb
-        return _kernel_model(configuration.replace_unchecked(
+        return _root_chart(configuration.replace_unchecked(
             model, mass=np.zeros(nb), com=np.zeros((nb, 3)), inertia=np.zeros((nb, 3, 3))))
     hit = _kernel_models.get(id(model))
     if hit is not None and hit[0]() is model:
         return hit[1]
-    with jax.ensure_compile_time_eval():  # concrete also when first asked inside a trace
-        chart, _ = configuration.chart(model, configuration.neutral(model))
-        chart = configuration.replace_unchecked(
-            chart, joint_rotation=chart.joint_rotation.at[0].set(
-                jnp.asarray([1.0, 0.0, 0.0, 0.0])),
-            joint_translation=chart.joint_translation.at[0].set(0.0))
+    chart = _root_chart(model)
     key = id(model)
     _kernel_models[key] = (weakref.ref(model, lambda _, key=key: _kernel_models.pop(key, None)),
                            chart)
@@ -376,13 +378,13 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
     backend = _kernel_backend("mass_matrix", model, impl, {})
     (q,), batch, dtype = _inputs("mass_matrix", model, q=q)
 
-    def with_inertia(inertial):  # the model with (mass, com, inertia) as explicit arguments
+    def with_parameters(inertial):  # the model with (mass, com, inertia) as explicit arguments
         mass, com, inertia = inertial  # I through its symmetric part, as the other kernels
         return configuration.replace_unchecked(model, mass=mass, com=com, inertia=0.5 * (
             inertia + jnp.swapaxes(inertia, -1, -2)))
 
     def reference(q, *inertial):
-        m = with_inertia(inertial) if inertial else model
+        m = with_parameters(inertial) if inertial else model
         return _reference_call(lambda q: _crba.mass_matrix(m, q), batch, (q,), (1,))
 
     if backend is None:
@@ -390,7 +392,7 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
 
     @jax.custom_jvp
     def kernel(q, *inertial):
-        m = with_inertia(inertial) if inertial else model
+        m = with_parameters(inertial) if inertial else model
         return _kernel_call(backend, m, None, batch, "mass_matrix",
                             _chart_coordinates(q) if _floating(model) else q)[0]
 
@@ -399,7 +401,7 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
         return kernel(*primals), jax.jvp(reference, primals, tangents)[1]
 
     # traced inertial parameters are explicit arguments (a custom_jvp differentiates those)
-    return kernel(q, *(getattr(model, f) for f in _INERTIAL)) if _traced_inertia(model) \
+    return kernel(q, *(getattr(model, f) for f in INERTIAL_FIELDS)) if _traced_inertia(model) \
         else kernel(q)
 
 

@@ -8,12 +8,14 @@ depend on that choice; placements and inertias are re-expressed once, in float64
     R'_i = A_pᵀ R_i A_i,   p'_i = A_pᵀ p_i,   c'_i = A_iᵀ c_i,   Ī'_i = A_iᵀ Ī_i A_i.
 
 For axis-aligned joints A_i is a signed permutation, so the zeros and ones of the URDF
-survive and `scalar.lin` folds them. A *geometry* tree (``tree_from_model(model,
-inertia=False)``) leaves the inertial parameters out (None): programs that take them as an
-input (`inertia_rows`, 10 per body, in the body frame) rotate the row values into the
-computation frame with the constant A_i folded (`with_inertia`), so one kernel serves every
-mass distribution of a geometry (traced, randomised, identified). Rotation entries within 1e-14 of 0 or ±1 are snapped
+survive and `scalar.lin` folds them. Rotation entries within 1e-14 of 0 or ±1 are snapped
 (a URDF rpy of π/2 gives 6e-17): a change of the model far below float64 agreement tests.
+
+The inertial parameters are moved into the computation frames by one map, `with_inertia`
+(from the body-frame rows of `inertia_rows`): on floats for a model's own tree, on a
+program's input rows for a *geometry* tree (``tree_from_model(model, inertia=False)``, its
+inertial parameters None), so that one kernel serves every mass distribution of a geometry
+(traced, randomised, identified).
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ class Body:
     m: float | None  # None in a geometry tree (an input of the program)
     h: Vec3 | None  # mass × centre of mass
     Io: tuple[float, ...] | None  # rotational inertia about the origin (xx, yy, zz, xy, xz, yz)
-    frame: tuple[Vec3, Vec3, Vec3] | None = None  # A (a geometry tree's: `with_inertia`)
+    frame: tuple[Vec3, Vec3, Vec3] | None = None  # A_i (read by `with_inertia`)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,23 +108,15 @@ def _snap(x: float) -> float:
 
 
 _SYM6 = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
-INERTIA_ROWS = 10  # per body: m, m c (3), I about the origin (6, `_SYM6`), computation frame
-
-
-def _inertial(frame: np.ndarray, mass, com, inertia):
-    """(m, m c, I_o) of one body in its computation frame: c' = Aᵀc, Ī' = AᵀĪA,
-    I_o = Ī' + m (c'·c' 1 − c'c'ᵀ) (parallel axes)."""
-    c = frame.T @ com
-    Io = frame.T @ inertia @ frame + mass * ((c @ c) * np.eye(3) - np.outer(c, c))
-    return mass, mass * c, [Io[r, k] for r, k in _SYM6]
+INERTIA_ROWS = 10  # per body: m, m c (3), I about the origin (6, `_SYM6`), body frame
+INERTIAL_FIELDS = ("mass", "com", "inertia")  # the Model fields they are made of
 
 
 def tree_from_model(model, inertia: bool = True) -> Tree:
     """The computation-frame tree of a ``lietorch_cartan.models.Model`` with concrete
     parameters (TypeError naming the remedy if they are traced); ``inertia=False``: the
     geometry tree (placements only, concrete; the inertial parameters may be traced)."""
-    fields = ("joint_rotation", "joint_translation") + (("mass", "com", "inertia") if inertia
-                                                        else ())
+    fields = ("joint_rotation", "joint_translation") + (INERTIAL_FIELDS if inertia else ())
     try:
         rot, trans, *params = (np.asarray(getattr(model, f), dtype=np.float64) for f in fields)
     except Exception as err:  # tracers
@@ -137,41 +131,44 @@ def tree_from_model(model, inertia: bool = True) -> Tree:
         parent = top.parents[i]
         Ap = frames[parent] if parent >= 0 else np.eye(3)
         R = Ap.T @ _quat_to_matrix(rot[i]) @ A
-        m = h = Io = frame = None
-        if not params:
-            frame = tuple(tuple(float(x) for x in row) for row in A)
-        else:
-            m, h, Io = _inertial(A, *(x[i] for x in params))
-            m, h, Io = float(m), tuple(float(x) for x in h), tuple(float(x) for x in Io)
         bodies.append(Body(
             parent=parent,
             kind=ROTATIONAL if top.joint_types[i] in ("revolute", "continuous") else PRISMATIC,
             R=tuple(tuple(_snap(R[r, k]) for k in range(3)) for r in range(3)),  # type: ignore[arg-type]
             p=tuple(float(x) for x in Ap.T @ trans[i]),  # type: ignore[arg-type]
-            m=m, h=h, Io=Io, frame=frame))  # type: ignore[arg-type]
-    return Tree(bodies=tuple(bodies), names=tuple(top.joint_names))
+            m=None, h=None, Io=None,
+            frame=tuple(tuple(float(x) for x in row) for row in A)))  # type: ignore[arg-type]
+    geometry = Tree(bodies=tuple(bodies), names=tuple(top.joint_names))
+    if not params:
+        return geometry
+    return with_inertia(geometry, [float(x) for x in _inertia_rows(np, *params)])
+
+
+def _inertia_rows(xp, mass, com, inertia):
+    """(nb · INERTIA_ROWS,): per body (m, m c, I_o = Ī + m(c·c 1 − ccᵀ) about the joint
+    origin, `_SYM6`) in the body frame, from mass (nb,), com (nb, 3), inertia (nb, 3, 3)
+    with the array namespace ``xp`` (NumPy or jax.numpy; elementwise only)."""
+    m = mass[:, None, None]
+    Io = (0.5 * (inertia + xp.swapaxes(inertia, -1, -2)) - m * com[:, :, None] * com[:, None, :]
+          + m * xp.sum(com * com, -1)[:, None, None] * xp.eye(3, dtype=inertia.dtype))
+    return xp.concatenate([mass[:, None], mass[:, None] * com,
+                           xp.stack([Io[:, r, k] for r, k in _SYM6], -1)], -1).reshape(-1)
 
 
 def inertia_rows(model, dtype):
-    """The inertial parameters of ``model`` as a kernel input, (nb · INERTIA_ROWS,) of
-    ``dtype``: per body (m, m c, I_o about the joint origin, `_SYM6`) in the body frame, by
-    elementwise operations (the kernel rotates them, `with_inertia`); traceable (mass, com
-    and inertia may be tracers). The inertia enters through its symmetric part, so its
-    gradient is symmetric."""
+    """The inertial parameters of ``model`` as a kernel input, `_inertia_rows` of ``dtype``
+    (traceable: mass, com and inertia may be tracers; the kernel rotates them,
+    `with_inertia`). The inertia enters through its symmetric part, so its gradient is
+    symmetric."""
     import jax.numpy as jnp
 
-    mass, com, inertia = (jnp.asarray(x, dtype) for x in (model.mass, model.com, model.inertia))
-    m = mass[:, None, None]
-    Io = (0.5 * (inertia + jnp.swapaxes(inertia, -1, -2)) - m * com[:, :, None] * com[:, None, :]
-          + m * jnp.sum(com * com, -1)[:, None, None] * jnp.eye(3, dtype=dtype))
-    return jnp.concatenate([mass[:, None], mass[:, None] * com,
-                            jnp.stack([Io[:, r, k] for r, k in _SYM6], -1)], -1).reshape(-1)
+    return _inertia_rows(jnp, *(jnp.asarray(getattr(model, f), dtype) for f in INERTIAL_FIELDS))
 
 
 def with_inertia(tree: Tree, rows) -> Tree:
     """The geometry ``tree`` with its inertial parameters read from ``rows`` (indexable,
-    `inertia_rows`' order: a program's input rows) and moved to the computation frames,
-    h' = Aᵀh, I_o' = AᵀI_oA (linear in the rows; the constant A folded)."""
+    `inertia_rows`' order: floats, or a program's input rows) and moved to the computation
+    frames, h' = Aᵀh, I_o' = AᵀI_oA (linear in the rows; the constant A folded)."""
     k, bodies = INERTIA_ROWS, []
     for i, b in enumerate(tree.bodies):
         A = b.frame
