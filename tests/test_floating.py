@@ -123,28 +123,41 @@ def test_layout_and_conventions(ball_robot):
     np.testing.assert_array_equal(C.from_pinocchio(model, C.to_pinocchio(model, q)), q)
 
 
-def test_dynamics_match_pinocchio(ball_robot):
+@pytest.mark.parametrize("impl", ["reference", "native"])
+def test_dynamics_match_pinocchio(ball_robot, impl):
+    """The reference (so3 and su2; ABA and CRBA) and the native kernels (each ball joint's
+    placement a kernel input) against Pinocchio's free flyer and spherical joints."""
     model, pm = ball_robot
     data = pm.createData()
-    for q, v, a, tau in zip(*_states(model, 3, 1)):
-        pq = np.asarray(C.to_pinocchio(model, q))
-        tau_ref = pin.rnea(pm, data, pq, v, a)
-        for rep in ("so3", "su2"):
-            _close(dynamics.rnea(model, q, v, a, representation=rep), tau_ref)
+    q, v, a, tau = _states(model, 3, 1)
+    got = {"rnea": dynamics.rnea(model, q, v, a, impl=impl),
+           "M": dynamics.mass_matrix(model, q, impl=impl),
+           "fd": dynamics.forward_dynamics(model, q, v, tau, impl=impl),
+           "g": dynamics.gravity_torques(model, q, impl=impl),
+           "rd": dynamics.rnea_derivatives(model, q, v, a, impl=impl),
+           "fdd": dynamics.forward_dynamics_derivatives(model, q, v, tau, impl=impl)}
+    if impl == "reference":
+        extra = {"rnea": dynamics.rnea(model, q, v, a, representation="su2", impl=impl),
+                 "fd": dynamics.forward_dynamics(model, q, v, tau, method="crba", impl=impl)}
+    for k, (x, v_k, a_k, tau_k) in enumerate(zip(q, v, a, tau)):
+        pq = np.asarray(C.to_pinocchio(model, x))
+        tau_ref = pin.rnea(pm, data, pq, v_k, a_k)
         M = pin.crba(pm, data, pq)
-        _close(dynamics.mass_matrix(model, q), np.triu(M) + np.triu(M, 1).T)
-        acc = pin.aba(pm, data, pq, v, tau)
-        for method in ("aba", "crba"):
-            _close(dynamics.forward_dynamics(model, q, v, tau, method=method), acc)
-        _close(dynamics.gravity_torques(model, q), pin.computeGeneralizedGravity(pm, data, pq))
-        pin.computeRNEADerivatives(pm, data, pq, v, a)
-        dq, dv, _ = dynamics.rnea_derivatives(model, q, v, a)
-        _close(dq, data.dtau_dq)
-        _close(dv, data.dtau_dv)
-        pin.computeABADerivatives(pm, data, pq, v, tau)
-        dq, dv, Minv = dynamics.forward_dynamics_derivatives(model, q, v, tau)
-        _close(dq, data.ddq_dq)
-        _close(dv, data.ddq_dv)
+        acc = pin.aba(pm, data, pq, v_k, tau_k)
+        _close(got["rnea"][k], tau_ref)
+        _close(got["M"][k], np.triu(M) + np.triu(M, 1).T)
+        _close(got["fd"][k], acc)
+        if impl == "reference":
+            _close(extra["rnea"][k], tau_ref)
+            _close(extra["fd"][k], acc)
+        _close(got["g"][k], pin.computeGeneralizedGravity(pm, data, pq))
+        pin.computeRNEADerivatives(pm, data, pq, v_k, a_k)
+        _close(got["rd"][0][k], data.dtau_dq)
+        _close(got["rd"][1][k], data.dtau_dv)
+        pin.computeABADerivatives(pm, data, pq, v_k, tau_k)
+        _close(got["fdd"][0][k], data.ddq_dq)
+        _close(got["fdd"][1][k], data.ddq_dv)
+        _close(got["fdd"][2][k], data.Minv)
 
 
 def test_centroidal_match_pinocchio(ball_robot):
@@ -210,8 +223,14 @@ def test_free_root_kernels_take_traced_inertial_parameters(floating_robot):
 
 def test_pallas_free_root_in_interpreter(floating_robot, monkeypatch):
     """The GPU kernels on the free root's chart (Pallas' interpreter, opt-in off GPU), with
-    folded and with traced (vmapped) inertial parameters."""
+    folded and with traced (vmapped) inertial parameters, and with ball joints."""
     monkeypatch.setenv("LIETORCH_CARTAN_PALLAS_INTERPRET", "1")
+    from lietorch_cartan.mocap.synthetic import leg_mjcf
+    from lietorch_cartan.models import from_mjcf
+
+    leg = from_mjcf(leg_mjcf("ball"))  # a ball hip on a fixed base: its placement an input
+    q, v, a, _ = (jnp.asarray(x) for x in _states(leg, 2, 4))
+    _close(dynamics.rnea(leg, q, v, a, impl="pallas"), dynamics.rnea(leg, q, v, a, impl="reference"))
     model = floating_robot
     q, v, a, tau = (jnp.asarray(x) for x in _states(model, 3, 4))
     _close(dynamics.rnea(model, q, v, a, impl="pallas"),
@@ -225,12 +244,84 @@ def test_pallas_free_root_in_interpreter(floating_robot, monkeypatch):
                                                         impl="reference"))(scales))
 
 
-def test_spherical_joints_refused_by_kernels(ball_robot):
+def test_kernels_take_spherical_joints(ball_robot):
+    """Beyond the values and derivatives against Pinocchio (above): vmap and grad through
+    the native kernels, xla's values and second derivatives in q and v (through the chart:
+    exact, not first-order), float32 kernels to float32 rounding, and vmap and grad
+    over traced inertial parameters — each equal to the reference."""
     model, _ = ball_robot
+    q, v, a, tau = (jnp.asarray(x) for x in _states(model, 3, 3))
+    ref = dynamics.rnea(model, q, v, a, impl="reference")
+    _close(jax.vmap(lambda *x: dynamics.rnea(model, *x, impl="native"))(q, v, a), ref)
+    _close(dynamics.rnea(model, q, v, a, impl="xla"), ref)
+
+    def loss(impl):
+        return lambda x: jnp.sum(dynamics.forward_dynamics(model, x, v[0], tau[0], impl=impl) ** 2)
+
+    _close(jax.grad(loss("native"))(q[0]), jax.grad(loss("reference"))(q[0]))
+    for arg in (0, 1):  # second directional derivatives d²/dt² Σ τ(x + t d)³
+        def cubic(impl, arg=arg):
+            return lambda x: jnp.sum(dynamics.rnea(
+                model, *((x, v[0]) if arg == 0 else (q[0], x)), a[0], impl=impl) ** 3)
+        x0 = (q, v)[arg][0]
+        d = jnp.asarray(np.random.default_rng(arg).normal(size=x0.shape))
+
+        def second(f, d=d, x0=x0):
+            return jax.jvp(lambda x: jax.jvp(f, (x,), (d,))[1], (x0,), (d,))[1]
+
+        _close(second(cubic("xla")), second(cubic("reference")))
+    m32 = model.astype(jnp.float32)
+    got = dynamics.rnea(m32, *(x.astype(jnp.float32) for x in (q, v, a)), impl="native")
+    assert got.dtype == jnp.float32
+    _close(got, ref, rtol=2e-5)
+    scales = jnp.asarray(np.random.default_rng(7).uniform(0.5, 1.5, (2, model.nb)))
+
+    def heavier(fn, i):
+        return lambda s: fn(_heavier(model, s), q[:2], v[:2], tau[:2], impl=i)
+
+    _close(jax.vmap(heavier(dynamics.forward_dynamics, "native"))(scales),
+           jax.vmap(heavier(dynamics.forward_dynamics, "reference"))(scales))
+    _close(jax.grad(lambda s: jnp.sum(jnp.sin(heavier(dynamics.rnea, "native")(s))))(scales[0]),
+           jax.grad(lambda s: jnp.sum(jnp.sin(heavier(dynamics.rnea, "reference")(s))))(scales[0]))
+
+
+def test_fixed_base_ball_joint_kernels_match_mujoco():
+    """A ball hip on a fixed base (no free root: gravity folded into the kernels) through
+    the native kernels against MuJoCo C (mj_inverse, mj_fullM, mj_forward)."""
+    import mujoco
+
+    from lietorch_cartan.groundtruth import mujoco_dynamics
+    from lietorch_cartan.mocap.synthetic import leg_mjcf
+    from lietorch_cartan.models import from_mjcf
+
+    model = from_mjcf(leg_mjcf("ball"))
+    assert "spherical" in [u[1] for u in model.topology.joint_units]
+    assert not any(kind == "free" for kind, _, _ in model.topology.multi_dof)
+    q, v, a, tau = _states(model, 4, 8)
+    peer = mujoco_dynamics(model, mujoco.MjModel.from_xml_string(leg_mjcf("ball")),
+                           q=q, qd=v, qdd=a, tau=tau)
+    _close(dynamics.rnea(model, q, v, a, impl="native"), peer["rnea"])
+    _close(dynamics.mass_matrix(model, q, impl="native"), peer["mass_matrix"])
+    _close(dynamics.forward_dynamics(model, q, v, tau, impl="native"), peer["forward_dynamics"])
+
+
+def test_free_joint_below_the_root_is_refused_by_kernels(floating_robot):
+    """Two free bodies (the second free joint is not body 0): the kernels take a free root
+    only, so an explicit kernel raises naming it and ``auto`` runs the reference."""
+    rows = [r for chain in (virtual_chain("free", "a", "A"), virtual_chain("free", "b", "B"))
+            for r in chain]
+    nb = len(rows)
+    mass, inertia = np.zeros(nb), np.zeros((nb, 3, 3))
+    mass[[5, 11]] = 1.0, 2.0
+    inertia[[5, 11]] = np.eye(3) * 0.1
+    model = _tree([rows], [-1, 0, 1, 2, 3, 4, -1, 6, 7, 8, 9, 10],
+                  (("free", 0, "a"), ("free", 6, "b")), mass, inertia, np.zeros((nb, 3)),
+                  np.zeros((nb, 3)))
     q, v, a, _ = _states(model, 1, 0)
-    with pytest.raises(ValueError, match="spherical joints.*impl='reference'"):
+    with pytest.raises(ValueError, match="free joint that is not the root.*impl='reference'"):
         dynamics.rnea(model, q, v, a, impl="native")
-    assert np.all(np.isfinite(dynamics.rnea(model, q, v, a)))  # auto: the reference
+    np.testing.assert_allclose(dynamics.rnea(model, q, v, a),
+                               dynamics.rnea(model, q, v, a, impl="reference"))
 
 
 def test_integrate_difference_match_pinocchio(ball_robot):

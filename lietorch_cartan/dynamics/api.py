@@ -30,7 +30,7 @@ traced joint placements                yes        no      no      no
 ``forward_dynamics(method="crba")``    yes        no      no      no
 traced / per-sample gravity            yes        yes¹    yes¹    yes¹
 free root joint (floating base)        yes        yes⁴    yes⁴    yes⁴
-spherical joints                       yes        no      no      no
+spherical joints                       yes        yes⁶    yes⁶    yes⁶
 float32, float64                       yes        yes     yes     yes
 devices                                any        CPU     any     GPU²
 derivative order (q, qd, qdd/τ)        any        1³      any     1³
@@ -48,7 +48,13 @@ added (`models.configuration`); the (q, v) derivatives' base columns are formed 
 ``jax.vmap`` over ``model.mass``/``com``/``inertia``: identification, domain randomisation)
 are a kernel input, one kernel per geometry for every mass distribution. First derivatives
 w.r.t. them are exact by linearity (τ = Y(q, q̇, q̈) π, the regressor Y from a kernel;
-q̈: −M⁻¹ Y(q, q̇, q̈) dπ); ``mass_matrix``'s are the reference's.
+q̈: −M⁻¹ Y(q, q̇, q̈) dπ); ``mass_matrix``'s are the reference's. ⁶ each spherical joint's
+placement rotation R₀r̂ (its orientation r̂, derivative stopped) is a kernel input
+(`_fast.tree.with_placements`) and its hinge chain Rx Ry Rz has the coordinates θ =
+xyz-angles(r̂⁻¹r) — zero, carrying q's derivative — with θ̇ = E(θ)⁻¹ω,
+θ̈ = E⁻¹(ω̇ − Ėθ̇) and τ = E⁻ᵀτ_chain (E the chain's body-velocity Jacobian, `_chart_state`):
+an exact chart, so derivatives of every order are the reference's; the (q, v) derivatives
+of such a model are JVPs through the derivative kernels. A free joint must be the root.
 
 Configurations ``q`` are (*batch, nq) (nq > nv with free or spherical joints: quaternions,
 `models.configuration`), velocities, accelerations and forces (*batch, nv); derivatives
@@ -62,6 +68,7 @@ from __future__ import annotations
 import functools
 import math
 import weakref
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -116,8 +123,9 @@ def _kernel_backend(name: str, model: Model, impl: str, unsupported: dict[str, b
     if impl == "reference":
         return None
     reasons = [what for what, present in unsupported.items() if present]
-    if any(kind == "spherical" for kind, _, _ in model.topology.multi_dof):
-        reasons.append("spherical joints (the kernels take a free root joint only)")
+    if any(kind == "free" and first != 0 for kind, first, _ in model.topology.multi_dof):
+        reasons.append("a free joint that is not the root (the kernels take a free root "
+                       "joint and spherical joints)")
     if _traced((model.joint_rotation, model.joint_translation)):
         reasons.insert(0, "a traced model geometry (derivatives w.r.t. or vmap over joint "
                           "placements; traced masses, centres of mass and inertias are "
@@ -190,24 +198,28 @@ def _traced_inertia(model: Model) -> bool:
     return _traced([getattr(model, f) for f in INERTIAL_FIELDS])
 
 
-def _engine_inputs(backend, model, gravity, batch, dtype):
-    """(the engine of ``model`` — its free root's chart —, the inputs after the states:
-    inertial parameters (N, 10 nb) when traced, gravity (N, 3) when not folded)."""
+def _engine_inputs(backend, model, gravity, batch, dtype, placements=None):
+    """(the engine of ``model`` — its chart when it has free or spherical joints —, the
+    inputs after the states: inertial parameters (N, 10 nb) when traced, the spherical
+    joints' placement rows (N, 9 per joint; `_chart_state`), gravity (N, 3) when not
+    folded)."""
     folded, g = gravity
     traced = _traced_inertia(model)
-    floating = _floating(model)
-    chart = _kernel_model(model) if floating else model
-    eng = engine_for(chart, folded, backend, inertia_input=traced, free_root=floating)
+    chart = _kernel_model(model) if _floating(model) else model
+    eng = engine_for(chart, folded, backend, inertia_input=traced, free_root=_free_root(model),
+                     placed=tuple(first for first, _, _ in _balls(model)))
     extra = [_flat(inertia_rows(model, dtype), batch)] if traced else []
+    if placements is not None:
+        extra.append(_flat(jax.lax.stop_gradient(placements), batch))
     return eng, extra + ([] if folded is not None else [_flat(g, batch)])
 
 
-def _kernel_call(backend, model, gravity, batch, function: str, *xs):
-    """Run the kernel ``function`` on the states xs (*batch, nv or nb on a free root's
-    chart) with ``gravity`` (folded, g) of `_gravity` (None for a function without gravity):
-    outputs (*batch, ...)."""
+def _kernel_call(backend, model, gravity, batch, function: str, *xs, placements=None):
+    """Run the kernel ``function`` on the states xs (*batch, nv, or nb on a chart) with
+    ``gravity`` (folded, g) of `_gravity` (None for a function without gravity) and the
+    spherical joints' ``placements``: outputs (*batch, ...)."""
     eng, extra = _engine_inputs(backend, model, gravity if gravity is not None else
-                                (DEFAULT_GRAVITY, None), batch, xs[0].dtype)
+                                (DEFAULT_GRAVITY, None), batch, xs[0].dtype, placements)
     out = _kernels.functions(eng)[function](*[_flat(x, batch) for x in xs], *extra)
     return jax.tree.map(lambda o: o.reshape(batch + o.shape[1:]), out)
 
@@ -226,29 +238,41 @@ def _per_sample_gravity(g):
     return 1 if g.ndim > 1 else None
 
 
-# -- a free root joint on the kernels ------------------------------------------------------
+# -- free and spherical joints on the kernels ----------------------------------------------
 _kernel_models: dict[int, tuple[weakref.ref, Model]] = {}
 
 
 def _floating(model: Model) -> bool:
-    """Whether the model has a free root joint (its only multi-DoF joint on the kernels)."""
+    """Whether the model has free or spherical joints (the kernels run on its chart)."""
     return bool(model.topology.multi_dof)
 
 
+def _free_root(model: Model) -> bool:
+    return any(kind == "free" for kind, _, _ in model.topology.multi_dof)
+
+
+def _balls(model: Model):
+    """(first body, velocity slice, q slice) of each spherical joint."""
+    return [(first, vs, qs) for kind, first, vs, qs in configuration._multi(model)
+            if kind == "spherical"]
+
+
 def _root_chart(model: Model) -> Model:
-    """The chart of ``model`` at its neutral configuration, the root at the identity."""
+    """The chart of ``model`` at its neutral configuration, a free root at the identity."""
     with jax.ensure_compile_time_eval():  # concrete also when first asked inside a trace
         chart, _ = configuration.chart(model, configuration.neutral(model))
+        if not _free_root(model):
+            return chart
         return configuration.replace_unchecked(
             chart, joint_rotation=chart.joint_rotation.at[0].set(
-                jnp.asarray([1.0, 0.0, 0.0, 0.0])),
+                jnp.asarray([1.0, 0.0, 0.0, 0.0], chart.joint_rotation.dtype)),
             joint_translation=chart.joint_translation.at[0].set(0.0))
 
 
 def _kernel_model(model: Model) -> Model:
-    """The fixed-base chart of a free-root model with the root at the identity (cached per
-    model object), on which the kernels run (module docstring, ⁴); with traced inertial
-    parameters, the chart of the geometry (its inertial parameters zero: an input)."""
+    """The fixed-base chart on which the kernels run (cached per model object; module
+    docstring, ⁴ and ⁶); with traced inertial parameters, the chart of the geometry (its
+    inertial parameters zero: an input)."""
     if _traced_inertia(model):  # a new object every trace: not cached
         nb = model.topology.nb
         return _root_chart(configuration.replace_unchecked(
@@ -266,35 +290,140 @@ def _kernel_model(model: Model) -> Model:
 _ZERO_GRAVITY = ((0.0, 0.0, 0.0), None)
 
 
-def _chart_coordinates(q):
-    """The free root's chart coordinates (*batch, nb) of configurations q (*batch, nq): the
-    six virtual base coordinates zero, the rest of q."""
-    return jnp.concatenate([jnp.zeros(q.shape[:-1] + (6,), q.dtype), q[..., 7:]], -1)
+def _chart_gravity(model: Model, g):
+    """The kernels' gravity on the chart: none with a free root (it is the base
+    acceleration −Rᵀg), else ``g`` (`_gravity`'s (folded, array))."""
+    return _ZERO_GRAVITY if _free_root(model) else g
+
+
+def _xyz_angles(R):
+    """(a, b, c) (..., 3) with R = Rx(a) Ry(b) Rz(c) (..., 3, 3), near the identity."""
+    return jnp.stack([jnp.arctan2(-R[..., 1, 2], R[..., 2, 2]),
+                      jnp.arctan2(R[..., 0, 2], jnp.hypot(R[..., 1, 2], R[..., 2, 2])),
+                      jnp.arctan2(-R[..., 0, 1], R[..., 0, 0])], -1)
+
+
+def _chain_jacobian(theta):
+    """E(θ) (..., 3, 3): the body angular velocity ω = E θ̇ of the virtual chain
+    Rx(θ₀) Ry(θ₁) Rz(θ₂) (columns Rz(θ₂)ᵀRy(θ₁)ᵀeₓ, Rz(θ₂)ᵀe_y, e_z; E(0) = 1)."""
+    sb, cb = jnp.sin(theta[..., 1]), jnp.cos(theta[..., 1])
+    sc, cc = jnp.sin(theta[..., 2]), jnp.cos(theta[..., 2])
+    zero, one = jnp.zeros_like(sb), jnp.ones_like(sb)
+    cols = (jnp.stack([cb * cc, -cb * sc, sb], -1), jnp.stack([sc, cc, zero], -1),
+            jnp.stack([zero, zero, one], -1))
+    return jnp.stack(cols, -1)
+
+
+class _Chart(NamedTuple):
+    """A state of a model with free or spherical joints on its kernels' chart: coordinates
+    q (*batch, nb), velocities qd (*batch, nv), the spherical joints' placement rows
+    (*batch, 9 k) or None, gravity in the base frame (*batch, 3) (zero without a free
+    root), the chain Jacobians E (*batch, k, 3, 3) and the velocity products c (*batch, nv):
+    chart accelerations q̈_c = E⁻¹(a − c) − (g_b, 0, …), forces τ_c = Eᵀ τ (per spherical
+    joint; E = 1 and the free root's `configuration.velocity_products` elsewhere)."""
+    q: jax.Array
+    qd: jax.Array
+    placements: jax.Array | None
+    g_base: jax.Array
+    E: jax.Array | None
+    c: jax.Array
+
+
+def _ball_blocks(x, model: Model, f):
+    """x (*batch, nv) with each spherical joint's block replaced by f(k, block)."""
+    for k, (_, vs, _) in enumerate(_balls(model)):
+        x = x.at[..., vs].set(f(k, x[..., vs]))
+    return x
 
 
 @functools.partial(jax.jit, static_argnames=("batch",))  # one fused program, not eager ops
-def _floating_state(model: Model, q, qd, g, batch):
-    """(chart coordinates (*batch, nb), velocities (*batch, nv), gravity in the base frame
-    Rᵀg (*batch, 3), velocity products c (*batch, nv)) for the kernels of a free root."""
+def _chart_state(model: Model, q, qd, g, batch) -> _Chart:
+    """The kernels' chart of the states (q (*batch, nq), qd (*batch, nv)) and gravity g.
+
+    Free root: its six coordinates zero, the root at the identity, gravity Rᵀg (module
+    docstring, ⁴). Spherical joint with orientation r: its placement rotation (the kernels'
+    input) the constant R₀ r̂, r̂ = r/|r| with its derivative stopped, and its chain
+    coordinates θ = xyz-angles(r̂⁻¹ r/|r|) — zero, but carrying q's derivative — with
+    velocities θ̇ = E(θ)⁻¹ω (⁶): the chart is a diffeomorphism near r̂, so derivatives of any
+    order are exact."""
+    dtype = q.dtype
     q = jnp.broadcast_to(q, batch + q.shape[-1:])
     qd = jnp.broadcast_to(qd, batch + qd.shape[-1:])
-    rotation = Q.qmul(model.joint_rotation[0].astype(q.dtype),
-                      q[..., 3:7] / jnp.linalg.norm(q[..., 3:7], axis=-1, keepdims=True))
-    g_base = Q.qrotate(Q.qconj(rotation), jnp.broadcast_to(g, batch + (3,)))
-    return _chart_coordinates(q), qd, g_base, configuration.velocity_products(model, qd)
+    bodies, qi = configuration._one_dof_indices(model)
+    qc = jnp.zeros(batch + (model.topology.nb,), dtype).at[..., bodies].set(q[..., qi])
+    g = jnp.broadcast_to(g, batch + (3,))
+    c = configuration.velocity_products(model, qd)
+    if _free_root(model):
+        rotation = Q.qmul(model.joint_rotation[0].astype(dtype), configuration._unit(q[..., 3:7]))
+        g = Q.qrotate(Q.qconj(rotation), g)
+    else:
+        g = jnp.zeros_like(g)
+    balls = _balls(model)
+    if not balls:
+        return _Chart(qc, qd, None, g, None, c)
+    placements, Es = [], []
+    for first, vs, qs in balls:
+        r = configuration._unit(q[..., qs])
+        r_ref = jax.lax.stop_gradient(r)
+        theta = _xyz_angles(Q.quat_to_matrix(Q.qmul(Q.qconj(r_ref), r)))
+        qc = qc.at[..., first:first + 3].set(theta)
+        placements.append(Q.quat_to_matrix(Q.qmul(model.joint_rotation[first].astype(dtype),
+                                                  r_ref)).reshape(batch + (9,)))
+        E = _chain_jacobian(theta)
+        thd = jnp.linalg.solve(E, qd[..., vs, None])[..., 0]
+        qd = qd.at[..., vs].set(thd)
+        # c = Ė θ̇, the time derivative of E along θ̇ applied to θ̇ (the spin products at θ = 0)
+        c = c.at[..., vs].set(jax.jvp(lambda th: (_chain_jacobian(th) @ thd[..., None])[..., 0],
+                                      (theta,), (thd,))[1])
+        Es.append(E)
+    return _Chart(qc, qd, jnp.concatenate(placements, -1), g, jnp.stack(Es, -3), c)
+
+
+@jax.jit
+def _to_chart_acceleration(model: Model, st: _Chart, a):
+    """q̈_c = E⁻¹(a − c) − (g_b, 0, …) (*batch, nv)."""
+    x = _ball_blocks(jnp.broadcast_to(a, st.c.shape) - st.c, model, lambda k, b: jnp.linalg.solve(st.E[..., k, :, :],
+                                                                     b[..., None])[..., 0])
+    return x.at[..., :3].add(-st.g_base) if _free_root(model) else x
+
+
+@jax.jit
+def _from_chart_acceleration(model: Model, st: _Chart, x):
+    """a = E (q̈_c + (g_b, 0, …)) + c (*batch, nv)."""
+    if _free_root(model):
+        x = x.at[..., :3].add(st.g_base)
+    return _ball_blocks(x, model, lambda k, b: (st.E[..., k, :, :] @ b[..., None])[..., 0]) + st.c
+
+
+@jax.jit
+def _from_chart_force(model: Model, st: _Chart, tau_c):
+    """τ = E⁻ᵀ τ_c (*batch, nv)."""
+    return _ball_blocks(tau_c, model, lambda k, b: jnp.linalg.solve(
+        jnp.swapaxes(st.E[..., k, :, :], -1, -2), b[..., None])[..., 0])
+
+
+@jax.jit
+def _to_chart_force(model: Model, st: _Chart, tau):
+    """τ_c = Eᵀ τ (*batch, nv)."""
+    return _ball_blocks(jnp.broadcast_to(tau, st.c.shape), model, lambda k, b: (
+        jnp.swapaxes(st.E[..., k, :, :], -1, -2) @ b[..., None])[..., 0])
+
+
+def _tangent_jacobians(f, x0s, batch):
+    """(∂f/∂x₀, ∂f/∂x₁, …) (*batch, m, n) of f(*xs) → (*batch, m) at x0s (*batch, n each),
+    one JVP per direction, vmapped (the kernels' derivative call is made once)."""
+    n = x0s[0].shape[-1]
+    basis = jnp.eye(len(x0s) * n, dtype=x0s[0].dtype).reshape(-1, len(x0s), n)
+    cols = jax.vmap(lambda e: jax.jvp(f, x0s, tuple(
+        jnp.broadcast_to(e[i], batch + (n,)) for i in range(len(x0s))))[1])(basis)
+    cols = jnp.moveaxis(cols, 0, -1)  # (*batch, m, k n)
+    return tuple(cols[..., i * n:(i + 1) * n] for i in range(len(x0s)))
 
 
 def _base_products_jacobian(model: Model, qd):
     """∂c/∂v of the free root's block (*batch, 6, 6) at velocities qd (*batch, nv)."""
     one = jax.jacfwd(lambda v: configuration.velocity_products(model, v)[:6])
     return jnp.vectorize(lambda v: one(v)[:, :6], signature="(n)->(k,k)")(qd)
-
-
-@functools.partial(jax.jit, static_argnames=("sign",))
-def _shift(x, c, g_base, sign: float):
-    """x + sign·(c + (g_b, 0, …)): the chart's accelerations from v̇ (sign −1: q̈_chart =
-    a − c − g_b) and back (sign +1)."""
-    return (x + sign * c).at[..., :3].add(sign * g_base)
 
 
 @jax.jit
@@ -335,10 +464,10 @@ def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None
     (q, qd, qdd), batch, dtype = _inputs("rnea", model, q=q, qd=qd, qdd=qdd)
     g, batch = _gravity("rnea", gravity, batch, dtype)
     if backend is not None and _floating(model):
-        qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
-        qdd = _shift(qdd, c, g_base, -1.0)
-        return _kernel_call(backend, model, _ZERO_GRAVITY, batch, "rnea", qv, qd,
-                            qdd)
+        st = _chart_state(model, q, qd, g[1], batch)
+        tau = _kernel_call(backend, model, _chart_gravity(model, g), batch, "rnea", st.q, st.qd,
+                           _to_chart_acceleration(model, st, qdd), placements=st.placements)
+        return _from_chart_force(model, st, tau)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "rnea", q, qd, qdd)
 
@@ -393,8 +522,17 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
     @jax.custom_jvp
     def kernel(q, *inertial):
         m = with_parameters(inertial) if inertial else model
-        return _kernel_call(backend, m, None, batch, "mass_matrix",
-                            _chart_coordinates(q) if _floating(model) else q)[0]
+        if not _floating(model):
+            return _kernel_call(backend, m, None, batch, "mass_matrix", q)[0]
+        st = _chart_state(m, q, jnp.zeros((model.nv,), dtype), jnp.zeros((3,), dtype), batch)
+        M = _kernel_call(backend, m, None, batch, "mass_matrix", st.q,
+                         placements=st.placements)[0]
+        if st.E is None:
+            return M
+        T = jnp.broadcast_to(jnp.eye(model.nv, dtype=dtype), M.shape)  # θ̇ = T v: E⁻¹ blocks
+        for k, (_, vs, _) in enumerate(_balls(model)):
+            T = T.at[..., vs, vs].set(jnp.linalg.inv(st.E[..., k, :, :]))
+        return jnp.swapaxes(T, -1, -2) @ M @ T
 
     @kernel.defjvp
     def _jvp(primals, tangents):  # the kernels have no ∂M; the reference's, any order
@@ -417,10 +555,10 @@ def forward_dynamics(model: Model, q, qd, tau, gravity=DEFAULT_GRAVITY, external
     (q, qd, tau), batch, dtype = _inputs("forward_dynamics", model, q=q, qd=qd, tau=tau)
     g, batch = _gravity("forward_dynamics", gravity, batch, dtype)
     if backend is not None and _floating(model):
-        qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
-        a = _kernel_call(backend, model, _ZERO_GRAVITY, batch, "forward_dynamics",
-                         qv, qd, tau)
-        return _shift(a, c, g_base, 1.0)
+        st = _chart_state(model, q, qd, g[1], batch)
+        a = _kernel_call(backend, model, _chart_gravity(model, g), batch, "forward_dynamics",
+                         st.q, st.qd, _to_chart_force(model, st, tau), placements=st.placements)
+        return _from_chart_acceleration(model, st, a)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "forward_dynamics", q, qd, tau)
 
@@ -438,12 +576,17 @@ def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl:
     backend = _kernel_backend("rnea_derivatives", model, impl, {})
     (q, qd, qdd), batch, dtype = _inputs("rnea_derivatives", model, q=q, qd=qd, qdd=qdd)
     g, batch = _gravity("rnea_derivatives", gravity, batch, dtype)
+    if backend is not None and _balls(model):
+        dq, dv = _tangent_jacobians(lambda d, v: rnea(
+            model, configuration.integrate(model, q, d), v, qdd, g[1], impl=backend),
+            (jnp.zeros(batch + (model.nv,), dtype), jnp.broadcast_to(qd, batch + qd.shape[-1:])),
+            batch)
+        return dq, dv, mass_matrix(model, q, impl=backend)
     if backend is not None and _floating(model):
-        qv, qd, g_base, c = _floating_state(model, q, qd, g[1], batch)
-        qdd = _shift(qdd, c, g_base, -1.0)
-        dq, dv, M = _kernel_call(backend, model, _ZERO_GRAVITY, batch,
-                                 "rnea_jacobians", qv, qd, qdd)[1:]
-        return (*_floating_rnea_jacobians(model, dq, dv, M, g_base, qd), M)
+        st = _chart_state(model, q, qd, g[1], batch)
+        dq, dv, M = _kernel_call(backend, model, _ZERO_GRAVITY, batch, "rnea_jacobians", st.q,
+                                 st.qd, _to_chart_acceleration(model, st, qdd))[1:]
+        return (*_floating_rnea_jacobians(model, dq, dv, M, st.g_base, qd), M)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "rnea_jacobians", q, qd, qdd)[1:]
 
@@ -464,11 +607,16 @@ def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVI
     (q, qd, tau), batch, dtype = _inputs("forward_dynamics_derivatives", model, q=q, qd=qd,
                                          tau=tau)
     g, batch = _gravity("forward_dynamics_derivatives", gravity, batch, dtype)
+    if backend is not None and _balls(model):
+        return _tangent_jacobians(lambda d, v, t: forward_dynamics(
+            model, configuration.integrate(model, q, d), v, t, g[1], impl=backend),
+            (jnp.zeros(batch + (model.nv,), dtype), *(jnp.broadcast_to(x, batch + x.shape[-1:])
+                                                       for x in (qd, tau))), batch)
     if backend is not None and _floating(model):
-        qv, qd, g_base, _ = _floating_state(model, q, qd, g[1], batch)
+        st = _chart_state(model, q, qd, g[1], batch)
         dq, dv, Minv = _kernel_call(backend, model, _ZERO_GRAVITY, batch,
-                                    "forward_dynamics_jacobians", qv, qd, tau)[1:]
-        return (*_floating_forward_dynamics_jacobians(model, dq, dv, g_base, qd), Minv)
+                                    "forward_dynamics_jacobians", st.q, st.qd, tau)[1:]
+        return (*_floating_forward_dynamics_jacobians(model, dq, dv, st.g_base, qd), Minv)
     if backend is not None:
         return _kernel_call(backend, model, g, batch, "forward_dynamics_jacobians",
                             q, qd, tau)[1:]

@@ -56,16 +56,17 @@ class Engine:
         return self._runners[program.name](*xs)
 
 
-_trees: dict[int, tuple[weakref.ref, Tree]] = {}
+_trees: dict[tuple[int, tuple[int, ...]], tuple[weakref.ref, Tree]] = {}
 
 
-def model_tree(model) -> Tree:
-    """The `Tree` of ``model`` (cached while the model object lives)."""
-    hit = _trees.get(id(model))
+def model_tree(model, placed: tuple[int, ...] = ()) -> Tree:
+    """The `Tree` of ``model`` with the bodies ``placed`` (cached while the model object
+    lives)."""
+    key = (id(model), placed)
+    hit = _trees.get(key)
     if hit is not None and hit[0]() is model:
         return hit[1]
-    tree = tree_from_model(model)
-    key = id(model)
+    tree = tree_from_model(model, placed=placed)
     _trees[key] = (weakref.ref(model, lambda _, key=key: _trees.pop(key, None)), tree)
     return tree
 
@@ -76,11 +77,14 @@ def _engine(tree: Tree, gravity, backend: str, inertia_input: bool, free_root: b
 
 
 def engine_for(model, gravity: tuple[float, float, float] | None, backend: str,
-               inertia_input: bool = False, free_root: bool = False) -> Engine:
+               inertia_input: bool = False, free_root: bool = False,
+               placed: tuple[int, ...] = ()) -> Engine:
     """The Engine of ``model``'s numbers (its geometry's when ``inertia_input``),
     ``gravity`` (floats, or None for a kernel input) and the resolved ``backend``;
     ``free_root``: ``model`` is a free root's chart (`dynamics.api`), whose derivative
-    kernels leave the six base coordinates' ∂/∂q columns to the caller."""
+    kernels leave the six base coordinates' ∂/∂q columns to the caller; ``placed``: the
+    bodies whose placement rotation is a kernel input (spherical joints on their chart)."""
     g = None if gravity is None else tuple(float(x) for x in gravity)
-    tree = tree_from_model(model, inertia=False) if inertia_input else model_tree(model)
+    tree = (tree_from_model(model, inertia=False, placed=placed) if inertia_input
+            else model_tree(model, placed))
     return _engine(tree, g, resolve_backend(backend), inertia_input, free_root)

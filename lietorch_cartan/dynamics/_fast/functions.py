@@ -29,7 +29,7 @@ from lietorch_cartan.dynamics._fast import algorithms as alg
 from lietorch_cartan.dynamics._fast.dual import primal, seed, tangent
 from lietorch_cartan.dynamics._fast.engine import Engine
 from lietorch_cartan.dynamics._fast.programs import Program
-from lietorch_cartan.dynamics._fast.tree import INERTIA_ROWS, with_inertia
+from lietorch_cartan.dynamics._fast.tree import INERTIA_ROWS, with_inertia, with_placements
 
 
 def _gname(gravity) -> str:
@@ -38,13 +38,16 @@ def _gname(gravity) -> str:
 
 def _program(name: str, gravity, inertia: bool, outputs, build, inputs=(1, 1, 1)) -> Program:
     """A program of the state inputs (q, qd, x or q alone), then the inertial parameters'
-    rows when ``inertia`` (`tree.with_inertia`), then gravity's when ``gravity`` is None
-    (folded when a tuple; False: a program without gravity). ``build(tree, *states[, g])``."""
+    rows when ``inertia`` (`tree.with_inertia`), then the placed bodies' rotations when the
+    tree has any (`tree.with_placements`), then gravity's when ``gravity`` is None (folded
+    when a tuple; False: a program without gravity). ``build(tree, *states[, g])``."""
     k = len(inputs)
 
     def run(tree, *rows):
         if inertia:
             tree = with_inertia(tree, rows[k])
+        if tree.placed:
+            tree = with_placements(tree, rows[k + inertia])
         if gravity is False:
             return build(tree, *rows[:k])
         return build(tree, *rows[:k], tuple(gravity) if gravity is not None

@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 
 from lietorch_cartan.dynamics._fast import scalar as s
-from lietorch_cartan.dynamics._fast.tree import INERTIA_ROWS, Tree
+from lietorch_cartan.dynamics._fast.tree import INERTIA_ROWS, PLACEMENT_ROWS, Tree
 
 BACKENDS = ("native", "xla", "pallas")
 
@@ -34,7 +34,8 @@ BACKENDS = ("native", "xla", "pallas")
 class Program:
     """``build(tree, *inputs) -> [output rows, ...]``; ``inputs`` (rows per input in units
     of n = tree.n, then `tree.INERTIA_ROWS` · n rows of inertial parameters when
-    ``inertia_input``, then 3 rows of gravity when ``gravity_input``) and ``outputs`` (shape
+    ``inertia_input``, then `tree.PLACEMENT_ROWS` per body of ``tree.placed`` when the tree
+    has placed bodies, then 3 rows of gravity when ``gravity_input``) and ``outputs`` (shape
     per output in units of n: ``(1,)`` is (n,), ``(1, 1)`` (n, n))."""
 
     name: str
@@ -47,6 +48,7 @@ class Program:
     def in_rows(self, tree: Tree) -> list[int]:
         return ([k * tree.n for k in self.inputs]
                 + ([INERTIA_ROWS * tree.n] if self.inertia_input else [])
+                + ([PLACEMENT_ROWS * len(tree.placed)] if tree.placed else [])
                 + ([3] if self.gravity_input else []))
 
     def out_shapes(self, tree: Tree) -> list[tuple[int, ...]]:

@@ -16,6 +16,12 @@ The inertial parameters are moved into the computation frames by one map, `with_
 program's input rows for a *geometry* tree (``tree_from_model(model, inertia=False)``, its
 inertial parameters None), so that one kernel serves every mass distribution of a geometry
 (traced, randomised, identified).
+
+A body may also take its placement rotation as an input (``placed``: a spherical joint's
+first virtual body, whose placement is the joint's current orientation on the chart,
+`models.configuration.chart`): its R is None in the tree and `with_placements` reads the
+nine entries of the placement's rotation matrix from a program's input rows, R' = A_pᵀ R A_i
+with the constant frames folded.
 """
 
 from __future__ import annotations
@@ -37,7 +43,8 @@ _SNAP = 1e-14
 class Body:
     parent: int  # index of the parent body, -1 for the fixed base
     kind: str  # ROTATIONAL or PRISMATIC
-    R: tuple[Vec3, Vec3, Vec3]  # rotation parent computation frame <- this one at q = 0
+    R: tuple[Vec3, Vec3, Vec3] | None  # rotation parent computation frame <- this one at
+    #   q = 0; None: an input (`with_placements`)
     p: Vec3  # this frame's origin in the parent computation frame
     m: float | None  # None in a geometry tree (an input of the program)
     h: Vec3 | None  # mass × centre of mass
@@ -55,6 +62,11 @@ class Tree:
     @property
     def n(self) -> int:
         return len(self.bodies)
+
+    @property
+    def placed(self) -> tuple[int, ...]:
+        """The bodies whose placement rotation is an input (`with_placements`)."""
+        return tuple(i for i, b in enumerate(self.bodies) if b.R is None)
 
     def ancestors(self, i: int) -> list[int]:
         """Strict ancestors of body i, nearest first."""
@@ -112,10 +124,11 @@ INERTIA_ROWS = 10  # per body: m, m c (3), I about the origin (6, `_SYM6`), body
 INERTIAL_FIELDS = ("mass", "com", "inertia")  # the Model fields they are made of
 
 
-def tree_from_model(model, inertia: bool = True) -> Tree:
+def tree_from_model(model, inertia: bool = True, placed: tuple[int, ...] = ()) -> Tree:
     """The computation-frame tree of a ``lietorch_cartan.models.Model`` with concrete
     parameters (TypeError naming the remedy if they are traced); ``inertia=False``: the
-    geometry tree (placements only, concrete; the inertial parameters may be traced)."""
+    geometry tree (placements only, concrete; the inertial parameters may be traced);
+    ``placed``: bodies whose placement rotation is an input (R None)."""
     fields = ("joint_rotation", "joint_translation") + (INERTIAL_FIELDS if inertia else ())
     try:
         rot, trans, *params = (np.asarray(getattr(model, f), dtype=np.float64) for f in fields)
@@ -134,7 +147,8 @@ def tree_from_model(model, inertia: bool = True) -> Tree:
         bodies.append(Body(
             parent=parent,
             kind=ROTATIONAL if top.joint_types[i] in ("revolute", "continuous") else PRISMATIC,
-            R=tuple(tuple(_snap(R[r, k]) for k in range(3)) for r in range(3)),  # type: ignore[arg-type]
+            R=None if i in placed else tuple(  # type: ignore[arg-type]
+                tuple(_snap(R[r, k]) for k in range(3)) for r in range(3)),
             p=tuple(float(x) for x in Ap.T @ trans[i]),  # type: ignore[arg-type]
             m=None, h=None, Io=None,
             frame=tuple(tuple(float(x) for x in row) for row in A)))  # type: ignore[arg-type]
@@ -179,4 +193,24 @@ def with_inertia(tree: Tree, rows) -> Tree:
         bodies.append(dataclasses.replace(
             b, m=rows[k * i], h=s.matvec(At, tuple(rows[k * i + 1 + j] for j in range(3))),
             Io=tuple(s.lin(At[r], [IA[l][c] for l in range(3)]) for r, c in _SYM6)))
+    return Tree(bodies=tuple(bodies), names=tree.names)
+
+
+PLACEMENT_ROWS = 9  # per placed body: its placement rotation matrix, row-major
+
+
+def with_placements(tree: Tree, rows) -> Tree:
+    """``tree`` with the placement rotation R of each body of ``tree.placed`` read from
+    ``rows`` (9 per body, row-major, in the model's joint frames: floats or a program's input
+    rows) and moved to the computation frames, R' = A_pᵀ R A_i (the constant A folded)."""
+    bodies = list(tree.bodies)
+    for k, i in enumerate(tree.placed):
+        b = bodies[i]
+        Ap = tree.bodies[b.parent].frame if b.parent >= 0 else ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                                                                (0.0, 0.0, 1.0))
+        R = [[rows[PLACEMENT_ROWS * k + 3 * r + c] for c in range(3)] for r in range(3)]
+        RA = [[s.lin(R[r], [b.frame[l][c] for l in range(3)]) for c in range(3)] for r in range(3)]
+        bodies[i] = dataclasses.replace(b, R=tuple(
+            tuple(s.lin([Ap[l][r] for l in range(3)], [RA[l][c] for l in range(3)])
+                  for c in range(3)) for r in range(3)))
     return Tree(bodies=tuple(bodies), names=tree.names)
