@@ -41,6 +41,23 @@ def gravity_vector(gravity, dtype):
     return g
 
 
+def body_wrenches(model: Model, conn, rep):
+    """Per body, in its own frame, the resultant force F(i) and the torque N(i) about its
+    centre of mass that its motion requires (Colón Theorems 3 and 2; eqs. 29 and 28 of the
+    worked example): F = m [∂ₜΞ, X_CM] + m [Ξ, [Ξ, X_CM]] + m A_O and N = 𝕀 ∂ₜΞ + [Ξ, 𝕀 Ξ]
+    ((nb, 3) each). ``conn``: the outward recursion's ``CartanConnections`` (its A_O includes
+    the base acceleration, −g in ``rnea``); ``rep`` the representation object."""
+    dtype = conn.xi.dtype
+    br = rep.bracket
+    m = model.mass.astype(dtype)[:, None]
+    c = model.com.astype(dtype)
+    inertia = model.inertia.astype(dtype)
+    xi, xid = conn.xi, conn.xi_dot
+    F = m * (br(xid, c) + br(xi, br(xi, c)) + conn.a_origin)
+    N = matvec(inertia, xid) + br(xi, matvec(inertia, xi))
+    return F, N
+
+
 @functools.partial(jax.jit, static_argnames=("representation",))
 def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None,
          representation: str = "so3"):
@@ -55,12 +72,8 @@ def rnea(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, external_forces=None
     top = model.topology
     conn = outward(model, q, qd, qdd, -gravity_vector(gravity, dtype), rep)
     br = rep.bracket
-    m = model.mass.astype(dtype)[:, None]
     c = model.com.astype(dtype)
-    inertia = model.inertia.astype(dtype)
-    xi, xid = conn.xi, conn.xi_dot
-    F = m * (br(xid, c) + br(xi, br(xi, c)) + conn.a_origin)
-    N = matvec(inertia, xid) + br(xi, matvec(inertia, xi))
+    F, N = body_wrenches(model, conn, rep)
     f, n = F, N + br(c, F)
     if external_forces is not None:
         fext = jnp.asarray(external_forces)

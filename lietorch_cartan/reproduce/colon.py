@@ -804,6 +804,133 @@ def eq32_claims(state=EXAMPLE, inertia=((0.05, 0.0, 0.012), (0.0, 0.04, 0.0),
     return out
 
 
+# ---- eqs. 28, 29 (Euler and Newton per link) and eq. 34 (the example's forces) ------------
+
+@jax.jit
+def _spatial_body_truth(axes, p2, com, inertia, mass, q, qd, qdd):
+    """Per link of the spatial arm, in body axes, without brackets or recursions: the force
+    m Qᵀÿ_CM and the torque about the CoM Qᵀ d/dt(Q 𝕀 Qᵀ ω_world) (the rate of the world
+    angular momentum), by forward-mode autodiff of Q₁ = exp(θ₁n₁), Q₂ = Q₁exp(θ₂n₂)
+    (Rodrigues), y₁ = Q₁c₁, y₂ = Q₁P(2) + Q₂c₂ along θ(t) = θ + θ̇t + θ̈t²/2 (g = 0)."""
+    th = lambda t: q + qd * t + 0.5 * qdd * t * t  # noqa: E731
+
+    def frames(t):
+        Q1 = _expm_so3(axes[0] * th(t)[0])
+        Q2 = Q1 @ _expm_so3(axes[1] * th(t)[1])
+        return (Q1, Q2), (Q1 @ com[0], Q1 @ p2 + Q2 @ com[1])
+
+    d = lambda f, t: jax.jvp(f, (t,), (jnp.ones_like(t),))[1]  # noqa: E731
+
+    def momentum(t):  # world angular momenta about the CoMs, L = Q 𝕀 Qᵀ ω_w
+        Qs = frames(t)[0]
+        dQs = d(lambda s: frames(s)[0], t)
+        out = []
+        for Q, dQ, I in zip(Qs, dQs, inertia):
+            W = dQ @ Q.T  # ω_w^
+            out.append(Q @ I @ Q.T @ jnp.stack([W[2, 1], W[0, 2], W[1, 0]]))
+        return jnp.stack(out)
+
+    t0 = jnp.zeros(())
+    Qs, _ = frames(t0)
+    acc = d(lambda s: d(lambda u: jnp.stack(frames(u)[1]), s), t0)
+    dL = d(momentum, t0)
+    F = jnp.stack([mass[k] * Qs[k].T @ acc[k] for k in (0, 1)])
+    T = jnp.stack([Qs[k].T @ dL[k] for k in (0, 1)])
+    return F, T
+
+
+def per_link_claims(p=SPATIAL, state=EXAMPLE) -> dict[str, float]:
+    """Eq. 28 (Euler's equation of each link, 𝕀ᵢ∂ₜΞ(i) + [Ξ(i), 𝕀ᵢΞ(i)] = T(i)) and eq. 29
+    (Newton's, mᵢ[∂ₜΞ(i), X(i)] + mᵢ[Ξ(i), [Ξ(i), X(i)]] + mᵢA_O(i) = F(i)) as the library
+    evaluates them (``dynamics.rnea.body_wrenches`` on ``kinematics.cartan_connections``, so3
+    and su2) on the spatial arm (non-parallel axes, CoMs off the links, full inertia tensors,
+    g = 0), against the rate of each link's angular momentum and m × its CoM acceleration
+    by autodiff of rotation matrices (``_spatial_body_truth``: no bracket, no recursion).
+    Relative to the largest component (|F| ≈ 1, |T| ≈ 0.1), a few dozen float64 operations
+    on each route: 1e-13 ≈ 450 ε₆₄. (In Craig's example 𝕀 = 0, so eq. 28 reads 0 = 0 there;
+    the spatial arm is where it says something.)"""
+    from ..kinematics._representation import get_representation
+    from ..dynamics.rnea import body_wrenches
+    from ..models import from_mjcf
+
+    q, qd, qdd = (jnp.asarray(state[k], float) for k in ("q", "qd", "qdd"))
+    axes = np.asarray(p["axes"], float)
+    axes = axes / np.linalg.norm(axes, axis=-1, keepdims=True)
+    F_ref, T_ref = (np.asarray(x) for x in _spatial_body_truth(
+        *(jnp.asarray(x, float) for x in (axes, p["p2"], p["com"], p["inertia"], p["mass"])),
+        q, qd, qdd))
+    model = from_mjcf(spatial_mjcf(p))
+    out = {"eq. 28": 0.0, "eq. 29": 0.0}
+    for rep in ("so3", "su2"):
+        conn = cartan_connections(model, q, qd, qdd, rep)
+        F, N = (np.asarray(x) for x in body_wrenches(model, conn, get_representation(rep)))
+        out["eq. 28"] = max(out["eq. 28"], float(np.abs(N - T_ref).max() / np.abs(T_ref).max()))
+        out["eq. 29"] = max(out["eq. 29"], float(np.abs(F - F_ref).max() / np.abs(F_ref).max()))
+    out["smallest |[Ξ, 𝕀Ξ]| (gyroscopic term)"] = float(min(
+        np.linalg.norm(np.cross(w, np.asarray(I) @ w)) for w, I in zip(
+            _euler_classical(p, q, qd, qdd)[0], p["inertia"])))
+    where = "dynamics.rnea.body_wrenches, kinematics.cartan_connections"
+    check("Colón", "eq. 28", "per link of the spatial arm, 𝕀ᵢ∂ₜΞ(i) + [Ξ(i), 𝕀ᵢΞ(i)] (so3, su2) "
+          "= Qᵀ d/dt(Q𝕀Qᵀω), the rate of its angular momentum about the CoM (autodiff; "
+          "relative)", where, "closed form", out["eq. 28"], 1e-13)
+    check("Colón", "eq. 28 (gyroscopic term)", "… with the bracket [Ξ(i), 𝕀ᵢΞ(i)] non-trivial "
+          "on both links: min |ω × 𝕀ω| ≥ 1e-3", where, "invariant",
+          out["smallest |[Ξ, 𝕀Ξ]| (gyroscopic term)"], 1e-3, bound="lower")
+    check("Colón", "eq. 29", "per link of the spatial arm, mᵢ[∂ₜΞ(i), X(i)] + mᵢ[Ξ(i), [Ξ(i), "
+          "X(i)]] + mᵢA_O(i) (so3, su2) = mᵢQᵀÿ_CM (autodiff of the CoM's world position; "
+          "relative)", where, "closed form", out["eq. 29"], 1e-13)
+    return out
+
+
+def eq34_claims(state=EXAMPLE) -> dict[str, float]:
+    """Eq. 34, the example's translational equations as printed, F(1) = m₁[θ̈₁σ̄₃, L₁σ̄₁] +
+    m₁[θ̇₁σ̄₃, [θ̇₁σ̄₃, L₁σ̄₁]], F(2) = m₂[(θ̈₁ + θ̈₂)σ̄₃, L₂σ̄₁] + m₂[(θ̇₁ + θ̇₂)σ̄₃, [(θ̇₁ +
+    θ̇₂)σ̄₃, L₂σ̄₁]] + m₂A_O(2) (A_O(2) the printed result of eq. 33, A_O(1) = 0), in 2×2
+    matrices (``_su2_ops``), against mᵢQᵢᵀÿᵢ with ÿᵢ the second derivative of the point
+    masses' plane positions (Craig's arm, g = 0) by autodiff. O(1) values: 1e-13. Also eq. 29
+    on the library's planar arm (``body_wrenches`` = the same autodiff)."""
+    from ..kinematics._representation import get_representation
+    from ..dynamics.rnea import body_wrenches
+
+    hat, vee, br, _ = _su2_ops()
+    p = EXAMPLE
+    m1, m2, l1, l2 = p["m1"], p["m2"], p["l1"], p["l2"]
+    th, d, a = (np.asarray(state[k], float) for k in ("q", "qd", "qdd"))
+    e1, e2, e3 = (hat(v) for v in np.eye(3))
+    c, s = np.cos(th[1]), np.sin(th[1])
+    a_o2 = (a[0] * l1 * s - d[0] ** 2 * l1 * c) * e1 + (a[0] * l1 * c + d[0] ** 2 * l1 * s) * e2
+    F1 = m1 * br(a[0] * e3, l1 * e1) + m1 * br(d[0] * e3, br(d[0] * e3, l1 * e1))
+    w, dw = d[0] + d[1], a[0] + a[1]
+    F2 = m2 * br(dw * e3, l2 * e1) + m2 * br(w * e3, br(w * e3, l2 * e1)) + m2 * a_o2
+
+    def world(t):  # tips of the links and the links' angles along θ(t)
+        q = jnp.asarray(th) + jnp.asarray(d) * t + 0.5 * jnp.asarray(a) * t * t
+        y1 = l1 * jnp.stack([jnp.cos(q[0]), jnp.sin(q[0]), 0.0])
+        return jnp.stack([y1, y1 + l2 * jnp.stack([jnp.cos(q[0] + q[1]),
+                                                    jnp.sin(q[0] + q[1]), 0.0])])
+
+    dd = lambda f, t: jax.jvp(f, (t,), (1.0,))[1]  # noqa: E731
+    acc = np.asarray(dd(lambda s: dd(world, s), 0.0))
+    rot = lambda g: np.array([[np.cos(g), -np.sin(g), 0], [np.sin(g), np.cos(g), 0],  # noqa
+                              [0, 0, 1.0]])
+    ref = np.stack([m1 * rot(th[0]).T @ acc[0], m2 * rot(th[0] + th[1]).T @ acc[1]])
+    printed = np.stack([vee(F1), vee(F2)])
+    arm = planar_2link(m1, m2, l1, l2)
+    lib = max(float(np.abs(np.asarray(body_wrenches(arm, cartan_connections(
+        arm, th, d, a, r), get_representation(r))[0]) - ref).max()) for r in ("so3", "su2"))
+    out = {"eq. 34 (printed) vs autodiff": float(np.abs(printed - ref).max()),
+           "eq. 29 (planar arm, body_wrenches) vs autodiff": lib}
+    check("Colón", "eq. 34", "the printed F(1) = m₁[θ̈₁σ̄₃, L₁σ̄₁] + m₁[θ̇₁σ̄₃, [θ̇₁σ̄₃, L₁σ̄₁]], "
+          "F(2) = m₂[(θ̈₁+θ̈₂)σ̄₃, L₂σ̄₁] + m₂[(θ̇₁+θ̇₂)σ̄₃, [(θ̇₁+θ̇₂)σ̄₃, L₂σ̄₁]] + m₂A_O(2) "
+          "= mᵢQᵢᵀÿᵢ of the point masses (autodiff)", "(su(2) matrices, this report)",
+          "closed form", out["eq. 34 (printed) vs autodiff"], 1e-13)
+    check("Colón", "eq. 29 (worked example)", "Craig's arm: mᵢ[∂ₜΞ(i), X(i)] + mᵢ[Ξ(i), [Ξ(i), "
+          "X(i)]] + mᵢA_O(i) (so3, su2) = mᵢQᵢᵀÿᵢ (autodiff)",
+          "dynamics.rnea.body_wrenches, kinematics.cartan_connections", "closed form",
+          out["eq. 29 (planar arm, body_wrenches) vs autodiff"], 1e-13)
+    return out
+
+
 # ---- "quaternions are numerically preferable" (Colón, abstract), tested --------------------
 
 def _rodrigues_np(w):
@@ -989,6 +1116,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     progress("spatial example")
     spatial, _ = spatial_claims()
     eq32 = eq32_claims()
+    per_link = per_link_claims() | eq34_claims()
     gauge = gauge_change_claims()
     moving = moving_frame_claims() | point_kinematics_claims()
     progress("closed form")
@@ -1036,6 +1164,14 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         f"holds ({eq32['brackets dropped, σ̄₃ component']:.1e}); with a diagonal 𝕀₂ it holds in "
         f"full ({eq32['brackets dropped, σ̄₃ principal']:.1e}). In Craig's example 𝕀 = 0, so "
         "the worked example is unaffected.", "",
+        "### Newton and Euler per link (eqs. 28, 29) and the example's forces (eq. 34)", "",
+        "The library's per-link force and torque (`dynamics.rnea.body_wrenches`, on the outward "
+        "recursion, so3 and su2) against autodiff of rotation matrices and positions: m × the "
+        "CoM acceleration and the rate of the angular momentum about the CoM, in body axes "
+        "(spatial arm, g = 0; eq. 28 is 0 = 0 in Craig's example, where 𝕀 = 0). Eq. 34 as "
+        "printed, in 2×2 matrices, against the point masses' accelerations of Craig's arm:", "",
+        "| check | max error (eqs. 28, 29: relative) |", "|---|---|",
+    ] + [f"| {k} | {v:.1e} |" for k, v in per_link.items()] + ["",
         "### Gauge change with a moving base (eqs. 2, 3 with Ξ(0) ≠ 0)", "",
         "The base frame turns, Ξ(0) = B⁻¹Ḃ with B(t) = exp(b(t)·σ̄), b quadratic in t; two "
         "joints A(i) = exp(θᵢ(t) nᵢ·σ̄). Each formula against the Maurer–Cartan form of the "
