@@ -2,6 +2,7 @@
 derivatives (§1.2–1.4, §2.3): every claim passes, and each deliberately broken implementation
 fails exactly the claims that check it."""
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 from test_claims import _run, _verdicts
@@ -142,3 +143,130 @@ def test_angular_momentum_claims_fail_for_a_wrong_inertia_or_commutator_sign(mon
         -ga.commutator(apply(J, w), w).coeffs + apply(J, wd).coeffs)))
     ledger = _run(lasenby.angular_momentum_claims)
     assert _verdicts(ledger, "eq. 40") == [True] and _verdicts(ledger, "eq. 41") == [False]
+
+
+# ---- eqs. 16–19 (conventional IK), eq. 21, eqs. 50–51, eq. 56 -----------------------------
+
+def _failing_labels(ledger):
+    return {c.label for c in ledger.claims if not c.passed}
+
+
+IK = ("eqs. 17–19", "eq. 16", "eq. 16 (full range)")
+
+
+def _y_sign(monkeypatch):
+    """Eq. 18 with the sign of its p_z sin θ term flipped."""
+    from lietorch_cartan.ik import insect_leg as module
+
+    original = module.knee_to_foot
+
+    def wrong(p, phi, theta, psi_dh, l1):
+        x, y, z = original(p, phi, theta, psi_dh, l1)
+        return x, y - 2 * p[..., 2] * jnp.sin(theta), z
+
+    monkeypatch.setattr(module, "knee_to_foot", wrong)
+
+
+@pytest.mark.parametrize("mutate, fails", [(None, set()), (_y_sign, {"eqs. 17–19", "eq. 16"})])
+def test_conventional_ik_claims_fail_when_broken(monkeypatch, mutate, fails):
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(lasenby.conventional_ik_claims, n=400)
+    assert {c.label for c in ledger.claims} == set(IK)
+    assert _failing_labels(ledger) == fails
+
+
+def test_eq21_claim_fails_for_a_wrong_second_vector(monkeypatch):
+    """e² = I⁻¹e₁∧e₃ (the order of eq. 21's second wedge reversed) fails the check."""
+    original = ga.reciprocal_frame
+    assert _failing_labels(_run(lasenby.eq21_claims)) == set()
+    monkeypatch.setattr(ga, "reciprocal_frame",
+                        lambda e: original(e) * np.array([1.0, -1.0, 1.0])[:, None])
+    assert _failing_labels(_run(lasenby.eq21_claims)) == {"eq. 21"}
+
+
+@pytest.fixture(scope="module")
+def leg():
+    from lietorch_cartan.mocap import simulate_leg
+
+    data = simulate_leg(0.3, 100.0)
+    return data, lasenby._exact_links(data)
+
+
+def _gravity_sign(monkeypatch):
+    """F(l) = F(l+1) + m(l)(ÿ(l) + g): the weight with the wrong sign in the chain."""
+    import lietorch_cartan.mocap as mocap
+
+    original = mocap.chain_wrenches
+    monkeypatch.setattr(mocap, "chain_wrenches", lambda links, joints, end, masses, g, *a:
+                        original(links, joints, end, masses, -np.asarray(g), *a))
+
+
+def _link_torque_dropped(monkeypatch):
+    """N(l) without the link's own inertial torque τ(l) (the moments of the forces only)."""
+    from types import SimpleNamespace
+
+    import lietorch_cartan.mocap as mocap
+    from lietorch_cartan.ga import Bivector
+
+    original = mocap.chain_wrenches
+
+    def wrong(links, *a):
+        still = [SimpleNamespace(**{**vars(lk), "torque": Bivector(0.0 * lk.torque.coeffs)})
+                 for lk in links]
+        return original(still, *a)
+
+    monkeypatch.setattr(mocap, "chain_wrenches", wrong)
+
+
+def _weight_dropped(monkeypatch):
+    import lietorch_cartan.mocap as mocap
+
+    original = mocap.external_wrench
+    monkeypatch.setattr(mocap, "external_wrench",
+                        lambda links, masses, g, point: original(links, masses, 0.0 * g, point))
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (None, set()),
+    (_gravity_sign, {"eq. 50", "eq. 50 (torques)"}),
+    (_link_torque_dropped, {"eq. 50 (torques)"}),
+    (_weight_dropped, {"eq. 51"}),
+])
+def test_chain_claims_fail_when_broken(monkeypatch, leg, mutate, fails):
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(lasenby.chain_claims, *leg)
+    assert {c.label for c in ledger.claims} == {"eq. 50", "eq. 50 (torques)", "eq. 51"}
+    assert _failing_labels(ledger) == fails
+
+
+def _tangential_dropped(monkeypatch):
+    """c̈ without its c·Ω̇_S term (eq. 55) inside link_dynamics."""
+    from lietorch_cartan.mocap import inverse_dynamics as module
+
+    original = module.point_acceleration
+    monkeypatch.setattr(module, "point_acceleration", lambda y, d, w, dw, ddd:
+                        original(y, d, w, type(dw)(0.0 * dw.coeffs), ddd))
+
+
+def _euler_term_sign(monkeypatch):
+    """τ = R[𝓘(Ω_B)×Ω_B − 𝓘(Ω̇_B)]R̃: the sign of eq. 56's 𝓘(Ω̇_B) flipped."""
+    from lietorch_cartan.mocap import inverse_dynamics as module
+
+    original = module.inertial_torque
+    monkeypatch.setattr(module, "inertial_torque", lambda R, I, wb, dwb:
+                        original(R, I, wb, type(dwb)(-dwb.coeffs)))
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (None, set()),
+    (_tangential_dropped, {"eq. 56 (force)"}),
+    (_euler_term_sign, {"eq. 56 (torque)"}),
+])
+def test_eq56_claims_fail_when_broken(monkeypatch, mutate, fails):
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(lasenby.eq56_claims)
+    assert {c.label for c in ledger.claims} == {"eq. 56 (force)", "eq. 56 (torque)"}
+    assert _failing_labels(ledger) == fails

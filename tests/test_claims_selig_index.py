@@ -104,12 +104,57 @@ def _non_invariant_metric(monkeypatch):
 
 @pytest.mark.parametrize("mutate", [None, _product_ddV_sign, _non_invariant_metric])
 def test_first_variation_claims_pass_and_fail_when_broken(monkeypatch, mutate):
-    """Both metrics pass unbroken; broken, the formula fails and dJ/dε stays ≠ 0."""
+    """Both metrics pass unbroken; broken, the formula fails and dJ/dε stays ≠ 0. Eq. 48 (with
+    the printed eq. 40) and its erratum (with eq. 40 corrected, the covariant form) fail too:
+    the jet's V̈ enters ∇²V, ∇³V, and eq. 48's integrations by parts need the Ad-invariance of
+    Q (the connection ∇_X Y = ½[X, Y] is that of a bi-invariant metric). The reference dJ/dε
+    (``selig._first_variation_lhs``) is compiled once for the three cases: neither mutation
+    touches SE3.exp or the curve's G(t)."""
     from lietorch_cartan.reproduce import selig
 
     if mutate is not None:
         mutate(monkeypatch)
     ledger = _run(selig.first_variation_claims, n=201)  # quadrature residual ≈ 3e-7 < 1e-6
-    assert len(ledger.claims) == 4
+    assert len(ledger.claims) == 8 and len(ledger.errata) == 2
     assert _verdicts(ledger, "eq. 51 (first variation)") == [mutate is None] * 2
     assert _verdicts(ledger, "eq. 51 (non-zero)") == [True, True]
+    assert _verdicts(ledger, "eq. 48") == [mutate is None] * 4  # eq. 48 and its erratum
+
+
+# ---- Fig. 1: the cycloid ---------------------------------------------------------------
+
+def _rotation_first(monkeypatch):
+    """exp(tω)exp(tv): the product of eq. 66 in the other order (the translation rotated)."""
+    from lietorch_cartan.curves import closed_form as cf
+
+    def wrong(t, v, omega, point=(0.0, 0.0, 0.0), jet=False):
+        v = jnp.asarray(v, float)
+        s1 = jnp.concatenate([jnp.zeros_like(v), v])
+        return cf.product_of_exponentials(t, cf.screw(jnp.asarray(omega), point), s1, cf.SE3,
+                                          jet)
+
+    monkeypatch.setattr(cf, "translation_rotation", wrong)
+
+
+def _rolling_backwards(monkeypatch):
+    """ω's sign flipped: the circle turns against its rolling (a prolate curve, not Fig. 1's)."""
+    from lietorch_cartan.curves import closed_form as cf
+
+    original = cf.translation_rotation
+    monkeypatch.setattr(cf, "translation_rotation", lambda t, v, omega, point=(0.0, 0.0, 0.0),
+                        jet=False: original(t, v, -jnp.asarray(omega), point, jet))
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (None, set()),
+    (_rotation_first, {"Fig. 1"}),
+    (_rolling_backwards, {"Fig. 1", "Fig. 1 (planar)"}),
+])
+def test_figure1_claims_fail_when_broken(monkeypatch, mutate, fails):
+    from lietorch_cartan.reproduce import selig
+
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(selig.figure1_claims)
+    assert sorted(c.label for c in ledger.claims) == ["Fig. 1", "Fig. 1 (planar)"]
+    assert {c.label for c in ledger.claims if not c.passed} == fails

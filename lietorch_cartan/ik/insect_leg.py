@@ -117,6 +117,20 @@ def _expand(obj):
     return type(obj)(obj.coeffs[..., None, :], obj.idx)
 
 
+def knee_to_foot(p, phi, theta, psi_dh, l1):
+    """Eqs. 17–19: (x, y, z), the foot relative to the knee in the coxa's frame before ψ
+    (R_φR_θ eₖ R̃_θR̃_φ), from the foot p = x_P − x_A (..., 3), the known coxa angles and
+    the DH basal angle ψ̃ = ψ + π/2 (each broadcast against p's batch shape):
+    x = p_x cos φ + p_y sin φ − l₁ cos ψ̃, y = −p_x cos θ sin φ + p_y cos θ cos φ +
+    p_z sin θ − l₁ sin ψ̃, z = p_x sin θ sin φ − p_y sin θ cos φ + p_z cos θ."""
+    px, py, pz = p[..., 0], p[..., 1], p[..., 2]
+    cf, sf, ct, st = jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta)
+    x = px * cf + py * sf - l1 * jnp.cos(psi_dh)
+    y = -px * ct * sf + py * ct * cf + pz * st - l1 * jnp.sin(psi_dh)
+    z = px * st * sf - py * st * cf + pz * ct
+    return x, y, z
+
+
 def insect_leg_arctan(x_p, phi, theta, lengths, x_a=None, use_atan2: bool = False):
     """Conventional IK, eq. 16 with eqs. 17–19: (ψ, α, β), each (..., 2) (the ± of β).
 
@@ -135,9 +149,8 @@ def insect_leg_arctan(x_p, phi, theta, lengths, x_a=None, use_atan2: bool = Fals
         return jnp.arctan2(num, den) if use_atan2 else jnp.arctan(num / den)
 
     psi_dh = atan(-px * ct * sf + py * ct * cf + pz * st, px * cf + py * sf)[..., None]
-    x = (px * cf + py * sf)[..., None] - l1 * jnp.cos(psi_dh)
-    y = (-px * ct * sf + py * ct * cf + pz * st)[..., None] - l1 * jnp.sin(psi_dh)
-    z = (px * st * sf - py * st * cf + pz * ct)[..., None]
+    x, y, z = knee_to_foot(p[..., None, :], jnp.asarray(phi)[..., None],
+                           jnp.asarray(theta)[..., None], psi_dh, l1)
     c = (z**2 + x**2 + y**2 - l2**2 - l3**2) / (2 * l2 * l3)
     s = jnp.asarray([1.0, -1.0], c.dtype) * jnp.sqrt(jnp.clip(1 - c**2, 0.0))
     beta = atan(s, c)

@@ -81,6 +81,77 @@ def ik_study(n: int = 2000, seed: int = 0) -> str:
             "x_C) is needed for the true configuration in about a third of the cases.")
 
 
+_IN_RANGE = "fraction of configurations in eq. 16's range"
+
+
+def conventional_ik_claims(n: int = 2000, seed: int = 0) -> dict[str, float]:
+    """Eqs. 16–19, the conventional (DH-angle) IK of the insect leg, on ``n`` random
+    configurations (ψ, α, β, φ, θ uniform on (−π, π]):
+
+    - eqs. 17–19 (``ik.insect_leg.knee_to_foot``) at the generating ψ̃ = ψ + π/2 are the
+      coordinates of x_P − x_B in the coxa frame R_φR_θ{eₖ} (rotation matrices, x_B and x_P
+      from ``insect_leg_points``): O(1) lengths, 1e-12;
+    - eq. 16 with atan2 (``insect_leg_arctan``) recovers the generating angles (one of its
+      two β branches) on every configuration of its range, the knee on the foot's side of
+      the coxa axis e₃′ and the foot ahead of the knee along the coxa (about half of them):
+      foot within 1e-10, angles within 1e-8 (arctangents of O(1) ratios, ≈ 1e-15 each,
+      amplified by at most 1/|sin β| over the sample);
+    - outside that range eq. 16 has no branch for the truth (the notes' point: quadrant
+      conditionals): the fraction of all configurations whose foot it misses is ≥ 0.1 with
+      atan2, and larger with the printed one-argument arctan (a lower bound, not rounding:
+      the geometric IK of §1.4 misses none, claim "§1.4, eqs. 23–30")."""
+    from lietorch_cartan.ga import insect_leg_points
+    from lietorch_cartan.ik import insect_leg_arctan
+    from lietorch_cartan.ik.insect_leg import knee_to_foot
+
+    rng = np.random.default_rng(seed)
+    ang = rng.uniform(-np.pi, np.pi, (5, n))
+    points = jax.jit(lambda *a: insect_leg_points(*a, LENGTHS))
+    x_b, _, x_p = (np.asarray(v) for v in points(*ang))
+    xyz = np.stack([np.asarray(v) for v in knee_to_foot(
+        jnp.asarray(x_p), ang[0], ang[1], ang[2] + np.pi / 2, LENGTHS[0])], -1)
+    frame = _rodrigues(np.array([0.0, 0.0, 1.0]), ang[0]) @ _rodrigues(
+        np.array([1.0, 0.0, 0.0]), ang[1])
+    ref = np.einsum("nji,nj->ni", frame, x_p - x_b)
+    out = {"eqs. 17–19": float(np.abs(xyz - ref).max())}
+    a1, a2 = frame[..., 0], frame[..., 1]
+    side = (np.einsum("ni,ni->n", x_b, a1) * np.einsum("ni,ni->n", x_p, a1)
+            + np.einsum("ni,ni->n", x_b, a2) * np.einsum("ni,ni->n", x_p, a2)) > 0
+    ahead = np.einsum("ni,ni->n", x_p - x_b, x_b) > 0
+    in_range = side & ahead
+    for use_atan2, key in ((True, "atan2"), (False, "printed arctan")):
+        psi, alpha, beta = (np.asarray(v) for v in jax.jit(
+            lambda *a, u=use_atan2: insect_leg_arctan(*a, LENGTHS, use_atan2=u))(
+                x_p, ang[0], ang[1]))
+        _, _, foot = points(ang[0][:, None], ang[1][:, None], psi, alpha, beta)
+        err = np.linalg.norm(np.asarray(foot) - x_p[:, None], axis=-1)
+        d = np.abs(np.stack([_wrap(psi - ang[2][:, None]), _wrap(alpha - ang[3][:, None]),
+                             _wrap(beta - ang[4][:, None])])).max(0)
+        best = np.argmin(d, axis=1)
+        pick = lambda a: np.take_along_axis(a, best[:, None], 1)[:, 0]  # noqa: E731
+        if use_atan2:
+            out["eq. 16 (atan2): foot error in range"] = float(pick(err)[in_range].max())
+            out["eq. 16 (atan2): angle error in range"] = float(pick(d)[in_range].max())
+        out[f"eq. 16 ({key}): fraction of feet missed"] = float((err.min(1) > 1e-10).mean())
+    out[_IN_RANGE] = float(in_range.mean())
+    check("Lasenby", "eqs. 17–19", f"(x, y, z) at the generating ψ̃ = ψ + π/2 are x_P − x_B "
+          f"in the coxa frame R_φR_θ{{eₖ}} (rotation matrices; {n} random configurations)",
+          "ik.insect_leg.knee_to_foot", "closed form", out["eqs. 17–19"], 1e-12)
+    check("Lasenby", "eq. 16", f"eq. 16 with atan2 recovers the generating angles on its range "
+          f"(knee on the foot's side, foot ahead of the knee: {in_range.sum()} of {n}): foot "
+          "within 1e-10", "ik.insect_leg_arctan", "closed form",
+          out["eq. 16 (atan2): foot error in range"], 1e-10)
+    check("Lasenby", "eq. 16", "… and the angles (best of the two β branches) within 1e-8",
+          "ik.insect_leg_arctan", "closed form", out["eq. 16 (atan2): angle error in range"],
+          1e-8)
+    for key in ("atan2", "printed arctan"):
+        check("Lasenby", "eq. 16 (full range)", f"eq. 16 ({key}) over the full angle range: the "
+              "fraction of feet it misses (no branch for the truth) is ≥ 0.1",
+              "ik.insect_leg_arctan", "statistics",
+              out[f"eq. 16 ({key}): fraction of feet missed"], 0.1, bound="lower")
+    return out
+
+
 def eq30_erratum(n: int = 1000, seed: int = 3) -> None:
     """Eq. 30: the knee-to-ankle circle intersection x_C = x_B + x_∥e_∥ + x_⊥e_⊥ with
     x_⊥² = [d² − (l₂ − l₃)²][(l₂ + l₃)² − d²]/(4d²), d = |x_P − x_B| (the notes print
@@ -211,6 +282,28 @@ def frame_errata(e, r) -> None:
             max(delta(recip((v[0] ^ v[1]) ^ v[2])), delta(np.asarray(rec))), 1e-12)
 
 
+def eq21_claims(n: int = 200, seed: int = 11) -> dict[str, float]:
+    """Eq. 21 (and the third vector of eq. 22): e¹ = I⁻¹e₂∧e₃, e² = I⁻¹e₃∧e₁, e³ = I⁻¹e₁∧e₂
+    (I read as the frame's pseudoscalar E, see the eq. 22 erratum) from ``ga.reciprocal_frame``
+    against the rows of (Eᵀ)⁻¹ = the inverse-transpose of the frame matrix (numpy's LU), on
+    random frames. Both routes are backward stable: relative error ≤ 450 ε₆₄ · cond₂(e)."""
+    from lietorch_cartan.ga import reciprocal_frame
+
+    e = np.random.default_rng(seed).normal(size=(n, 3, 3))
+    rec = np.asarray(reciprocal_frame(e))
+    ref = np.linalg.inv(e).transpose(0, 2, 1)  # rows eᵏ: (e⁻ᵀ) e rows → δ
+    cond = np.linalg.cond(e)
+    rel = np.abs(rec - ref).max((-2, -1)) / np.abs(ref).max((-2, -1)) / cond
+    out = {"eq. 21 (e¹, e²)": float(np.abs(rec[:, :2] - ref[:, :2]).max((-2, -1)).max()),
+           "eq. 21: max relative error / cond₂": float(rel.max()),
+           "e³ (eq. 22)": float(np.abs(rec[:, 2] - ref[:, 2]).max())}
+    check("Lasenby", "eq. 21", f"e¹ = I⁻¹e₂∧e₃, e² = I⁻¹e₃∧e₁, e³ = I⁻¹e₁∧e₂ (I = e₁∧e₂∧e₃) = the "
+          f"rows of the inverse-transpose of the frame matrix ({n} random frames; relative "
+          "error / cond₂ ≤ 450 ε₆₄)", "ga.reciprocal_frame", "closed form",
+          out["eq. 21: max relative error / cond₂"], 450 * EPS64)
+    return out
+
+
 def savgol_study(seed: int = 2) -> str:
     from scipy.signal import savgol_filter as scipy_savgol
 
@@ -286,6 +379,8 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
           "order 2 with the rate (within 0.2)", "mocap.leg_recovery", "finite differences",
           np.abs(orders - 2.0).max(), 0.2)
     eq52 = eq52_erratum(data)
+    links = _exact_links(data)
+    chain = chain_claims(data, links)
     return ("Leg (thigh, shank, foot: solid cylinders of 7, 3.5, 1 kg; ball hip, hinge knee and "
             "ankle) hanging from a platform that sways sideways (3 cm, 1 Hz, the bridge "
             "experiment), prescribed smooth motion, ground truth from MuJoCo's inverse dynamics "
@@ -310,8 +405,11 @@ def mocap_study(out_dir: pathlib.Path, duration: float = 3.0) -> str:
             "w^-5/2): the best window here is " + best + "; no window removes the bias "
             "(`tests/test_mocap_ball.py` checks the same trade-off against the predicted noise "
             "covariance)."
+            + "\n\nEqs. 50–51 on MuJoCo's exact accelerations and torques, the joint wrenches "
+            "from the foot up (`chain_wrenches`) against MuJoCo's (relative): "
+            + ", ".join(f"{k}: {v:.1e}" for k, v in chain.items()) + "."
             + f"\n\nEqs. 52–54 on MuJoCo's exact accelerations and forces: {eq52} "
-            + eq53_54_errata(data))
+            + eq53_54_errata(data, links))
 
 
 def eq52_erratum(data) -> str:
@@ -842,7 +940,116 @@ def _body_rates(data):
     return w, dw
 
 
-def eq53_54_errata(data) -> str:
+def _exact_links(data):
+    """Per body (platform, thigh, shank, foot) the link record of ``mocap.link_dynamics`` from
+    MuJoCo's exact states: CoM, CoM acceleration and the inertial torque by eq. 41 with
+    MuJoCo's ω, ω̇."""
+    from types import SimpleNamespace
+
+    from lietorch_cartan.ga import Bivector, Rotor
+    from lietorch_cartan.ga.rigid_body import inertial_torque
+
+    w, dw = _body_rates(data)
+    links = []
+    for b in range(len(data.mass)):
+        R = Rotor.from_quaternion(jnp.asarray(data.rotation[:, b]))
+        body = lambda x: R.reverse().apply(Bivector(jnp.asarray(x)))  # noqa: E731
+        tau = inertial_torque(R, jnp.asarray(data.inertia[b]), body(w[:, b]), body(dw[:, b]))
+        links.append(SimpleNamespace(com=jnp.asarray(data.com[:, b]),
+                                     com_acc=jnp.asarray(data.com_acc[:, b]),
+                                     force=jnp.asarray(data.mass[b] * data.com_acc[:, b]),
+                                     torque=tau))
+    return links
+
+
+def chain_claims(data, links=None) -> dict[str, float]:
+    """Eq. 50, F(l) − F(l+1) + m(l)g = m(l)ÿ(l) (F(l) the force of the parent on link l), and
+    its torque analogue, by ``mocap.chain_wrenches`` from the foot up (no end load) on
+    MuJoCo's exact accelerations and torques (``_exact_links``), against MuJoCo's joint
+    forces and moments (``cfrc_int``: the parent's wrench on each link); eq. 51, its sum
+    F(1) = F(L+1) + Σ m(l)ÿ(l) − Σ m(l)g, by ``mocap.external_wrench`` over the chain's links
+    (F(L+1) = 0) against MuJoCo's force of the platform on the thigh. Relative to the largest
+    |F|, |N| (float64 on both sides, a few hundred operations per sample: 1e-12)."""
+    from lietorch_cartan.mocap import chain_wrenches, external_wrench
+
+    links = _exact_links(data) if links is None else links
+    joints = jnp.asarray(np.swapaxes(data.joint_anchor[:, 1:], 0, 1))
+    F, N = (np.swapaxes(np.asarray(x), 0, 1) for x in chain_wrenches(
+        links[1:], joints, links[-1].com, data.mass[1:], data.gravity))
+    F_mj, N_mj = data.force[:, 1:], data.moment[:, 1:]
+    sum_force, _ = external_wrench(links[1:], data.mass[1:], data.gravity, jnp.zeros(3))
+    out = {"eq. 50 (forces)": float(np.abs(F - F_mj).max() / np.abs(F_mj).max()),
+           "eq. 50 (moments)": float(np.abs(N - N_mj).max() / np.abs(N_mj).max()),
+           "eq. 51": float(np.abs(np.asarray(sum_force) - F_mj[:, 0]).max()
+                           / np.abs(F_mj[:, 0]).max())}
+    where = "mocap.chain_wrenches"
+    check("Lasenby", "eq. 50", "leg (thigh, shank, foot) from the foot up: F(l) = F(l+1) + "
+          "m(l)(ÿ(l) − g) = MuJoCo's force of the parent on each link (relative)", where,
+          "peer", out["eq. 50 (forces)"], 1e-12)
+    check("Lasenby", "eq. 50 (torques)", "its torque analogue N(l) = N(l+1) + τ(l) + (y − t(l))"
+          " × F(l) + (t(l+1) − y) × F(l+1) = MuJoCo's moment of the parent about each joint "
+          "(relative)", where, "peer", out["eq. 50 (moments)"], 1e-12)
+    check("Lasenby", "eq. 51", "F(1) = F(L+1) + Σ m(l)ÿ(l) − Σ m(l)g (F(L+1) = 0) = MuJoCo's "
+          "force of the platform on the thigh (relative)", "mocap.external_wrench", "peer",
+          out["eq. 51"], 1e-12)
+    return out
+
+
+def eq56_claims(times=(0.0, 0.35, 1.1), seed: int = 13) -> dict[str, float]:
+    """Eq. 56 (with eq. 55's c̈) as ``mocap.link_dynamics`` evaluates it: F = m(c̈ + ẗ),
+    Ω_B = R̃_TΩ_SR_T, τ = R_T[𝓘(Ω_B)×Ω_B + 𝓘(Ω̇_B)]R̃_T, from B, Ḃ, B̈ and t, ẗ of an analytic
+    motion (B(t) generic, not small; the derivatives by autodiff), against m × the second
+    derivative of the CoM's world position t + R_T c R̃_T and the rate of the world angular
+    momentum L = R_T𝓘(Ω_B)R̃_T (Ω_B = −2R̃Ṙ), both by autodiff of the rotor path. Relative to
+    the largest entry; O(1)–O(100) values, a few dozen flops: 1e-12 (as for eqs. 38–41)."""
+    from lietorch_cartan.ga import (Bivector, Rotor, Vector, apply_inertia,
+                                    body_angular_velocity, exp)
+    from lietorch_cartan.mocap import link_dynamics
+
+    rng = np.random.default_rng(seed)
+    c = jnp.asarray(rng.normal(size=(6, 3)))
+    com_local = jnp.asarray(rng.normal(size=3))
+    A = rng.normal(size=(3, 3))
+    inertia = jnp.asarray(A @ A.T + np.eye(3))
+    mass = 1.7
+    B_of = lambda t: c[0] + c[1] * t + c[2] * jnp.sin(2 * t)  # noqa: E731
+    t_of = lambda t: c[3] * t + c[4] * t * t + c[5] * jnp.cos(t)  # noqa: E731
+    d = lambda f, t: jax.jvp(f, (t,), (jnp.ones_like(t),))[1]  # noqa: E731
+    rotor = lambda t: exp(Bivector(B_of(t)))  # noqa: E731
+    com = lambda t: t_of(t) + rotor(t).apply(Vector(com_local)).coeffs  # noqa: E731
+
+    def omega_b(t):
+        R, dR = jax.jvp(lambda s: rotor(s).coeffs, (t,), (jnp.ones_like(t),))
+        return body_angular_velocity(Rotor(R), Rotor(dR)).coeffs
+
+    def momentum(t):
+        return rotor(t).apply(apply_inertia(inertia, Bivector(omega_b(t)))).coeffs
+
+    @jax.jit
+    def routes(ts):
+        jet = lambda f, k: jax.vmap(  # noqa: E731
+            [f, lambda s: d(f, s), lambda s: d(lambda u: d(f, u), s)][k])(ts)
+        lk = link_dynamics(Bivector(jet(B_of, 0)), Bivector(jet(B_of, 1)),
+                           Bivector(jet(B_of, 2)), jet(t_of, 0), jet(t_of, 2), com_local, mass,
+                           inertia)
+        return (lk.force, lk.torque.coeffs, mass * jet(com, 2),
+                jax.vmap(lambda s: d(momentum, s))(ts))
+
+    force, torque, force_ref, torque_ref = routes(jnp.asarray(times))
+    rel = lambda a, b: float(jnp.abs(a - b).max() / jnp.abs(b).max())  # noqa: E731
+    out = {"eq. 56: F = m(c̈ + ẗ)": rel(force, force_ref),
+           "eq. 56: τ = R[𝓘(Ω_B)×Ω_B + 𝓘(Ω̇_B)]R̃": rel(torque, torque_ref)}
+    where = "mocap.link_dynamics"
+    check("Lasenby", "eq. 56 (force)", "F = m(c̈ + ẗ), c̈ by eq. 55 = m × the CoM's acceleration "
+          "(autodiff of t + R c R̃ along an analytic rotor path; relative)", where, "closed form",
+          out["eq. 56: F = m(c̈ + ẗ)"], 1e-12)
+    check("Lasenby", "eq. 56 (torque)", "Ω_B = R̃Ω_SR, τ = R[𝓘(Ω_B)×Ω_B + 𝓘(Ω̇_B)]R̃ = L̇, "
+          "L = R𝓘(Ω_B)R̃ (autodiff; relative)", where, "closed form",
+          out["eq. 56: τ = R[𝓘(Ω_B)×Ω_B + 𝓘(Ω̇_B)]R̃"], 1e-12)
+    return out
+
+
+def eq53_54_errata(data, links=None) -> str:
     """Eq. 53 (external force) and eq. 54 (external torque) as printed and corrected, on
     MuJoCo's exact accelerations, angular velocities and accelerations, against MuJoCo's
     wrench of the world on the platform (the only external load on the system): relative to
@@ -852,20 +1059,9 @@ def eq53_54_errata(data) -> str:
     their own centres of mass, without the moments of the forces. Corrected (Newton and
     Euler for the whole system, ``external_wrench``): Σ m(ÿ − g) and Σ [τ + (y − p) × m(ÿ −
     g)] about the point p."""
-    from types import SimpleNamespace
-
-    from lietorch_cartan.ga import Bivector, Rotor
-    from lietorch_cartan.ga.rigid_body import inertial_torque
     from lietorch_cartan.mocap import external_wrench
 
-    w, dw = _body_rates(data)
-    links = []
-    for b in range(len(data.mass)):
-        R = Rotor.from_quaternion(jnp.asarray(data.rotation[:, b]))
-        body = lambda x: R.reverse().apply(Bivector(jnp.asarray(x)))  # noqa: E731
-        tau = inertial_torque(R, jnp.asarray(data.inertia[b]), body(w[:, b]), body(dw[:, b]))
-        links.append(SimpleNamespace(com=jnp.asarray(data.com[:, b]),
-                                     com_acc=jnp.asarray(data.com_acc[:, b]), torque=tau))
+    links = _exact_links(data) if links is None else links
     point = jnp.asarray(data.joint_anchor[:, 0])
     force, moment = (np.asarray(x) for x in external_wrench(links, data.mass, data.gravity,
                                                             point))
@@ -1026,9 +1222,19 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
                  + _table(["claim", "max error"], [[k, f"{v:.1e}"] for k, v in fk.items()]))
     progress("geometric IK")
     parts.append("### Insect-leg IK: geometric vs arctan\n\n" + ik_study())
+    conv = conventional_ik_claims()
+    parts.append("The conventional IK (eqs. 16–19) checked on its own terms: eqs. 17–19 against "
+                 "the knee-to-foot vector in the coxa frame; eq. 16 with atan2 against the "
+                 "generating angles on its range (the knee on the foot's side of the coxa axis, "
+                 f"the foot ahead of the knee: {conv[_IN_RANGE]:.0%} of the configurations); outside it there is no branch for the truth: "
+                 + ", ".join(f"{k}: {v:.2g}" for k, v in conv.items()) + ".")
     eq30_erratum()
     progress("rotor from frames")
     parts.append("### Rotors from frames\n\n" + frames_study(out_dir))
+    rec = eq21_claims()
+    parts.append("Eq. 21's reciprocal vectors (`ga.reciprocal_frame`) against the rows of the "
+                 "inverse-transpose of the frame matrix, 200 random frames: "
+                 + ", ".join(f"{k}: {v:.1e}" for k, v in rec.items()) + ".")
     near_pi, _ = eq20_near_pi()
     parts.append("### Eq. 20 as printed, corrected and robust, approaching π\n\n"
                  "Exact frames (20 random axes and frames per angle), max rotation error (rad). "
@@ -1047,10 +1253,11 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     parts.append("### Rotor and point derivatives (§2.3, eqs. 34, 36, 38–39)\n\nAgainst "
                  "forward-mode autodiff of R = exp(B(t)) and y = R x R̃ + d, relative errors: "
                  + ", ".join(f"{k}: {v:.1e}" for k, v in dr.items()) + ".")
-    am = angular_momentum_claims()
-    parts.append("### Angular momentum and torque (§2.3, eqs. 40–41)\n\n𝓘 of a point-mass "
-                 "cloud by geometric products against the inertia tensor; τ against L̇ by "
-                 "autodiff: " + ", ".join(f"{k}: {v:.1e}" for k, v in am.items()) + ".")
+    am = angular_momentum_claims() | eq56_claims()
+    parts.append("### Angular momentum and torque (§2.3, eqs. 40–41; §3.2, eq. 56)\n\n𝓘 of a "
+                 "point-mass cloud by geometric products against the inertia tensor; τ against "
+                 "L̇ by autodiff; `mocap.link_dynamics` (eq. 56 with eq. 55's c̈) on an analytic "
+                 "motion against m × the CoM's acceleration and L̇ by autodiff: " + ", ".join(f"{k}: {v:.1e}" for k, v in am.items()) + ".")
     progress("Savitzky–Golay")
     parts.append("### Savitzky–Golay filter\n\n" + savgol_study())
     progress("inverse dynamics from markers")

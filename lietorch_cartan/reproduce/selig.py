@@ -3,6 +3,7 @@ error table, fitted convergence orders, and interpolation costs against two base
 
 from __future__ import annotations
 
+import functools
 import pathlib
 from collections.abc import Callable
 
@@ -11,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .claims import check
+from .claims import check, erratum
 
 TITLE = "Selig: curves of stationary acceleration in SE(3)"
 
@@ -44,14 +45,45 @@ def _axes_legend_3d(ax, thick: str | None, frame=("body x", "body y", "body z"))
     ax.legend(loc="upper left", fontsize=7)
 
 
+def figure1_curve(t):
+    """Fig. 1's motion: eq. 66 with v = (1, 0, 0) ⟂ ω = (0, 0, −1) about the line through
+    (0, 1, 0): a unit circle rolling on the x-axis."""
+    from lietorch_cartan.curves import closed_form as cf
+
+    return cf.translation_rotation(t, [1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0])
+
+
+def figure1_claims(n: int = 400) -> dict[str, float]:
+    """Fig. 1 / the text before it: for v ⟂ ω the motion of eq. 66 is planar and "the origin,
+    where the lines meet, traces out a cycloid". On the figure's own curve (``figure1_curve``,
+    t ∈ [0, 4π], n samples): the body origin against the cycloid (t − sin t, 1 − cos t, 0) of
+    a unit circle rolling on y = 0, and the body's rotation against a rotation by −t about z
+    (closed forms; O(10) lengths: 1e-13)."""
+    from scipy.spatial.transform import Rotation
+
+    ts = np.linspace(0.0, 4 * np.pi, n)
+    G, _ = figure1_curve(jnp.asarray(ts))
+    p = np.asarray(G.translation)
+    cycloid = np.stack([ts - np.sin(ts), 1 - np.cos(ts), np.zeros_like(ts)], -1)
+    R = np.asarray(G.rotation.as_matrix())
+    out = {"Fig. 1: origin vs cycloid": float(np.abs(p - cycloid).max()),
+           "Fig. 1: rotation vs exp(−t ẑ)": float(np.abs(
+               R - Rotation.from_rotvec(-ts[:, None] * np.eye(3)[2]).as_matrix()).max())}
+    check("Selig", "Fig. 1", "eq. 66 with v ⟂ ω (the figure's curve): the body origin traces the "
+          "cycloid (t − sin t, 1 − cos t, 0) of a unit circle rolling on a line",
+          "curves.closed_form.translation_rotation", "closed form",
+          out["Fig. 1: origin vs cycloid"], 1e-13)
+    check("Selig", "Fig. 1 (planar)", "… and the body turns in the plane: R(t) = exp(−t ẑ) "
+          "(scipy)", "curves.closed_form.translation_rotation", "closed form",
+          out["Fig. 1: rotation vs exp(−t ẑ)"], 1e-13)
+    return out
+
+
 def _figure1(out: pathlib.Path) -> str:
     """Eq. 66 with v ⟂ ω: a unit circle rolling on a line; the body origin traces a cycloid."""
     import matplotlib.pyplot as plt
 
-    from lietorch_cartan.curves import closed_form as cf
-
-    def curve(t):
-        return cf.translation_rotation(t, [1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0])
+    curve = figure1_curve
     G, _ = curve(jnp.linspace(0.0, 4 * np.pi, 29))
     Gd, _ = curve(jnp.linspace(0.0, 4 * np.pi, 400))
     fig, ax = plt.subplots(figsize=(8, 2.8))
@@ -876,6 +908,7 @@ def run(out_dir: pathlib.Path, progress) -> str:
         raise RuntimeError("the Selig reproduction is a float64 study: enable jax_enable_x64")
     progress("figure 1")
     f1 = _figure1(out)
+    fig1 = figure1_claims()
     progress("figure 2")
     f2 = _figure2(out)
     table, integrate = _error_table(progress)
@@ -910,6 +943,9 @@ Velocity convention V = Ġ G⁻¹ (spatial, Selig eq. 17), Ġ = V G. Solver: RKM
 states on the group (G advanced by exp(Θ)·G), samples by dense output on the group.
 
 ![Figure 1]({f1})
+
+Figure 1's curve against the closed form of the cycloid: {", ".join(f"{k}: {v:.1e}" for k, v in fig1.items())}.
+
 ![Figure 2]({f2})
 ![Figure 3]({f3})
 
@@ -1003,6 +1039,11 @@ autodiff of the 4×4 matrices (no linearisation), against ∫⟨η, V⁽³⁾ + 
 integrand of eq. 51 reduced by eqs. 53–56 (with the printed eq. 40 the ∇-form reduces to
 exactly this); both by Simpson on 401 samples, relative to ‖Q‖₂∫|η||V⁽³⁾ + [V̈, V]|dt (the
 residual falls 16-fold from 201 to 401 samples: quadrature, h⁴).
+
+Eq. 48 (the first variation before eqs. 49–50 are used) on the same data: it equals dJ/dε
+with ∇ read as printed in eq. 40 (the paper's chain 40 → 48 → 51 → 56 is self-consistent); with
+the Levi-Civita ∇ for spatial V (eq. 40 corrected) the printed form is off by O(1), and the
+covariant first variation ∫⟨S, ∇³V⟩ − ⟨R(S, V)V, ∇V⟩ dt holds (errata).
 
 {table(variation)}
 
@@ -1187,49 +1228,116 @@ def exponential_motion_claims(t0: float = 0.7) -> dict[str, float]:
     return out
 
 
-def first_variation_claims(n: int = 401, T: float = 2.0) -> dict[str, float]:
-    """Eq. 51 reduced by eqs. 53–56: on a NON-stationary curve (bevel gears with oblique axes,
-    eq. 86 in SE(3)) and for G_ε = exp(εη(t))G(t) with η, η̇ = 0 at the ends, dJ/dε at 0 of
-    J = ½∫⟨V̇_ε, V̇_ε⟩_Q dt (V_ε = Ġ_εG_ε⁻¹ by autodiff of the 4×4 matrices, d/dε by forward
-    mode: no linearisation) equals ∫⟨η, V⁽³⁾ + [V̈, V]⟩_Q dt (the toolkit's V, V̈ jet, V⁽³⁾
-    by autodiff of V̈), for Q_p with (α, β) = (1, 1), (0, 1). Both sides by Simpson on n = 401
-    samples of different smooth integrands: h⁴ ≈ 6e-10 times bounds ≲ 1e3 ⇒ 1e-6 relative to
-    ‖Q‖₂∫|η||V⁽³⁾ + [V̈, V]|dt; and |dJ/dε| ≥ 1e-2 of that (the curve is not stationary)."""
-    from lietorch_cartan import algebra
+#: the variation of the first-variation checks: η, η̇ = 0 at t = 0, T
+_ETA_C = ((0.4, -0.3, 0.2, 0.5, 0.1, -0.6), (-0.2, 0.5, 0.3, 0.1, -0.4, 0.2))
+
+
+def _eta(t, T):
+    c0, c1 = (jnp.asarray(c) for c in _ETA_C)
+    return (t * (T - t) / T**2) ** 3 * 20.0 * (c0 + t * c1)
+
+
+def _oblique_bevel_gears(t, jet=True):
     from lietorch_cartan.curves import closed_form as cf
+    from lietorch_cartan.groups import SE3
+
+    return cf.bevel_gears(t, [0.0, 0.0, 1.0], [0.6, 0.0, 0.8], 1.0, 0.7, group=SE3, jet=jet)
+
+
+@functools.lru_cache(maxsize=4)
+def _first_variation_lhs(n: int, T: float):
+    """dJ/dε at ε = 0 of J(ε) = ½∫⟨V̇_ε, V̇_ε⟩_Q dt (Simpson, n samples on [0, T]) for
+    G_ε = exp(εη)G, G the oblique bevel gears: V_ε = Ġ_εG_ε⁻¹ and V̇_ε = G̈_εG_ε⁻¹ − V_ε² from
+    the Taylor-mode derivatives (``jax.experimental.jet``) of the 4×4 matrices G_ε(t), d/dε by
+    forward mode (no linearisation, no formula of the paper). Jitted once per (n, T) and
+    shared by every call (the metric Q is an argument): this reference route uses only
+    ``SE3.exp`` and the curve's G(t), which the mutation tests leave alone (a test that breaks
+    either must ``cache_clear()`` this)."""
+    from jax.experimental import jet
+
     from lietorch_cartan.curves.invariants import simpson
     from lietorch_cartan.groups import SE3
 
     ts = jnp.linspace(0.0, T, n)
-    c0 = jnp.array([0.4, -0.3, 0.2, 0.5, 0.1, -0.6])
-    c1 = jnp.array([-0.2, 0.5, 0.3, 0.1, -0.4, 0.2])
-    eta = lambda t: (t * (T - t) / T**2) ** 3 * 20.0 * (c0 + t * c1)  # noqa: E731
-    curve = lambda t: cf.bevel_gears(t, [0.0, 0.0, 1.0], [0.6, 0.0, 0.8], 1.0, 0.7,  # noqa
-                                     group=SE3, jet=True)
 
     def dV_eps(eps, t):
-        G = lambda u: SE3.exp(eps * eta(u)).as_matrix() @ curve(u)[0].as_matrix()  # noqa
-        V = lambda u: SE3.vee(jax.jacfwd(G)(u) @ jnp.linalg.inv(G(u)))  # noqa: E731
-        return jax.jacfwd(V)(t)
+        G = lambda u: (SE3.exp(eps * _eta(u, T)).as_matrix()  # noqa: E731
+                       @ _oblique_bevel_gears(u, jet=False)[0].as_matrix())
+        G0, (d1, d2) = jet.jet(G, (t,), ((1.0, 0.0),))
+        Gi = jnp.linalg.inv(G0)
+        V = d1 @ Gi
+        return SE3.vee(d2 @ Gi - V @ V)
+
+    @jax.jit
+    def lhs(Q):
+        def J(eps):
+            dV = jax.vmap(lambda t: dV_eps(eps, t))(ts)
+            return 0.5 * simpson(jnp.einsum("ti,ij,tj->t", dV, Q, dV), ts)
+        return jax.jacfwd(J)(0.0)
+
+    return lhs
+
+
+def first_variation_claims(n: int = 401, T: float = 2.0) -> dict[str, float]:
+    """Eq. 51 reduced by eqs. 53–56: on a NON-stationary curve (bevel gears with oblique axes,
+    eq. 86 in SE(3)) and for G_ε = exp(εη(t))G(t) with η, η̇ = 0 at the ends, dJ/dε at 0 of
+    J = ½∫⟨V̇_ε, V̇_ε⟩_Q dt (``_first_variation_lhs``: V_ε = Ġ_εG_ε⁻¹ by Taylor-mode autodiff
+    of the 4×4 matrices, d/dε by forward mode: no linearisation) equals ∫⟨η, V⁽³⁾ + [V̈, V]⟩_Q
+    dt (the toolkit's V, V̈ jet, V⁽³⁾ by autodiff of V̈), for Q_p with (α, β) = (1, 1), (0, 1).
+    Both sides by Simpson on n = 401 samples of different smooth integrands: h⁴ ≈ 6e-10
+    times bounds ≲ 1e3 ⇒ 1e-6 relative to ‖Q‖₂∫|η||V⁽³⁾ + [V̈, V]|dt; and |dJ/dε| ≥ 1e-2 of
+    that (the curve is not stationary).
+
+    Eq. 48, the first variation before eqs. 49–50 are used, on the same data and with the
+    same tolerance: ∫⟨S, ∇³V⟩ − 2⟨[S, V], ∇²V⟩ + ⟨[[S, V], V], ∇V⟩ − ⟨R(S, V)V, ∇V⟩ dt
+    (S = η, R(X, Y)Z = ¼[[X, Y], Z] of eq. 50, ∇V = V̇ of eq. 39) with ∇ read as the printed
+    eq. 40 (∇_V Y = Ẏ + ½[V, Y]) equals dJ/dε; with the Levi-Civita ∇ for spatial V (eq. 40
+    corrected: ∇_V Y = Ẏ − ½[V, Y], ``invariants.jerk``) the printed form fails and the
+    covariant first variation ∫⟨S, ∇³V⟩ − ⟨R(S, V)V, ∇V⟩ dt holds (eq. 46's [S, V] dropped:
+    the variation and velocity fields of a two-parameter family commute)."""
+    from lietorch_cartan import algebra
+    from lietorch_cartan.curves.invariants import jerk, simpson
+    from lietorch_cartan.groups import SE3
+
+    ts = jnp.linspace(0.0, T, n)
+    lhs = _first_variation_lhs(n, float(T))
+    br = jax.vmap(lambda a, b: algebra.bracket(a, b, "se3"))
 
     @jax.jit
     def sides(Q):
-        J = lambda eps: 0.5 * simpson(jnp.einsum(  # noqa: E731
-            "ti,ij,tj->t", *(lambda d: (d, Q, d))(jax.vmap(lambda t: dV_eps(eps, t))(ts))), ts)
-        _, V, _, ddV = jax.vmap(curve)(ts)
-        dddV = jax.vmap(jax.jacfwd(lambda t: curve(t)[3]))(ts)
-        E = dddV + jax.vmap(lambda a, b: algebra.bracket(a, b, "se3"))(ddV, V)
-        e = jax.vmap(eta)(ts)
+        _, V, dV, ddV = jax.vmap(_oblique_bevel_gears)(ts)
+        dddV = jax.vmap(jax.jacfwd(lambda t: _oblique_bevel_gears(t)[3]))(ts)
+        E = dddV + br(ddV, V)
+        e = jax.vmap(lambda t: _eta(t, T))(ts)
+        ip = lambda a, b: jnp.einsum("ti,ij,tj->t", a, Q, b)  # noqa: E731
         scale = jnp.linalg.norm(Q, 2) * simpson(jnp.linalg.norm(e, axis=-1)
                                                 * jnp.linalg.norm(E, axis=-1), ts)
-        return jax.jacfwd(J)(0.0), simpson(jnp.einsum("ti,ij,tj->t", e, Q, E), ts), scale
+        # eq. 48's ∇²V, ∇³V = ∇_V(∇²V) for the two readings of eq. 40 (sign s of ½[V, ·])
+        spatial2 = jerk(SE3, V, dV, ddV)  # the toolkit's (corrected eq. 40)
+        spatial3 = (jax.vmap(jax.jacfwd(lambda t: jerk(SE3, *_oblique_bevel_gears(t)[1:])))(ts)
+                    - 0.5 * br(V, spatial2))
+        printed2 = ddV + 0.5 * br(V, dV)
+        printed3 = dddV + 0.5 * br(dV, dV) + 0.5 * br(V, ddV) + 0.5 * br(V, printed2)
+        SV = br(e, V)
+        curvature = -0.25 * ip(br(SV, V), dV)  # −⟨R(S, V)V, ∇V⟩, R of eq. 50
+        eq48 = lambda n2, n3: simpson(  # noqa: E731
+            ip(e, n3) - 2.0 * ip(SV, n2) + ip(br(SV, V), dV) + curvature, ts)
+        covariant = simpson(ip(e, spatial3) + curvature, ts)
+        return (simpson(ip(e, E), ts), scale, eq48(printed2, printed3), eq48(spatial2, spatial3),
+                covariant)
 
     out = {}
     for a, b in ((1.0, 1.0), (0.0, 1.0)):
-        lhs, rhs, scale = sides(algebra.bi_invariant_metric(a, b))
-        out[f"eq. 51: error of dJ/dε = ∫⟨η, V⁽³⁾ + [V̈, V]⟩ (relative), α = {a:g}, "
-            f"β = {b:g}"] = float(abs(lhs - rhs) / scale)
-        out[f"eq. 51: size of dJ/dε (relative), α = {a:g}, β = {b:g}"] = float(abs(lhs) / scale)
+        Q = algebra.bi_invariant_metric(a, b)
+        dJ = lhs(Q)
+        rhs, scale, p48, s48, cov = sides(Q)
+        m = f"α = {a:g}, β = {b:g}"
+        out[f"eq. 51: error of dJ/dε = ∫⟨η, V⁽³⁾ + [V̈, V]⟩ (relative), {m}"] = float(
+            abs(dJ - rhs) / scale)
+        out[f"eq. 51: size of dJ/dε (relative), {m}"] = float(abs(dJ) / scale)
+        out[f"eq. 48 with eq. 40 as printed: error (relative), {m}"] = float(abs(dJ - p48) / scale)
+        out[f"eq. 48 with eq. 40 corrected: error (relative), {m}"] = float(abs(dJ - s48) / scale)
+        out[f"covariant first variation: error (relative), {m}"] = float(abs(dJ - cov) / scale)
     where = "curves.closed_form.bevel_gears (jet), algebra.bracket, algebra.bi_invariant_metric"
     for key, value in out.items():
         metric = key.split("), ")[-1]
@@ -1238,7 +1346,22 @@ def first_variation_claims(n: int = 401, T: float = 2.0) -> dict[str, float]:
                   "dJ/dε under end-fixing variations exp(εη)G = ∫⟨η, V⁽³⁾ + [V̈, V]⟩_Q dt "
                   f"(eq. 51 with eqs. 53–56), {metric}", where, "finite differences", value,
                   1e-6)
-        else:
+        elif key.startswith("eq. 51: size"):
             check("Selig", "eq. 51 (non-zero)", f"the same dJ/dε is ≠ 0 (≥ 1e-2), {metric}",
                   where, "finite differences", value, 1e-2, bound="lower")
+        elif key.startswith("eq. 48 with eq. 40 as printed"):
+            check("Selig", "eq. 48", "the same dJ/dε = eq. 48's ∫⟨S, ∇³V⟩ − 2⟨[S, V], ∇²V⟩ + "
+                  "⟨[[S, V], V], ∇V⟩ − ⟨R(S, V)V, ∇V⟩ dt, ∇ as printed in eq. 40 (∇_V Y = Ẏ + "
+                  f"½[V, Y]), R of eq. 50, S = η, {metric}", where + ", curves.invariants",
+                  "finite differences", value, 1e-6)
+    for a, b in ((1.0, 1.0), (0.0, 1.0)):
+        m = f"α = {a:g}, β = {b:g}"
+        erratum("Selig", f"eq. 48 (with eq. 40 corrected), {m}",
+                "∫⟨S, ∇³V⟩ − 2⟨[S, V], ∇²V⟩ + ⟨[[S, V], V], ∇V⟩ − ⟨R(S, V)V, ∇V⟩ dt",
+                "∫⟨S, ∇³V⟩ − ⟨R(S, V)V, ∇V⟩ dt (the brackets from eq. 46's [S, V] dropped)",
+                "dJ/dε on the oblique bevel gears (relative), ∇ the Levi-Civita connection for "
+                "spatial V (∇_V Y = Ẏ − ½[V, Y], invariants.jerk)",
+                "curves.invariants.jerk, algebra.bracket",
+                out[f"eq. 48 with eq. 40 corrected: error (relative), {m}"],
+                out[f"covariant first variation: error (relative), {m}"], 1e-6)
     return out
