@@ -10,12 +10,20 @@ For ``"semi_implicit_euler"`` (x = (q, q̇), u = τ, q̈ = FD(q, q̇, τ)):
 with the analytical forward-dynamics derivatives (Carpentier & Mansard §IV; ∂q̈/∂τ = M⁻¹).
 ``"rk4"`` differentiates MuJoCo's RK4 step (`lietorch_cartan.dynamics.rollout`) with
 ``jax.jacfwd`` through the kernels' analytical first derivatives.
+
+States are compared by :func:`difference`, x₁ ⊖ x₀ = x₁ − x₀ with the angle of each
+continuous joint (a circle) wrapped into [−π, π] (Pinocchio's difference on SO(2)): the
+feedback δx and the gaps of multiple shooting, and :func:`~.problem.state_error` given
+the model.
 """
 
 from __future__ import annotations
 
+import math
+
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from lietorch_cartan import dynamics
 
@@ -50,6 +58,17 @@ def step_derivatives(problem, x, u):
     fx = jnp.block([[eye + dt * dt * aq, dt * eye + dt * dt * av], [dt * aq, eye + dt * av]])
     fu = jnp.concatenate([dt * dt * minv, dt * minv])
     return step(problem, x, u), fx, fu
+
+
+def difference(model, x1, x0):
+    """x1 ⊖ x0 (..., nx) of states (q, q̇) of ``model`` (module docstring); exactly x1 − x0
+    where no continuous-joint angle differs by more than π."""
+    d = x1 - x0
+    circle = np.flatnonzero(np.asarray(model.topology.joint_types) == "continuous")
+    if circle.size == 0:
+        return d
+    w = d[..., circle]
+    return d.at[..., circle].set(w - 2 * math.pi * jnp.round(w / (2 * math.pi)))
 
 
 def rollout(problem, x0, us):

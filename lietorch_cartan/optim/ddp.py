@@ -1,4 +1,5 @@
-"""Box-constrained DDP (iLQR with Gauss–Newton costs) for :class:`Problem`.
+"""Box-constrained DDP (iLQR with Gauss–Newton costs) for :class:`Problem`, with multiple
+shooting from an infeasible start (Crocoddyl's feasibility-driven DDP).
 
 Each iteration linearises the step F along the current trajectory (analytical derivatives,
 :mod:`lietorch_cartan.optim._dynamics`), takes the quadratic cost models, and runs the
@@ -12,25 +13,42 @@ min ½δuᵀQᵤᵤδu + Qᵤᵀδu, lb − u ≤ δu ≤ ub − u by projected 
 et al. §III.B, Crocoddyl's BoxQP), K = Q_ff⁻¹ Qᵤₓ on the free rows and 0 on the clamped
 ones (without finite bounds: k = Q_uu⁻¹Qᵤ, K = Q_uu⁻¹Qᵤₓ, no QP), and V = Q(δx, −k − Kδx)
 (the general expressions, valid with clamped rows), V′ₓₓ + μI.
-The forward pass rolls out the nonlinear step with uₖ ← clip(uₖ − αkₖ − Kₖ(x̂ₖ − xₖ)) for
+The forward pass rolls out the nonlinear step with uₖ ← clip(uₖ − αkₖ − Kₖ(x̂ₖ ⊖ xₖ)) for
 α = 1, ½, …, 2⁻⁹ and accepts the first α whose actual cost decrease is at least 0.1× the
-predicted α·d₁ + ½α²·d₂ (d₁ = Σ Qᵤ·k, d₂ = −Σ kᵀQᵤᵤk). The regularisation μ follows
+predicted α·d₁ + ½α²·d₂ (d₁ = Σ Qu·k, d₂ = −Σ kᵀQᵤᵤk). The regularisation μ follows
 Crocoddyl's schedule (÷10 when α > ½, ×10 when α ≤ 0.01, failure at μ_max). Converged when
-d₁ < ``tol`` at the current trajectory (first-order optimality: with no active bound
-Qᵤ = ∂J/∂uₖ exactly).
+d₁ < ``tol`` at the current, feasible trajectory (first-order optimality: with no active
+bound Qᵤ = ∂J/∂uₖ exactly).
+
+Multiple shooting (Mastalli et al. 2020, "Crocoddyl: an efficient and versatile framework
+for multi-contact optimal control", §IV; Crocoddyl's ``SolverFDDP``): the states are
+decision variables too, started from ``x_init``, with the gaps f̄₀ = x₀ ⊖ x̄₀,
+f̄ₖ₊₁ = F(x̄ₖ, ūₖ) ⊖ x̄ₖ₊₁ (⊖ wraps continuous-joint angles, :mod:`._dynamics`, as in the
+feedback's x̂ₖ ⊖ xₖ). The backward pass takes V′ₓ at the rolled-out state,
+V′ₓ + V′ₓₓ f̄ₖ₊₁; the forward pass closes the gaps by (1 − α): x̂₀ = x₀ − (1 − α)f̄₀,
+x̂ₖ₊₁ = F(x̂ₖ, ûₖ) − (1 − α)f̄ₖ₊₁, so a full step (α = 1) makes the trajectory a rollout
+(the gaps exactly 0) and the solve feasible for good. The expected decrease is FDDP's
+(Crocoddyl's ``updateExpectedImprovement`` / ``expectedImprovement``),
+α(d₁ + dᵥ) + ½α²(d₂ − 2dᵥ) with, over the nodes k = 0…T and Vₓ the augmented gradient,
+d₁ −= Σ Vₓ,ₖ·f̄ₖ, d₂ += Σ f̄ₖᵀVₓₓ,ₖf̄ₖ and dᵥ = Σ f̄ₖᵀVₓₓ,ₖ(x̂ₖ ⊖ x̄ₖ); a step whose expected
+change is negative (closing the gaps may raise the cost) is accepted when the cost rises
+by less than 2× it (Crocoddyl's th_acceptnegstep). From a feasible start (no ``x_init``)
+the gaps are zero and no gap term is traced.
 
 Everything is one ``lax.while_loop``: ``jax.jit`` with the problem static, and ``jax.vmap``
-over (x0, params, u_init, u_lower, u_upper) gives per-problem ``converged`` and ``iterations`` (a batch loops
-until all problems have stopped; stopped ones are frozen). Each iteration also records
-(:class:`Log`) the gradient ∂J/∂u of the current trajectory by the adjoint recursion
-λ_T = ℓ_T,x, λₖ = ℓₓ + Fₓᵀλₖ₊₁, ∂J/∂uₖ = ℓᵤ + Fᵤᵀλₖ₊₁ on the same linearisation, projected
-on the box (components at a bound that point outwards zeroed).
+over (x0, params, u_init, x_init, u_lower, u_upper) gives per-problem ``converged`` and
+``iterations`` (a batch loops until all problems have stopped; stopped ones are frozen).
+Each iteration also records (:class:`Log`) the gradient ∂J/∂u of the current trajectory by
+the adjoint recursion λ_T = ℓ_T,x, λₖ = ℓₓ + Fₓᵀλₖ₊₁, ∂J/∂uₖ = ℓᵤ + Fᵤᵀλₖ₊₁ on the same
+linearisation (with gaps: the gradient of the Lagrangian J + Σ λₖ₊₁ᵀ(F(xₖ, uₖ) − xₖ₊₁)),
+projected on the box (components at a bound that point outwards zeroed), and the gaps'
+‖f̄‖∞ (Crocoddyl's ffeas).
 """
 
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -47,19 +65,20 @@ class Log(NamedTuple):
     """Per-iteration record, each (max_iter + 1,), NaN past the end: row i is iteration i
     (row ``iterations`` the final trajectory): cost at its start, stop (its d₁), grad_norm
     (‖projected ∂J/∂u‖∞), reg (the μ it used), step (accepted α; 0 if rejected, NaN when
-    none was tried). Without the last stop check (max_iter reached, failure) the last row
-    holds only the cost."""
+    none was tried), gap (‖f̄‖∞ of its gaps, 0 once feasible). Without the last stop check
+    (max_iter reached, failure) the last row holds only the cost and the gap."""
     cost: jax.Array
     stop: jax.Array
     grad_norm: jax.Array
     reg: jax.Array
     step: jax.Array
+    gap: jax.Array
 
 
 class Solution(NamedTuple):
     """x (T+1, nx), u (T, nu), K (T, nu, nx) and k (T, nu) of the last backward pass (the
     feedback law u = u* − K (x̂ − x*)), cost, iterations (accepted or rejected steps),
-    converged (d₁ < tol reached), failed (regularisation exceeded μ_max, or the rollout of
+    converged (d₁ < tol reached on a feasible trajectory), failed (regularisation exceeded μ_max, or the rollout of
     u_init is not finite), stop (final d₁), reg (final μ), log (:class:`Log`)."""
     x: jax.Array
     u: jax.Array
@@ -130,26 +149,49 @@ def box_qp(H, g, lower, upper, max_iter: int = 50, tol: float = 1e-20):
     return d, free, L
 
 
-def _linearise(problem: Problem, xs, us, p):
+class Objective(NamedTuple):
+    """The cost the DDP minimises: cost(xs, us) a scalar, quadratic(xs, us) the stage models
+    (running: each field of `quadratic_model` stacked over the T steps; terminal)."""
+    cost: Callable
+    quadratic: Callable
+
+
+def objective(problem: Problem, params) -> Objective:
+    """``problem``'s own cost with ``params``."""
+    zero_u = jnp.zeros(problem.nu)
+
+    def quadratic(xs, us):
+        run = jax.vmap(lambda x, u: quadratic_model(problem.running, x, u, params,
+                                                    problem.dt))(xs[:-1], us)
+        term = quadratic_model(problem.terminal, xs[-1], zero_u.astype(xs.dtype), params, 1.0)
+        return run, term
+
+    return Objective(lambda xs, us: problem.total_cost(xs, us, params), quadratic)
+
+
+def _linearise(problem: Problem, xs, us, obj: Objective):
     fx, fu = jax.vmap(lambda x, u: _dynamics.step_derivatives(problem, x, u)[1:])(xs[:-1], us)
-    run = jax.vmap(lambda x, u: quadratic_model(problem.running, x, u, p, problem.dt))(xs[:-1], us)
-    zero_u = jnp.zeros(problem.nu, xs.dtype)
-    term = quadratic_model(problem.terminal, xs[-1], zero_u, p, 1.0)
-    return fx, fu, run, term
+    return (fx, fu) + obj.quadratic(xs, us)
 
 
-def _backward(problem: Problem, us, lin, reg, lo, hi, boxed: bool):
-    """Riccati pass: (k, K, d₁, d₂, ok, ∂J/∂u (T, nu)) with ok False when some Q_uu + μI is
-    not SPD; ``boxed`` False (no finite bound): k = Q_uu⁻¹Q_u, K = Q_uu⁻¹Q_ux without the
-    QP."""
+def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
+    """Riccati pass: (k, K, d₁, d₂, Vₓₓf̄ (T+1, nx), ok, ∂J/∂u (T, nu)) with ok False when
+    some Q_uu + μI is not SPD; d₁, d₂ include the gaps' terms (module docstring; gaps None:
+    a feasible solve, no gap terms traced, Vₓₓf̄ None); ``boxed`` False (no finite bound):
+    k = Q_uu⁻¹Q_u, K = Q_uu⁻¹Q_ux without the QP."""
     fx, fu, (_, lx, lu, lxx, lux, luu), term = lin
     _, Vx, _, Vxx, _, _ = term
     eye_x = jnp.eye(problem.nx, dtype=us.dtype)
     eye_u = jnp.eye(problem.nu, dtype=us.dtype)
+    Vxx = Vxx + reg * eye_x
+    Vx_T, Vxx_f_T = Vx, None
+    if gaps is not None:
+        Vxx_f_T = Vxx @ gaps[-1]
+        Vx_T = Vx + Vxx_f_T  # at the rolled-out terminal state
 
     def body(carry, z):
         Vx, Vxx, lam = carry
-        fx, fu, lx, lu, lxx, lux, luu, u = z
+        fx, fu, lx, lu, lxx, lux, luu, u, f = z
         grad, lam = lu + fu.T @ lam, lx + fx.T @ lam
         Qx, Qu = lx + fx.T @ Vx, lu + fu.T @ Vx
         Vxx_fx = Vxx @ fx
@@ -166,24 +208,44 @@ def _backward(problem: Problem, us, lin, reg, lo, hi, boxed: bool):
         Vx = Qx - K.T @ Qu - Qux.T @ k + K.T @ (Quu @ k)
         Vxx = Qxx - K.T @ Qux - Qux.T @ K + K.T @ Quu @ K
         Vxx = 0.5 * (Vxx + Vxx.T) + reg * eye_x
-        return (Vx, Vxx, lam), (k, K, Qu @ k, -k @ Quu @ k, grad)
+        d1, d2 = Qu @ k, -k @ Quu @ k
+        if gaps is None:
+            return (Vx, Vxx, lam), (k, K, d1, d2, grad)
+        Vxx_f = Vxx @ f
+        Vx = Vx + Vxx_f
+        return (Vx, Vxx, lam), (k, K, d1 - Vx @ f, d2 + f @ Vxx_f, grad, Vxx_f)
 
-    _, (k, K, d1, d2, grad) = jax.lax.scan(body, (Vx, Vxx + reg * eye_x, Vx),
-                                           (fx, fu, lx, lu, lxx, lux, luu, us), reverse=True)
+    f = None if gaps is None else gaps[:-1]
+    _, (k, K, d1, d2, grad, *Vxx_f) = jax.lax.scan(
+        body, (Vx_T, Vxx, Vx), (fx, fu, lx, lu, lxx, lux, luu, us, f), reverse=True)
     ok = jnp.all(jnp.isfinite(k)) & jnp.all(jnp.isfinite(K))
-    return k, K, jnp.sum(d1), jnp.sum(d2), ok, grad
+    d1 = jnp.sum(d1)
+    if gaps is None:
+        return k, K, d1, jnp.sum(d2), None, ok, grad
+    Vxx_f = jnp.concatenate([Vxx_f[0], Vxx_f_T[None]])
+    f_T = gaps[-1]
+    return k, K, d1 - Vx_T @ f_T, jnp.sum(d2) + f_T @ Vxx_f_T, Vxx_f, ok, grad
 
 
-def _forward(problem: Problem, xs, us, k, K, alpha, p, lo, hi):
+def _forward(problem: Problem, x0, xs, us, gaps, k, K, alpha, obj: Objective, lo, hi):
+    """(x̂ (T+1, nx), û (T, nu), their gaps (T+1, nx) (None when gaps is None: a
+    rollout), cost) of step α."""
 
-    def body(x_new, z):
-        x, u, k, K = z
-        u_new = jnp.clip(u - alpha * k - K @ (x_new - x), lo, hi)
-        return _dynamics.step(problem, x_new, u_new), (x_new, u_new)
+    def body(x_next, z):
+        x, u, k, K, f = z
+        x_new = x_next if f is None else x_next - (1 - alpha) * f
+        u_new = jnp.clip(u - alpha * k - K @ _dynamics.difference(problem.model, x_new, x), lo, hi)
+        nxt = _dynamics.step(problem, x_new, u_new)
+        return nxt, (x_new, u_new, nxt)
 
-    x_last, (x_new, u_new) = jax.lax.scan(body, xs[0], (xs[:-1], us, k, K))
-    x_new = jnp.concatenate([x_new, x_last[None]])
-    return x_new, u_new, problem.total_cost(x_new, u_new, p)
+    f = None if gaps is None else gaps[:-1]
+    x_last, (x_new, u_new, nxt) = jax.lax.scan(body, x0, (xs[:-1], us, k, K, f))
+    if gaps is None:
+        x_new = jnp.concatenate([x_new, x_last[None]])
+        return x_new, u_new, None, obj.cost(x_new, u_new)
+    x_new = jnp.concatenate([x_new, (x_last - (1 - alpha) * gaps[-1])[None]])
+    gaps_new = _dynamics.difference(problem.model, jnp.concatenate([x0[None], nxt]), x_new)
+    return x_new, u_new, gaps_new, obj.cost(x_new, u_new)
 
 
 def _start(problem: Problem, x0, u_init, u_lower, u_upper):
@@ -206,24 +268,52 @@ def _start(problem: Problem, x0, u_init, u_lower, u_upper):
     return x0, jnp.clip(u_init, lo, hi), lo, hi, boxed
 
 
+def _initial_states(problem: Problem, x0, us, x_init):
+    """(xs (T+1, nx), gaps (T+1, nx)): the rollout of us and None (a feasible solve) when
+    x_init is None, else x_init and its gaps f̄₀ = x0 ⊖ x_init[0],
+    f̄ₖ₊₁ = F(x_initₖ, uₖ) ⊖ x_initₖ₊₁ (:func:`~._dynamics.difference`)."""
+    shape = (problem.horizon + 1, problem.nx)
+    if x_init is None:
+        return _dynamics.rollout(problem, x0, us), None
+    xs = jnp.asarray(x_init, x0.dtype)
+    if xs.shape != shape:
+        raise ValueError(f"x_init must have shape {shape}, got {xs.shape}")
+    nxt = jax.vmap(lambda x, u: _dynamics.step(problem, x, u))(xs[:-1], us)
+    return xs, _dynamics.difference(problem.model, jnp.concatenate([x0[None], nxt]), xs)
+
+
 @functools.partial(jax.jit, static_argnames=("problem", "max_iter", "progress"))
-def solve(problem: Problem, x0, params, u_init=None, *, u_lower=None, u_upper=None,
-          max_iter: int = 200,
-          tol: float = 1e-9, reg_init: float = 1e-9, reg_min: float = 1e-9,
-          reg_max: float = 1e9, reg_factor: float = 10.0, accept: float = 0.1,
-          progress: bool = False) -> Solution:
+def solve(problem: Problem, x0, params, u_init=None, x_init=None, *, u_lower=None,
+          u_upper=None, max_iter: int = 200, tol: float = 1e-9, reg_init: float = 1e-9,
+          reg_min: float = 1e-9, reg_max: float = 1e9, reg_factor: float = 10.0,
+          accept: float = 0.1, progress: bool = False) -> Solution:
     """Solve ``problem`` from x0 (nx,) with parameters ``params`` (the pytree the cost
     terms read) from the controls ``u_init`` (T, nu) (default: the gravity torques at q0,
-    clipped to the box; a previous solution's ``u`` or :func:`~.mpc.shift` of it warm-starts).
+    clipped to the box; a previous solution's ``u`` or :func:`~.mpc.shift` of it
+    warm-starts) and the states ``x_init`` (T+1, nx) (default: the rollout of u_init; any
+    other guess, even x_init[0] ≠ x0, starts the multiple-shooting solve with its gaps).
     ``u_lower`` / ``u_upper`` (nu,) replace the problem's torque box
     (arrays: per-problem limits without recompiling). ``progress``: a tqdm bar (iteration,
     cost, stop d₁, gradient norm, μ, α), silent under ``jax.vmap``. Returns a
-    :class:`Solution`; vmappable over x0, params, u_init, u_lower, u_upper.
+    :class:`Solution`; vmappable over x0, params, u_init, x_init, u_lower, u_upper.
     """
-    T, nu, nx = problem.horizon, problem.nu, problem.nx
     x0, us, lo, hi, boxed = _start(problem, x0, u_init, u_lower, u_upper)
-    xs = _dynamics.rollout(problem, x0, us)
-    cost = problem.total_cost(xs, us, params)
+    xs, gaps = _initial_states(problem, x0, us, x_init)
+    return _ddp(problem, objective(problem, params), x0, xs, us, gaps, lo, hi, boxed,
+                max_iter=max_iter, tol=tol, reg_init=reg_init, reg_min=reg_min,
+                reg_max=reg_max, reg_factor=reg_factor, accept=accept, progress=progress)[0]
+
+
+ACCEPT_NEGATIVE = 2.0  # Crocoddyl's th_acceptnegstep
+
+
+def _ddp(problem: Problem, obj: Objective, x0, xs, us, gaps, lo, hi, boxed: bool, *,
+         max_iter: int, tol, reg_init=1e-9, reg_min=1e-9, reg_max=1e9, reg_factor=10.0,
+         accept=0.1, progress: bool = False):
+    """The DDP loop of :func:`solve` on the objective ``obj`` from checked (xs, us, gaps)
+    (gaps None: feasible, the gap terms not traced): (:class:`Solution`, its gaps)."""
+    T, nu, nx = problem.horizon, problem.nu, problem.nx
+    cost = obj.cost(xs, us)
     dtype = x0.dtype
     zeros_K = jnp.zeros((T, nu, nx), dtype)
     nan = jnp.full(max_iter + 1, jnp.nan, dtype)
@@ -233,41 +323,53 @@ def solve(problem: Problem, x0, params, u_init=None, *, u_lower=None, u_upper=No
         return (s["it"] < max_iter) & ~s["converged"] & ~s["failed"]
 
     def body(s):
-        lin = _linearise(problem, s["x"], s["u"], params)
-        k, K, d1, d2, ok, grad = _backward(problem, s["u"], lin, s["reg"], lo, hi, boxed)
-        converged = ok & (jnp.abs(d1) < tol)
+        lin = _linearise(problem, s["x"], s["u"], obj)
+        k, K, d1, d2, Vxx_f, ok, grad = _backward(problem, s["u"], s["gaps"], lin, s["reg"],
+                                                   lo, hi, boxed)
+        gap = jnp.zeros((), dtype) if gaps is None else jnp.max(jnp.abs(s["gaps"]))
+        feasible = gap == 0
+        converged = ok & feasible & (jnp.abs(d1) < tol)
         grad_norm = jnp.max(jnp.abs(projected_gradient(grad, s["u"], lo, hi)))
 
         def line_search(carry):
-            i, _, _, _, _ = carry
+            i = carry[0]
             a = jnp.asarray(ALPHAS, dtype)[i]
-            x_new, u_new, c_new = _forward(problem, s["x"], s["u"], k, K, a, params, lo, hi)
-            expected = a * (d1 + 0.5 * a * d2)
-            good = jnp.isfinite(c_new) & ((s["cost"] - c_new >= accept * expected)
-                                          | (jnp.abs(d1) < 1e-12))
-            return i + 1, good, x_new, u_new, c_new
+            x_new, u_new, gaps_new, c_new = _forward(problem, x0, s["x"], s["u"], s["gaps"],
+                                                     k, K, a, obj, lo, hi)
+            decrease = s["cost"] - c_new
+            if gaps is None:
+                expected = a * (d1 + 0.5 * a * d2)
+                good = (decrease >= accept * expected) | (jnp.abs(d1) < 1e-12)
+            else:
+                dv = jnp.sum(Vxx_f * _dynamics.difference(problem.model, x_new, s["x"]))
+                expected = a * ((d1 + dv) + 0.5 * a * (d2 - 2 * dv))
+                good = jnp.where(feasible | (expected >= 0),
+                                 (decrease >= accept * expected) | (jnp.abs(d1) < 1e-12),
+                                 decrease >= ACCEPT_NEGATIVE * expected)
+            return i + 1, jnp.isfinite(c_new) & good, x_new, u_new, gaps_new, c_new
 
         def searching(carry):
-            i, good, _, _, _ = carry
+            i, good = carry[:2]
             return ~good & (i < len(ALPHAS))
 
         step = ok & ~converged
-        i, good, x_new, u_new, c_new = jax.lax.while_loop(
+        i, good, x_new, u_new, gaps_new, c_new = jax.lax.while_loop(
             lambda c: step & searching(c), line_search,
-            (0, jnp.asarray(False), s["x"], s["u"], s["cost"]))
+            (0, jnp.asarray(False), s["x"], s["u"], s["gaps"], s["cost"]))
         alpha = jnp.where(good, jnp.asarray(ALPHAS, dtype)[jnp.maximum(i - 1, 0)], 0.0)
         reg = jnp.where(ok & (alpha > 0.5), jnp.maximum(s["reg"] / reg_factor, reg_min), s["reg"])
         reg = jnp.where(~ok | (~converged & (alpha <= 0.01)),
                         jnp.minimum(s["reg"] * reg_factor, reg_max), reg)
         take = good & step
         row = (s["cost"], jnp.where(ok, d1, jnp.nan), jnp.where(ok, grad_norm, jnp.nan),
-               s["reg"], jnp.where(step, alpha, jnp.nan))
+               s["reg"], jnp.where(step, alpha, jnp.nan), gap)
         log = Log(*(buf.at[s["it"]].set(v) for buf, v in zip(s["log"], row)))
         it = s["it"] + jnp.where(converged, 0, 1)
         cost = jnp.where(take, c_new, s["cost"])
         if progress:
-            it = bar.update(it, it, cost, *row[1:])
+            it = bar.update(it, it, cost, *row[1:5])
         return dict(x=jnp.where(take, x_new, s["x"]), u=jnp.where(take, u_new, s["u"]),
+                    gaps=None if gaps is None else jnp.where(take, gaps_new, s["gaps"]),
                     cost=cost, K=jnp.where(ok, K, s["K"]), k=jnp.where(ok, k, s["k"]),
                     it=it, converged=converged,
                     failed=~converged & (reg >= reg_max), stop=jnp.where(ok, d1, s["stop"]),
@@ -275,14 +377,16 @@ def solve(problem: Problem, x0, params, u_init=None, *, u_lower=None, u_upper=No
 
     if progress:
         cost = bar.start(cost, cost)
-    s = dict(x=xs, u=us, cost=cost, K=zeros_K, k=jnp.zeros((T, nu), dtype), it=0,
+    s = dict(x=xs, u=us, gaps=gaps, cost=cost, K=zeros_K, k=jnp.zeros((T, nu), dtype), it=0,
              converged=jnp.asarray(False), failed=~jnp.isfinite(cost),
              stop=jnp.asarray(jnp.inf, dtype), reg=jnp.asarray(reg_init, dtype),
-             log=Log(nan, nan, nan, nan, nan))
+             log=Log(nan, nan, nan, nan, nan, nan))
     s = jax.lax.while_loop(cond, body, s)
     cost = s["cost"]
     if progress:
         cost = bar.close(cost, s["it"], cost, s["converged"], s["failed"])
-    log = s["log"]._replace(cost=s["log"].cost.at[s["it"]].set(cost))
+    gap = jnp.zeros((), dtype) if gaps is None else jnp.max(jnp.abs(s["gaps"]))
+    log = s["log"]._replace(cost=s["log"].cost.at[s["it"]].set(cost),
+                            gap=s["log"].gap.at[s["it"]].set(gap))
     return Solution(s["x"], s["u"], s["K"], s["k"], cost, s["it"], s["converged"],
-                    s["failed"], s["stop"], s["reg"], log)
+                    s["failed"], s["stop"], s["reg"], log), s["gaps"]

@@ -30,6 +30,7 @@ import numpy as np
 from lietorch_cartan.dynamics import DEFAULT_GRAVITY, INTEGRATORS
 from lietorch_cartan.kinematics import frame_pose
 from lietorch_cartan.models.model import Model
+from lietorch_cartan.optim._dynamics import difference
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -59,10 +60,15 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
     return residual
 
 
-def state_error(reference: str = "x_ref") -> Callable:
-    """Residual x − p[reference] (2·nv,) (Crocoddyl's ``ResidualModelState`` for joints
-    with one coordinate)."""
-    return lambda x, u, p: x - p[reference]
+def state_error(reference: str = "x_ref", model: Model | None = None) -> Callable:
+    """Residual x − p[reference] (2·nv,), or with the ``model`` x ⊖ p[reference], the
+    continuous joints' angle differences wrapped into [−π, π] (Crocoddyl's
+    ``ResidualModelState``, whose continuous joints live on the circle; the cost is
+    continuous where the wrap jumps)."""
+    if model is None:
+        return lambda x, u, p: x - p[reference]
+    return lambda x, u, p: difference(model, x, p[reference])
+
 
 
 def control_error(reference: str | None = None) -> Callable:
