@@ -18,7 +18,8 @@ from lietorch_cartan.models.robots import (EXAMPLE_ROBOTS, example_robot_data_pa
                                            mujoco_qpos_index,
                                            pinocchio_configuration, pinocchio_indices,
                                            rigid_body_only, urdf_without_geometry)
-from lietorch_cartan.models.urdf import combine_inertials, from_urdf, to_urdf
+from lietorch_cartan.models.urdf import (combine_inertials, from_urdf, to_urdf,
+                                          urdf_joint_limits)
 
 __all__ = [
     "EXAMPLE_ROBOTS", "JOINT_TYPES", "MULTI_DOF", "Model", "ModelError", "Topology",
@@ -27,5 +28,5 @@ __all__ = [
     "load_example_robot", "mujoco_dof_index", "mujoco_from_urdf", "mujoco_qpos_index",
     "pinocchio_configuration", "pinocchio_indices", "planar_2link", "planar_chain",
     "random_tree", "rigid_body_only", "spatial_chain", "to_mjcf", "to_urdf",
-    "urdf_without_geometry", "virtual_chain",
+    "urdf_joint_limits", "urdf_without_geometry", "virtual_chain",
 ]

@@ -1,8 +1,9 @@
 """URDF reader and writer (kinematic and inertial elements only).
 
 ``from_urdf`` reads ``<link>``/``<inertial>`` and ``<joint>`` (origin xyz/rpy, axis, parent,
-child); visual, collision, meshes, limits, ``<dynamics>``, ``<mimic>`` (mimic joints become
-independent joints, as in Pinocchio's default), transmissions and gazebo tags are ignored.
+child); visual, collision, meshes, limits (``urdf_joint_limits`` reads them apart),
+``<dynamics>``, ``<mimic>`` (mimic joints become independent joints, as in Pinocchio's
+default), transmissions and gazebo tags are ignored.
 The root link is the fixed base; fixed joints are merged into their parent body (masses,
 centres and inertias combined exactly; every merged link stays available as a frame).
 
@@ -343,6 +344,27 @@ def _model_of(robot: ET.Element, floating_base: bool, allow_massless_links: bool
                    frame_bodies=tuple(int(fb[0]) for _, fb in frames), root_name=root_name,
                    multi_dof=tuple(multi))
     return model_from_placements(top, placements, merged, [fb[1:] for _, fb in frames], dtype)
+
+
+def urdf_joint_limits(source, joint_names) -> dict[str, np.ndarray]:
+    """The ``<limit>`` of each of ``joint_names`` (e.g. ``model.joint_names``) in a URDF path
+    or XML string, arrays (len(joint_names),): ``lower``, ``upper`` (−inf, inf for a
+    continuous joint or a missing attribute), ``velocity`` and ``effort`` (inf where
+    missing), as Pinocchio reads them. For :func:`lietorch_cartan.optim.position_limits`,
+    :func:`~lietorch_cartan.optim.velocity_limits` and a torque box."""
+    robot, name = _read(source)
+    joints = {j.get("name"): j for j in robot.findall("joint")}
+    out = {k: np.full(len(joint_names), np.inf) for k in ("upper", "velocity", "effort")}
+    out["lower"] = np.full(len(joint_names), -np.inf)
+    for i, jn in enumerate(joint_names):
+        if jn not in joints:
+            raise ModelError(f"{name}: no joint {jn!r}")
+        joint, where = joints[jn], f"{name}: joint {jn!r} <limit>"
+        limit = joint.find("limit")
+        positions = ("lower", "upper") if joint.get("type") != "continuous" else ()
+        for key in positions + ("velocity", "effort"):
+            out[key][i] = _floats(limit, key, out[key][i], 1, where).reshape(())
+    return out
 
 
 def _fmt(x) -> str:

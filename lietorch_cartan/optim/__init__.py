@@ -1,18 +1,24 @@
 """Trajectory optimisation: shooting problems on toolkit models (:mod:`.problem`), a
-box-constrained DDP solver on the analytical dynamics derivatives (:mod:`.ddp`), direct
-shooting on spline controls with optax (:mod:`.direct`), warm starts and receding-horizon
-control (:mod:`.mpc`), and derivatives of the optimum with respect to the parameters
-(:mod:`.sensitivity`)."""
+box-constrained DDP solver on the analytical dynamics derivatives, with multiple shooting
+from an infeasible start (:mod:`.ddp`), path and terminal constraints by an augmented
+Lagrangian around it (:mod:`.constrained`), direct shooting on spline controls with optax
+(:mod:`.direct`), warm starts and receding-horizon control (:mod:`.mpc`), and derivatives
+of the optimum with respect to the parameters (:mod:`.sensitivity`)."""
 
+from lietorch_cartan.optim.constrained import (ConstrainedLog, ConstrainedSolution,
+                                               Multipliers, solve_constrained)
 from lietorch_cartan.optim.ddp import Log, Solution, box_qp, solve
 from lietorch_cartan.optim.direct import DirectLog, DirectSolution, solve_direct, spline_basis
 from lietorch_cartan.optim.mpc import ClosedLoop, mpc, shift
-from lietorch_cartan.optim.problem import (Cost, Problem, Residual, control_error,
-                                           frame_acceleration, frame_placement,
-                                           joint_acceleration, state_error)
+from lietorch_cartan.optim.problem import (Cost, Equality, Inequality, Problem, Residual,
+                                           control_error, frame_acceleration, frame_placement,
+                                           joint_acceleration, position_limits, state_error,
+                                           velocity_limits)
 from lietorch_cartan.optim.sensitivity import control_sensitivity, cost_gradient
 
-__all__ = ["ClosedLoop", "Cost", "DirectLog", "DirectSolution", "Log", "Problem", "Residual",
-           "Solution", "box_qp", "control_error", "control_sensitivity", "cost_gradient",
-           "frame_acceleration", "frame_placement", "joint_acceleration", "mpc", "shift",
-           "solve", "solve_direct", "spline_basis", "state_error"]
+__all__ = ["ClosedLoop", "ConstrainedLog", "ConstrainedSolution", "Cost", "DirectLog",
+           "DirectSolution", "Equality", "Inequality", "Log", "Multipliers", "Problem",
+           "Residual", "Solution", "box_qp", "control_error", "control_sensitivity",
+           "cost_gradient", "frame_acceleration", "frame_placement", "joint_acceleration",
+           "mpc", "position_limits", "shift", "solve", "solve_constrained", "solve_direct",
+           "spline_basis", "state_error", "velocity_limits"]

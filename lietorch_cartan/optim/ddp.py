@@ -248,10 +248,14 @@ def _forward(problem: Problem, x0, xs, us, gaps, k, K, alpha, obj: Objective, lo
     return x_new, u_new, gaps_new, obj.cost(x_new, u_new)
 
 
-def _start(problem: Problem, x0, u_init, u_lower, u_upper):
+def _start(problem: Problem, x0, u_init, u_lower, u_upper, constrained: bool = False):
     """Checked (x0 (nx,), clipped u_init (T, nu), lo (nu,), hi (nu,), boxed) of a solve;
-    u_init None: the gravity torques at q0. ``boxed``: some bound is finite or given."""
+    u_init None: the gravity torques at q0. ``boxed``: some bound is finite or given.
+    A problem with constraints is refused unless ``constrained`` (its solver's call)."""
     T, nu, nx = problem.horizon, problem.nu, problem.nx
+    if problem.constrained and not constrained:
+        raise ValueError("the problem has path or terminal constraints: solve it with "
+                         "optim.solve_constrained")
     x0 = jnp.asarray(x0)
     if x0.shape != (nx,):
         raise ValueError(f"x0 must have shape ({nx},) (q, qd), got {x0.shape}")

@@ -1,8 +1,9 @@
-"""Optimal-control problems on a toolkit model: dynamics, costs, torque box.
+"""Optimal-control problems on a toolkit model: dynamics, costs, torque box, constraints.
 
 A :class:`Problem` is the discrete-time shooting problem
 
     min_u  Σₖ dt·ℓ(xₖ, uₖ; p) + ℓ_T(x_T; p)   s.t.  xₖ₊₁ = F(xₖ, uₖ),  x₀ given,  lb ≤ uₖ ≤ ub,
+           h(xₖ, uₖ; p) = 0,  g(xₖ, uₖ; p) ≤ 0  (k < T),  h_T(x_T; p) = 0,  g_T(x_T; p) ≤ 0,
 
 with x = (q, q̇) (2·nv,), u = τ (nv,), F one MuJoCo-exact step of
 :mod:`lietorch_cartan.dynamics.rollout` (``"semi_implicit_euler"``: q̇ₖ₊₁ = q̇ₖ + dt·q̈ₖ,
@@ -16,6 +17,14 @@ costs) or :class:`Cost` (a scalar w·c(x, u, p), exact Hessian by ``jax.hessian`
 residuals: :func:`frame_placement` (log of the SE(3) pose error), :func:`state_error`,
 :func:`control_error`, :func:`joint_acceleration` and :func:`frame_acceleration` (the
 frame's spatial acceleration, Selig eqs. 17, 39).
+
+Constraints beyond the torque box are :class:`Equality` (h = 0) and :class:`Inequality`
+(g ≤ 0) terms, plain JAX functions of (x, u, p) returning vectors (all inputs at once: ``jax.vmap`` maps them), listed as the problem's
+``constraints`` (path: every step k < T) and ``terminal_constraints`` (at x_T, u zeros);
+ready-made: :func:`position_limits` and :func:`velocity_limits` (joint limits, e.g. read
+from a URDF by :func:`lietorch_cartan.models.urdf_joint_limits`; list them among both to
+bound x₁ … x_T). They are solved by :func:`~.constrained.solve_constrained` (an augmented
+Lagrangian around the DDP); the other solvers refuse a problem that has them.
 """
 
 from __future__ import annotations
@@ -47,6 +56,47 @@ class Cost:
     weight: float = 1.0
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class Equality:
+    """Constraint fn(x, u, p) = 0 (a vector)."""
+    fn: Callable
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Inequality:
+    """Constraint fn(x, u, p) ≤ 0 (a vector)."""
+    fn: Callable
+
+
+def _limit(bound, n: int, name: str) -> np.ndarray:
+    b = np.broadcast_to(np.asarray(bound, float), (n,)).copy()
+    if np.isnan(b).any():
+        raise ValueError(f"{name} must not be NaN, got {b}")
+    return b
+
+
+def position_limits(model: Model, lower, upper) -> Inequality:
+    """q_lower ≤ q ≤ q_upper (each (nv,) or a scalar; ±inf: none) as the Inequality
+    (q − upper, lower − q) on the finite bounds."""
+    nv = model.nv
+    lo, hi = _limit(lower, nv, "lower"), _limit(upper, nv, "upper")
+    if np.any(lo > hi):
+        raise ValueError(f"lower must be <= upper, got {lo} > {hi}")
+    up, down = np.flatnonzero(np.isfinite(hi)), np.flatnonzero(np.isfinite(lo))
+    return Inequality(lambda x, u, p: jnp.concatenate([x[up] - hi[up], lo[down] - x[down]]))
+
+
+def velocity_limits(model: Model, limit) -> Inequality:
+    """|q̇| ≤ limit ((nv,) or a scalar, > 0; inf: none) as the Inequality (q̇ − limit,
+    −limit − q̇) on the finite limits."""
+    nv = model.nv
+    lim = _limit(limit, nv, "limit")
+    if np.any(lim <= 0):
+        raise ValueError(f"velocity limits must be positive, got {lim}")
+    i = np.flatnonzero(np.isfinite(lim))
+    return Inequality(lambda x, u, p: jnp.concatenate([x[nv + i] - lim[i], -lim[i] - x[nv + i]]))
+
+
 def frame_placement(model: Model, frame: str, target: str = "target") -> Callable:
     """Residual r = log(G_target⁻¹ · G_frame(q)) (6,), (ω, v) order, with G_target the SE3
     ``p[target]``: Crocoddyl's ``ResidualModelFramePlacement`` (Pinocchio's log6 in (v, ω)
@@ -68,7 +118,6 @@ def state_error(reference: str = "x_ref", model: Model | None = None) -> Callabl
     if model is None:
         return lambda x, u, p: x - p[reference]
     return lambda x, u, p: difference(model, x, p[reference])
-
 
 
 def control_error(reference: str | None = None) -> Callable:
@@ -113,11 +162,12 @@ def frame_acceleration(model: Model, frame: str, gravity=DEFAULT_GRAVITY) -> Cal
     return residual
 
 
-def _terms(terms, where: str) -> tuple:
+def _terms(terms, where: str, kinds=(Residual, Cost)) -> tuple:
     terms = tuple(terms)
     for t in terms:
-        if not isinstance(t, (Residual, Cost)):
-            raise TypeError(f"{where} terms must be Residual or Cost, got {type(t).__name__}")
+        if not isinstance(t, kinds):
+            names = " or ".join(k.__name__ for k in kinds)
+            raise TypeError(f"{where} terms must be {names}, got {type(t).__name__}")
     return terms
 
 
@@ -127,7 +177,9 @@ class Problem:
 
     ``running`` / ``terminal``: sequences of :class:`Residual` / :class:`Cost`;
     ``u_lower`` / ``u_upper``: the torque box (nv,) (None: unbounded); ``gravity`` a
-    3-tuple. Hashable by identity, so it can be a static argument of ``jax.jit``.
+    3-tuple; ``constraints`` / ``terminal_constraints``: sequences of :class:`Equality` /
+    :class:`Inequality` (module docstring). Hashable by identity, so it can be a static
+    argument of ``jax.jit``.
     """
     model: Model
     horizon: int
@@ -138,6 +190,8 @@ class Problem:
     u_lower: np.ndarray | None = None
     u_upper: np.ndarray | None = None
     gravity: tuple = DEFAULT_GRAVITY
+    constraints: tuple = ()
+    terminal_constraints: tuple = ()
 
     def __post_init__(self):
         nv = self.model.nv
@@ -149,6 +203,9 @@ class Problem:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         object.__setattr__(self, "running", _terms(self.running, "running"))
         object.__setattr__(self, "terminal", _terms(self.terminal, "terminal"))
+        for name in ("constraints", "terminal_constraints"):
+            object.__setattr__(self, name, _terms(getattr(self, name), name,
+                                                  (Equality, Inequality)))
         object.__setattr__(self, "gravity", tuple(float(g) for g in self.gravity))
         if len(self.gravity) != 3:
             raise ValueError(f"gravity must be a 3-vector, got {self.gravity!r}")
@@ -167,6 +224,18 @@ class Problem:
     def nu(self) -> int:
         return self.model.nv
 
+    @property
+    def constrained(self) -> bool:
+        return bool(self.constraints or self.terminal_constraints)
+
+    def path_constraint_values(self, x, u, p):
+        """(h, g): the path equalities and inequalities at (x, u), concatenated."""
+        return _constraint_values(self.constraints, x, u, p)
+
+    def terminal_constraint_values(self, x, p):
+        """(h_T, g_T) at x (u zeros)."""
+        return _constraint_values(self.terminal_constraints, x, jnp.zeros(self.nu, x.dtype), p)
+
     def running_cost(self, x, u, p):
         """dt·ℓ(x, u; p), a scalar."""
         return self.dt * _cost(self.running, x, u, p)
@@ -179,6 +248,14 @@ class Problem:
         """Σₖ dt·ℓ(xₖ, uₖ) + ℓ_T(x_T) for xs (T+1, nx), us (T, nu)."""
         run = jax.vmap(self.running_cost, (0, 0, None))(xs[:-1], us, p)
         return jnp.sum(run) + self.terminal_cost(xs[-1], p)
+
+
+def _constraint_values(terms, x, u, p):
+    def stack(kind):
+        parts = [jnp.atleast_1d(t.fn(x, u, p)) for t in terms if isinstance(t, kind)]
+        return jnp.concatenate(parts) if parts else jnp.zeros(0, x.dtype)
+
+    return stack(Equality), stack(Inequality)
 
 
 def _cost(terms, x, u, p):

@@ -44,7 +44,11 @@ def cost_gradient(problem: Problem, params, solution):
     """dJ*/dθ: the gradient of the optimal cost with respect to ``params`` (a pytree like
     it; leaf-wise, e.g. ∂J*/∂t for an SE3 target's translation t) at a converged
     ``solution`` of ``problem`` with these params (module docstring: valid while the
-    active set of the box does not change)."""
+    active set of the box does not change; a problem with path or terminal constraints is
+    refused: its envelope theorem needs their multipliers)."""
+    if problem.constrained:
+        raise ValueError("cost_gradient covers the torque box only; the problem has path or "
+                         "terminal constraints")
     x, u = jax.lax.stop_gradient((solution.x, solution.u))
     return jax.grad(lambda p: problem.total_cost(x, u, p))(params)
 
