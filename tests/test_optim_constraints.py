@@ -86,7 +86,8 @@ def test_active_limits_hold_with_kkt(arm, limited, limited_solution, free_soluti
     np.testing.assert_allclose(s.x, _rollout(arm, s.u), atol=1e-12)
     g = np.asarray(_limit_values(s.x))
     assert g.max() <= 1e-8
-    lam = np.concatenate([np.asarray(s.multipliers.ineq), np.asarray(s.multipliers.terminal_ineq)[None]])
+    lam = np.concatenate([np.asarray(s.multipliers.ineq),
+                          np.asarray(s.multipliers.terminal_ineq)[None]])
     assert np.all(lam >= 0) and np.all(lam[g < -1e-6] == 0)
     active = lam > 0
     assert active[:, 0].any() and active[:, 1].any()
@@ -200,7 +201,8 @@ def test_urdf_limits_match_pinocchio():
         revolute = np.asarray(nqj) == 1
         np.testing.assert_array_equal(lim["lower"][revolute], pm.lowerPositionLimit[iq][revolute])
         np.testing.assert_array_equal(lim["upper"][revolute], pm.upperPositionLimit[iq][revolute])
-        assert np.all(np.isinf(lim["lower"][~revolute])) and np.all(np.isinf(lim["upper"][~revolute]))
+        assert np.all(np.isinf(lim["lower"][~revolute]))
+        assert np.all(np.isinf(lim["upper"][~revolute]))
         np.testing.assert_array_equal(lim["velocity"], pm.velocityLimit[iv])
         np.testing.assert_array_equal(lim["effort"], pm.effortLimit[iv])
 

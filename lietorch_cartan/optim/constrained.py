@@ -193,7 +193,8 @@ def solve_constrained(problem: Problem, x0, params, u_init=None, x_init=None, *,
     if progress:
         cost = bar.start(cost, cost)
     s = dict(x=xs, u=us, gaps=gaps, K=jnp.zeros((T, nu, nx), dtype), k=jnp.zeros((T, nu), dtype),
-             cost=cost, c=c0, mult=jax.tree.map(jnp.zeros_like, c0), rho=jnp.asarray(penalty_init, dtype),
+             cost=cost, c=c0, mult=jax.tree.map(jnp.zeros_like, c0),
+             rho=jnp.asarray(penalty_init, dtype),
              V=jnp.asarray(jnp.inf, dtype), it=0, inner=0, converged=jnp.asarray(False),
              failed=~jnp.isfinite(cost), log=ConstrainedLog(nan, nan, nan, nan))
     s = jax.lax.while_loop(cond, body, s)

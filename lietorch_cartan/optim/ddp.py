@@ -59,6 +59,7 @@ from lietorch_cartan.optim import _dynamics, _progress
 from lietorch_cartan.optim.problem import Problem, quadratic_model
 
 ALPHAS = tuple(0.5 ** i for i in range(10))
+ACCEPT_NEGATIVE = 2.0  # Crocoddyl's th_acceptnegstep
 
 
 class Log(NamedTuple):
@@ -78,8 +79,9 @@ class Log(NamedTuple):
 class Solution(NamedTuple):
     """x (T+1, nx), u (T, nu), K (T, nu, nx) and k (T, nu) of the last backward pass (the
     feedback law u = u* − K (x̂ − x*)), cost, iterations (accepted or rejected steps),
-    converged (d₁ < tol reached on a feasible trajectory), failed (regularisation exceeded μ_max, or the rollout of
-    u_init is not finite), stop (final d₁), reg (final μ), log (:class:`Log`)."""
+    converged (d₁ < tol reached on a feasible trajectory), failed (regularisation exceeded
+    μ_max, or the cost of the start is not finite), stop (final d₁), reg (final μ), log
+    (:class:`Log`)."""
     x: jax.Array
     u: jax.Array
     K: jax.Array
@@ -306,9 +308,6 @@ def solve(problem: Problem, x0, params, u_init=None, x_init=None, *, u_lower=Non
     return _ddp(problem, objective(problem, params), x0, xs, us, gaps, lo, hi, boxed,
                 max_iter=max_iter, tol=tol, reg_init=reg_init, reg_min=reg_min,
                 reg_max=reg_max, reg_factor=reg_factor, accept=accept, progress=progress)[0]
-
-
-ACCEPT_NEGATIVE = 2.0  # Crocoddyl's th_acceptnegstep
 
 
 def _ddp(problem: Problem, obj: Objective, x0, xs, us, gaps, lo, hi, boxed: bool, *,

@@ -19,7 +19,7 @@ residuals: :func:`frame_placement` (log of the SE(3) pose error), :func:`state_e
 frame's spatial acceleration, Selig eqs. 17, 39).
 
 Constraints beyond the torque box are :class:`Equality` (h = 0) and :class:`Inequality`
-(g ≤ 0) terms, plain JAX functions of (x, u, p) returning vectors (all inputs at once: ``jax.vmap`` maps them), listed as the problem's
+(g ≤ 0) terms, plain JAX functions of (x, u, p) returning vectors, listed as the problem's
 ``constraints`` (path: every step k < T) and ``terminal_constraints`` (at x_T, u zeros);
 ready-made: :func:`position_limits` and :func:`velocity_limits` (joint limits, e.g. read
 from a URDF by :func:`lietorch_cartan.models.urdf_joint_limits`; list them among both to
