@@ -5,7 +5,9 @@ direct single shooting with optax (``optim.solve_direct``: L-BFGS / Adam on spli
 the variants of the config's ``direct`` section) from the same start, and (with
 ``compare_efforts: true``) the reach with its effort term ½‖τ‖², ½‖q̈‖² or ½‖V̇‖² (the end
 effector's spatial acceleration), each solution measured in every effort and in the end
-effector's covariant jerk (a table and a plot).
+effector's covariant jerk (a table and a plot); with a ``constrained`` section, the
+nominal reach under the URDF's joint velocity limits and effort box by
+``optim.solve_constrained`` (residuals and multipliers in the table).
 
 Usage: python experiments/trajopt.py [configs/trajopt_cpu.yaml] [--quick]
 
@@ -14,8 +16,9 @@ reference configuration at rest, T steps of dt with semi-implicit Euler (Crocodd
 ``IntegratedActionModelEuler``: v⁺ = v + dt·a, q⁺ = q ⊕ dt·v⁺, running cost ×dt), running
 cost w_p·½‖log(G_target⁻¹G_frame)‖² + w_x·½‖x − x0‖² + w_u·½‖u‖², terminal w_T·½‖log(…)‖².
 Both solvers start from the same feasible guess: the gravity torques at q0 (which hold x0
-still); Crocoddyl is also run from its default guess (an infeasible start at the neutral
-configuration with zero torques). Crocoddyl (``pip install crocoddyl==3.2.1 pin==4.0.0``)
+still), and from Crocoddyl's default guess (every state the neutral configuration at rest,
+x̄₀ included, zero torques: an infeasible start, solved by the toolkit's multiple shooting,
+``optim.solve(..., x_init=...)``). Crocoddyl (``pip install crocoddyl==3.2.1 pin==4.0.0``)
 is optional: without it only the toolkit's numbers are written. As a check of the problem
 definition Crocoddyl also evaluates the toolkit's solution (cost and rollout).
 
@@ -27,6 +30,7 @@ toolkit and sequential solves for Crocoddyl.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import pathlib
@@ -46,6 +50,7 @@ from lietorch_cartan import groundtruth as G  # noqa: E402
 from lietorch_cartan import optim  # noqa: E402
 from lietorch_cartan.dynamics import gravity_torques  # noqa: E402
 from lietorch_cartan.groups import SE3, SO3  # noqa: E402
+from lietorch_cartan import models  # noqa: E402
 from lietorch_cartan.models import robots  # noqa: E402
 
 
@@ -71,7 +76,8 @@ def build_problem(model, cfg: dict, robot: dict) -> optim.Problem:
     place = optim.frame_placement(model, robot["frame"])
     return optim.Problem(
         model, cfg["horizon"], cfg["dt"],
-        running=[optim.Residual(place, w["placement"]), optim.Residual(optim.state_error(), w["state"]),
+        running=[optim.Residual(place, w["placement"]),
+                 optim.Residual(optim.state_error(model=model), w["state"]),
                  optim.Residual(optim.control_error(), w["control"])],
         terminal=[optim.Residual(place, w["terminal"])])
 
@@ -93,7 +99,8 @@ def build_objective(model, cfg: dict, robot: dict, effort: str) -> optim.Problem
             else optim.frame_acceleration(model, robot["frame"]))
     return optim.Problem(
         model, cfg["horizon"], cfg["dt"],
-        running=[optim.Residual(place, w["placement"]), optim.Residual(optim.state_error(), w["state"]),
+        running=[optim.Residual(place, w["placement"]),
+                 optim.Residual(optim.state_error(model=model), w["state"]),
                  optim.Residual(term, w["control"])],
         terminal=[optim.Residual(place, w["terminal"])])
 
@@ -193,9 +200,24 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     jax.block_until_ready(batched(x0, p_all))
     first_batch = time.perf_counter() - t
     many, t_batch = _timed(lambda: batched(x0, p_all), 1)
+    # Crocoddyl's default guess: every state the neutral one (q = 0, q̇ = 0), zero torques;
+    # multiple shooting from its gaps (x_init[0] ≠ x0 too)
+    T, nv = problem.horizon, problem.nu
+    default = lambda: optim.solve(  # noqa: E731
+        problem, x0, params(tgts[0]), jnp.zeros((T, nv)), jnp.zeros((T + 1, 2 * nv)),
+        max_iter=cfg["max_iter"], tol=cfg["tol"])
+    t = time.perf_counter()
+    jax.block_until_ready(default())
+    first_default = time.perf_counter() - t
+    inf, t_inf = _timed(default, cfg["repeats"])
+    n = int(inf.iterations)
     return dict(nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
                              converged=bool(one.converged), stop=float(one.stop),
                              time_s=t_one, first_call_s=first),
+                default_start=dict(cost=float(inf.cost), iterations=n,
+                                   converged=bool(inf.converged), stop=float(inf.stop),
+                                   gap=np.asarray(inf.log.gap[:n + 1]).tolist(),
+                                   time_s=t_inf, first_call_s=first_default),
                 batch=dict(cost=np.asarray(many.cost).tolist(),
                            iterations=np.asarray(many.iterations).tolist(),
                            converged=np.asarray(many.converged).tolist(),
@@ -220,6 +242,39 @@ def run_direct(problem, x0, target, cfg) -> list[dict]:
                         converged=bool(d.converged), failed=bool(d.failed), stop=float(d.stop),
                         time_s=t_one, first_call_s=first))
         _say(json.dumps(out[-1]))
+    return out
+
+
+def run_constrained(model, urdf: str, cfg: dict, robot: dict, x0, target, free_x) -> dict:
+    """The nominal reach with the URDF's joint velocity limits (at every step and at x_T) and
+    its effort limits as the torque box, by ``optim.solve_constrained`` (the config's
+    ``constrained`` options) from the gravity torques: residuals, multipliers, iterations;
+    ``free_x`` the unconstrained solution's states, for the limits it exceeds."""
+    lim = models.urdf_joint_limits(urdf, model.joint_names)
+    vel = optim.velocity_limits(model, lim["velocity"])
+    problem = dataclasses.replace(build_problem(model, cfg, robot), constraints=[vel],
+                                  terminal_constraints=[vel], u_lower=-lim["effort"],
+                                  u_upper=lim["effort"])
+    params = dict(target=SE3(SO3.identity(), jnp.asarray(target)), x_ref=x0)
+    solve = lambda: optim.solve_constrained(  # noqa: E731
+        problem, x0, params, max_iter=cfg["max_iter"], tol=cfg["tol"], **cfg["constrained"])
+    t = time.perf_counter()
+    jax.block_until_ready(solve())
+    first = time.perf_counter() - t
+    s, t_one = _timed(solve, cfg["repeats"])
+    nv = model.nv
+    lam = np.concatenate([np.asarray(s.multipliers.ineq),
+                          np.asarray(s.multipliers.terminal_ineq)[None]])
+    out = dict(converged=bool(s.converged), failed=bool(s.failed), iterations=int(s.iterations),
+               inner_iterations=int(s.inner_iterations), cost=float(s.cost),
+               max_inequality=float(s.max_inequality), violation=float(s.violation),
+               penalty=float(s.penalty), active=int(np.sum(lam > 0)),
+               max_multiplier=float(lam.max()), min_multiplier=float(lam.min()),
+               max_speed_ratio=float(np.max(np.abs(np.asarray(s.x)[:, nv:]) / lim["velocity"])),
+               unconstrained_speed_ratio=float(np.max(np.abs(free_x[:, nv:]) / lim["velocity"])),
+               max_torque_ratio=float(np.max(np.abs(np.asarray(s.u)) / lim["effort"])),
+               time_s=t_one, first_call_s=first)
+    _say(f"constrained: {json.dumps(out)}")
     return out
 
 
@@ -286,8 +341,10 @@ def run_crocoddyl(model, urdf: str, robot: dict, cfg: dict, x0, tgts, ours) -> d
 
     out = {"version": crocoddyl.__version__ if hasattr(crocoddyl, "__version__") else "?",
            "pinocchio": pin.__version__}
-    s, _ = solve(tgts[0], default_start=True)
-    out["default_start"] = dict(cost=s.cost, iterations=s.iter, stop=s.stop)
+    runs = [solve(tgts[0], default_start=True) for _ in range(cfg["repeats"])]
+    s = runs[0][0]
+    out["default_start"] = dict(cost=s.cost, iterations=s.iter, stop=s.stop,
+                                time_s=float(np.median([r[1] for r in runs])))
     runs = [solve(tgts[0]) for _ in range(cfg["repeats"])]
     s = runs[0][0]
     out["nominal"] = dict(cost=s.cost, iterations=s.iter, stop=s.stop,
@@ -338,10 +395,15 @@ def run(cfg: dict, quick: bool = False) -> dict:
                   max_velocity_error=float(np.max(np.abs(qd - ours["x"][:, model.nv:]))))
         efforts = (compare_efforts(model, cfg, robot, x0, tgts[0])
                    if cfg.get("compare_efforts") else [])
-        entry = dict(robot=robot["name"], ours={k: ours[k] for k in ("nominal", "batch")},
+        constrained = (run_constrained(model, urdf, cfg, robot, x0, tgts[0], ours["x"])
+                       if "constrained" in cfg else None)
+        entry = dict(robot=robot["name"],
+                     ours={k: ours[k] for k in ("nominal", "default_start", "batch")},
                      direct=direct, crocoddyl=croc, mujoco_open_loop=mj, efforts=efforts,
-                     load_average=list(os.getloadavg()))
+                     constrained=constrained, load_average=list(os.getloadavg()))
         if croc is not None:
+            entry["default_start_cost_ratio"] = (ours["default_start"]["cost"]
+                                                 / croc["default_start"]["cost"])
             ratio = np.asarray(ours["batch"]["cost"]) / np.asarray(croc["batch"]["cost"])
             entry["cost_ratio"] = dict(max=float(ratio.max()), median=float(np.median(ratio)),
                                        within_1pct=int(np.sum(ratio <= 1.01)), n=len(ratio))
@@ -364,12 +426,16 @@ def markdown(res: dict) -> str:
                   "| solver | start | iterations | cost | time per solve (s) |",
                   "| --- | --- | --- | --- | --- |",
                   f"| toolkit box-DDP | gravity torques | {o['nominal']['iterations']} | "
-                  f"{o['nominal']['cost']:.6f} | {o['nominal']['time_s']:.4f} |"]
+                  f"{o['nominal']['cost']:.6f} | {o['nominal']['time_s']:.4f} |",
+                  f"| toolkit DDP, multiple shooting | default (infeasible) | "
+                  f"{o['default_start']['iterations']} | {o['default_start']['cost']:.10f} | "
+                  f"{o['default_start']['time_s']:.4f} |"]
         if c is not None:
             lines += [f"| Crocoddyl FDDP | gravity torques | {c['nominal']['iterations']} | "
                       f"{c['nominal']['cost']:.6f} | {c['nominal']['time_s']:.4f} |",
                       f"| Crocoddyl FDDP | default (infeasible) | "
-                      f"{c['default_start']['iterations']} | {c['default_start']['cost']:.6f} | |"]
+                      f"{c['default_start']['iterations']} | {c['default_start']['cost']:.10f} | "
+                      f"{c['default_start']['time_s']:.4f} |"]
         for d in r["direct"]:
             v = d["variant"]
             name = (f"toolkit direct {v['optimizer']}, {v.get('knots', 'T')} "
@@ -379,7 +445,11 @@ def markdown(res: dict) -> str:
                       else "not converged")
             lines.append(f"| {name} ({status}) | gravity torques | {d['iterations']} | "
                          f"{d['cost']:.6f} | {d['time_s']:.4f} |")
+        lines += ["", "From the default (infeasible) start the gaps ‖f̄‖∞ per iteration: "
+                  + ", ".join(f"{g:.3g}" for g in o["default_start"]["gap"][:4]) + " …"]
         if c is not None:
+            lines[-1] += (f"; cost toolkit / Crocoddyl − 1 = "
+                          f"{r['default_start_cost_ratio'] - 1:.2e}.")
             lines += ["", f"Crocoddyl {c['version']} (Pinocchio {c['pinocchio']}) evaluates the "
                       f"toolkit's solution at cost {c['cost_of_our_solution']:.10f}; its rollout "
                       f"of our torques differs from ours by {c['rollout_max_abs_diff']:.2e}."]
@@ -394,6 +464,20 @@ def markdown(res: dict) -> str:
                           f"(toolkit throughput ×{c['batch']['time_s'] / o['batch']['time_s']:.2f}); "
                           f"cost ratio toolkit/Crocoddyl median {cr['median']:.4f}, max "
                           f"{cr['max']:.4f}, {cr['within_1pct']}/{cr['n']} within 1 %.")
+        k = r.get("constrained")
+        if k is not None:
+            status = "converged" if k["converged"] else "failed" if k["failed"] else "not converged"
+            lines += ["", "The nominal reach with the URDF's joint velocity limits (every step and "
+                      "x_T) and its efforts as the torque box (`optim.solve_constrained`, "
+                      f"augmented Lagrangian): {status}, {k['iterations']} outer / "
+                      f"{k['inner_iterations']} DDP iterations, {k['time_s']:.3f} s.", "",
+                      "| cost | max violation g | V (with complementarity) | penalty ρ | "
+                      "active multipliers | max λ | max |q̇ᵢ|/limitᵢ (unconstrained) | "
+                      "max |τᵢ|/effortᵢ |", "|---|---|---|---|---|---|---|---|",
+                      f"| {k['cost']:.6f} | {k['max_inequality']:.2e} | {k['violation']:.2e} | "
+                      f"{k['penalty']:.0e} | {k['active']} | {k['max_multiplier']:.3g} | "
+                      f"{k['max_speed_ratio']:.6f} ({k['unconstrained_speed_ratio']:.3f}) | "
+                      f"{k['max_torque_ratio']:.3f} |"]
         mj = r["mujoco_open_loop"]
         lines += ["", f"Open-loop torques in MuJoCo C (same dt, Euler): max joint error "
                   f"{mj['max_joint_error']:.2e} rad, max velocity error "
