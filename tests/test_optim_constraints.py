@@ -159,14 +159,17 @@ def test_terminal_equality_holds(arm, rest_to_rest):
     assert np.max(np.abs(grad_L)) < 1e-6 * np.max(np.abs(grad_J))
 
 
-def test_an_infeasible_problem_is_reported_failed(arm, rest_to_rest):
+def test_an_infeasible_problem_is_reported_failed(arm, rest_to_rest, capsys):
     """|q̇| ≤ 0.5 cannot bring q1 0.6 rad in 0.4 s: not converged, failed at the penalty's
-    cap, with the violation reported."""
+    cap, with the violation reported (and shown by the progress display)."""
     lim = optim.velocity_limits(arm, 0.5)
     problem = optim.Problem(arm, T, DT, gravity=GRAVITY, running=rest_to_rest.running,
                             terminal=[], constraints=[lim],
                             terminal_constraints=rest_to_rest.terminal_constraints)
-    s = optim.solve_constrained(problem, X0, dict(x_goal=GOAL), penalty_max=1e6)
+    s = optim.solve_constrained(problem, X0, dict(x_goal=GOAL), penalty_max=1e6, progress=True)
+    jax.effects_barrier()
+    err = capsys.readouterr().err
+    assert "al" in err and "failed" in err and "viol=" in err and "penalty=1.00e+06" in err
     assert not bool(s.converged) and bool(s.failed)
     assert float(s.penalty) == 1e6 and int(s.iterations) < 30
     assert max(float(s.max_equality), float(s.max_inequality)) > 1e-2

@@ -155,3 +155,47 @@ def test_difference_wraps_continuous_joints_only():
     np.testing.assert_array_equal(_dynamics.difference(model, small, x0 * 0), small)
     err = optim.state_error(model=model)(x1, None, dict(x_ref=x0))
     np.testing.assert_allclose(err, d, rtol=1e-15)
+
+
+def test_one_full_step_solves_a_linear_quadratic_problem_from_any_guess():
+    """Two stacked prismatic joints (x then y, gravity along z): M = diag(m₁ + m₂, m₂), so the
+    Euler step is the linear xₖ₊₁ = A xₖ + B uₖ and the quadratic costs make the DDP's model
+    exact. From an infeasible guess (gaps ~3, x̄₀ ≠ x0 too) the first step (α = 1, the gaps
+    in the backward pass) lands on the optimum: converged at the next check (iterations =
+    1), gaps 0, the controls those of the least-squares problem written out by hand from A, B
+    to 1e-9 relative (measured 4e-14; without regularisation, μ = 0: μ = 1e-9 alone moves
+    them by 1e-7)."""
+    top = Topology(parents=(-1, 0), joint_types=("prismatic", "prismatic"),
+                   axes=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)), joint_names=("x", "y"),
+                   body_names=("X", "Y"))
+    masses, dt, n = np.array([2.0, 0.5]), 0.05, 10
+    model = Model(top, jnp.array([[1.0, 0, 0, 0]] * 2), jnp.zeros((2, 3)), jnp.asarray(masses),
+                  jnp.zeros((2, 3)), jnp.stack([jnp.eye(3)] * 2))
+    w_x, w_u, w_T = 1.0, 0.1, 50.0
+    problem = optim.Problem(model, n, dt, gravity=(0.0, 0.0, -9.81),
+                            running=[optim.Residual(optim.state_error(), w_x),
+                                     optim.Residual(optim.control_error(), w_u)],
+                            terminal=[optim.Residual(optim.state_error(), w_T)])
+    x0, ref = np.array([0.5, -0.3, 0.0, 0.2]), np.array([1.0, 1.0, 0.0, 0.0])
+    x_init = jnp.asarray(2.0 * np.random.default_rng(0).normal(size=(n + 1, 4)))
+    s = optim.solve(problem, jnp.asarray(x0), dict(x_ref=jnp.asarray(ref)), jnp.zeros((n, 2)),
+                    x_init, reg_init=0.0, reg_min=0.0)
+    assert float(s.log.gap[0]) > 2.0 and float(s.log.gap[1]) == 0.0
+    assert bool(s.converged) and int(s.iterations) == 1 and float(s.log.step[0]) == 1.0
+    # xₖ = Φₖx0 + Gₖu (u stacked), J = Σₖ dt·½(w_x‖xₖ − r‖² + w_u‖uₖ‖²) + ½w_T‖x_T − r‖²
+    Minv, eye = np.diag([1 / masses.sum(), 1 / masses[1]]), np.eye(2)
+    A = np.block([[eye, dt * eye], [0 * eye, eye]])
+    B = np.vstack([dt * dt * Minv, dt * Minv])
+    Phi, G = [np.eye(4)], [np.zeros((4, 2 * n))]
+    for k in range(n):
+        Gk = A @ G[-1]
+        Gk[:, 2 * k:2 * k + 2] += B
+        Phi.append(A @ Phi[-1])
+        G.append(Gk)
+    weights = [dt * w_x] * n + [w_T]
+    H = sum(w * Gk.T @ Gk for w, Gk in zip(weights, G)) + dt * w_u * np.eye(2 * n)
+    g = sum(w * Gk.T @ (Pk @ x0 - ref) for w, Gk, Pk in zip(weights, G, Phi))
+    u_star = -np.linalg.solve(H, g).reshape(n, 2)
+    np.testing.assert_allclose(s.u, u_star, atol=1e-9 * np.max(np.abs(u_star)))
+    np.testing.assert_allclose(s.x, np.stack([Pk @ x0 + Gk @ u_star.ravel()
+                                              for Pk, Gk in zip(Phi, G)]), atol=1e-9)
