@@ -521,6 +521,55 @@ def test_floating_rollout_matches_mujoco():
     assert gaps[1] < 0.6 * gaps[0] and gaps[1] < 1e-2, gaps
 
 
+def test_rollouts_stepped_like_mujoco_match_mj_step():
+    """``free_joints="mujoco"``: floating Solo-12 under gravity and joint torques (contacts
+    off) and a ball-hipped leg, stepped in MuJoCo's coordinates, equal ``mj_step`` state by
+    state to rounding with semi-implicit Euler (1e-9 relative over 50 steps; measured
+    ~1e-15); stepped on the groups they do not. RK4 is refused in MuJoCo's coordinates.
+    The ground truth: every step's qfrc_applied from τ at the step's start."""
+    integrator = "semi_implicit_euler"
+    import mujoco
+
+    from lietorch_cartan.mocap.synthetic import leg_mjcf
+    from lietorch_cartan.models import from_mjcf, load_example_robot, mujoco_dof_index
+    from lietorch_cartan.models import mujoco_from_urdf, mujoco_qpos_index
+    from lietorch_cartan.models.robots import example_robot_urdf
+
+    solo = load_example_robot("solo12", floating_base=True)
+    cases = [(solo, mujoco_from_urdf(str(example_robot_urdf("solo12")), floating_base=True)),
+             (from_mjcf(leg_mjcf("ball")), mujoco.MjModel.from_xml_string(leg_mjcf("ball")))]
+    for k, (model, mj) in enumerate(cases):
+        iq, iv = mujoco_qpos_index(model, mj), mujoco_dof_index(model, mj)
+        q0 = C.random_configuration(model, jax.random.PRNGKey(k))
+        rng = np.random.default_rng(k)
+        v0, tau = rng.normal(size=model.nv), rng.normal(size=(50, model.nv))
+        mj.opt.timestep = 2e-3
+        mj.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+        data = mujoco.MjData(mj)
+        start = C.to_mujoco(model, q0, v0)
+        data.qpos[iq], data.qvel[iv] = np.asarray(start["qpos"]), np.asarray(start["qvel"])
+        qpos, qvel = [data.qpos[iq].copy()], [data.qvel[iv].copy()]
+        for tau_k in tau:
+            frc = np.zeros(mj.nv)
+            frc[iv] = np.asarray(C.to_mujoco(model, C.from_mujoco(model, data.qpos[iq])["q"],
+                                             tau=tau_k)["qfrc"])
+            data.qfrc_applied[:] = frc
+            mujoco.mj_step(mj, data)
+            qpos.append(data.qpos[iq].copy())
+            qvel.append(data.qvel[iv].copy())
+        theirs = C.from_mujoco(model, np.asarray(qpos), np.asarray(qvel))
+        q, v = dynamics.rollout(model, q0, v0, tau, 2e-3, integrator, free_joints="mujoco")
+        gap = np.max(np.abs(C.difference(model, q, theirs["q"])))
+        q_lie, _ = dynamics.rollout(model, q0, v0, tau, 2e-3, integrator)
+        gap_lie = np.max(np.abs(C.difference(model, q_lie, theirs["q"])))
+        _close(np.asarray(C.difference(model, q, theirs["q"])), 0.0 * v)
+        _close(v, theirs["v"])
+        if k == 0:  # the free joint: the schemes differ beyond rounding
+            assert gap_lie > 1e3 * max(gap, 1e-15), (gap, gap_lie)
+    with pytest.raises(ValueError, match="mjINT_EULER only"):
+        dynamics.rollout(model, q0, v0, tau, 2e-3, "rk4", free_joints="mujoco")
+
+
 def test_simulate_on_raw_coordinates_matches_the_group_rollout(ball_robot):
     """diffrax on raw coordinates (q̇ = configuration_rate, quaternions ½ q ⊗ (0, ω)) and
     the Munthe-Kaas RK4 rollout on the groups: the same motion under gravity (measured

@@ -631,16 +631,20 @@ def forward_dynamics_derivatives(model: Model, q, qd, tau, gravity=DEFAULT_GRAVI
 
 
 def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_euler",
-            gravity=DEFAULT_GRAVITY, *, impl: str = "auto"):
+            gravity=DEFAULT_GRAVITY, *, free_joints: str = "lie", impl: str = "auto"):
     """Fixed-step simulation from q0 (*batch, nq), qd0 (*batch, nv) under torques ``tau``
     (*batch, T, nv), ``tau[..., k, :]`` held over [k·dt, (k+1)·dt]: (q (*batch, T+1, nq),
     qd (*batch, T+1, nv)), row 0 the start (free and spherical joints on their groups,
     `lietorch_cartan.dynamics.rollout`). ``integrator`` ``"semi_implicit_euler"`` or
     ``"rk4"``: MuJoCo's ``mjINT_EULER``
-    and ``mjINT_RK4`` operation for operation (`lietorch_cartan.dynamics.rollout`).
-    Differentiable in (q0, qd0, tau), and on the reference in dt, gravity and the model."""
+    and ``mjINT_RK4`` operation for operation (`lietorch_cartan.dynamics.rollout`);
+    ``free_joints``: ``"lie"`` (free and spherical joints stepped on their groups) or
+    ``"mujoco"`` (semi-implicit Euler in MuJoCo's coordinates, as ``mj_step`` does: its
+    states to rounding). Differentiable in (q0, qd0, tau), and on the reference in dt, gravity and the
+    model."""
     if integrator not in INTEGRATORS:
         raise ValueError(f"rollout: integrator must be one of {INTEGRATORS}, got {integrator!r}")
+    _rollout.stepping_check(free_joints, integrator)
     backend = _kernel_backend("rollout", model, impl, {})
     tau = jnp.asarray(tau)
     if tau.ndim < 2 or tau.shape[-1] != model.nv:
@@ -656,7 +660,8 @@ def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_eul
     g, batch = _gravity("rollout", gravity, batch, dtype)
     if backend is None:
         def one(q0, qd0, tau, g):
-            return _rollout.rollout(model, q0, qd0, tau, dt, integrator, g)
+            return _rollout.rollout(model, q0, qd0, tau, dt, integrator, g,
+                                    free_joints=free_joints)
 
         return _reference_call(one, batch, (q0, qd0, tau, g[1]),
                                (1, 1, 2, _per_sample_gravity(g[1])))
@@ -665,19 +670,16 @@ def rollout(model: Model, q0, qd0, tau, dt, integrator: str = "semi_implicit_eul
         (-1,) + tau.shape[-2:]), 1, 0)  # (T, N, nv)
     if _floating(model):
         flat_g = _flat(gv, batch)
-        space = _rollout.manifold(model)
-        space = _rollout.Manifold(jax.vmap(space.retract), jax.vmap(space.dexpinv))
 
         def fd(q, qd, t):
             return forward_dynamics(model, q, qd, t, flat_g, impl=backend)
     else:
-        space = None
         eng, extra = _engine_inputs(backend, model, g, batch, dtype)
         fd_kernel = _kernels.functions(eng)["forward_dynamics"]
 
         def fd(q, qd, t):
             return fd_kernel(q, qd, t, *extra)
-    qs, qds = _rollout.scan_steps(integrator, fd, _flat(q0, batch), _flat(qd0, batch), steps,
-                                  jnp.asarray(dt, dtype), space)
+    qs, qds = _rollout.stepped(integrator, free_joints, model, fd, _flat(q0, batch),
+                               _flat(qd0, batch), steps, jnp.asarray(dt, dtype))
     return tuple(jnp.moveaxis(x, 0, 1).reshape(batch + x.shape[:1] + x.shape[2:])
                  for x in (qs, qds))

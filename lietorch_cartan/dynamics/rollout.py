@@ -30,8 +30,16 @@ and slide joints). Free and spherical joints integrate on their groups
 (`models.configuration`): q ⊕ dt·q̇ with the SE(3) / SO(3) exponential, and the RK4 stages
 as Runge–Kutta–Munthe-Kaas (stage velocities mapped by ``dexp_inverse``, which is the
 identity for 1-DoF joints, so those steps are unchanged): fourth order on the manifold.
-MuJoCo integrates a free joint's position with its world-frame velocity, so floating-base
-rollouts agree with ``mj_step`` to the integrators' truncation error, not to rounding.
+MuJoCo steps a free joint in its own coordinates instead (qvel's linear part in the world
+frame, positions by ``mj_integratePos``, RK4 stage velocities summed as vectors), a different
+scheme of the same order: ``free_joints="mujoco"`` steps like MuJoCo's semi-implicit Euler
+(`mujoco_stepping`: the state and its accelerations converted by
+``configuration.to_mujoco``/``from_mujoco``, τ still this toolkit's), so that floating-base
+rollouts agree with ``mj_step`` to rounding (measured 1e-15 per step, Solo-12 under gravity);
+the default ``"lie"`` is the scheme on the groups above. MuJoCo 4.0.1's RK4 with a rotating
+free joint is matched by neither (its documented stage sums, stepped in its coordinates,
+land 5.7e-11 from ``mj_step`` after one 2 ms step, growing with |ω|; the Lie scheme 9.5e-9
+after 50 steps): not reproduced to rounding, so ``"mujoco"`` is refused for RK4.
 ``simulate`` integrates raw coordinates with ``configuration_rate``. Everything is
 differentiable (``jax.grad`` through the scan or the diffrax solve).
 """
@@ -52,6 +60,7 @@ from lietorch_cartan.models import configuration
 from lietorch_cartan.models.model import Model, state_dtype
 
 INTEGRATORS: tuple[str, ...] = ("semi_implicit_euler", "rk4")
+FREE_JOINT_STEPPING: tuple[str, ...] = ("lie", "mujoco")
 
 #: MuJoCo's RK4 tableau (engine_forward.c: RK4_A is diagonal below the main diagonal).
 _RK4_A = (0.5, 0.5, 1.0)
@@ -87,6 +96,41 @@ def manifold(model: Model) -> Manifold | None:
         return None
     return Manifold(lambda q, d: configuration.integrate(model, q, d),
                     lambda t, v: configuration.dexp_inverse(model, t, v))
+
+
+def mujoco_stepping(model: Model, fd):
+    """MuJoCo's coordinates for a model with free or spherical joints: (fd_mj, space,
+    to_mj, from_mj) with fd_mj(qpos, qvel, τ) = qacc (τ in this toolkit's convention),
+    ``space`` MuJoCo's ``mj_integratePos`` (a free joint's qpos moved by its world-frame
+    linear velocity, quaternions by q ⊗ exp(ω)) with stage velocities summed, and the
+    state converters (q, v) ↔ (qpos, qvel); per sample or batched."""
+    def to_mj(q, v):
+        out = configuration.to_mujoco(model, q, v)
+        return out["qpos"], out["qvel"]
+
+    def from_mj(qpos, qvel):
+        out = configuration.from_mujoco(model, qpos, qvel)
+        return out["q"], out["v"]
+
+    def fd_mj(qpos, qvel, tau):
+        q, v = from_mj(qpos, qvel)
+        return configuration.to_mujoco(model, q, v, fd(q, v, tau))["qacc"]
+
+    def integrate_pos(qpos, d):  # d (nv,): a MuJoCo velocity × time at qpos
+        q, v = from_mj(qpos, d)
+        return to_mj(configuration.integrate(model, q, v, 1.0, free="r3so3"), v)[0]
+
+    return fd_mj, Manifold(integrate_pos, lambda theta, v: v), to_mj, from_mj
+
+
+def stepping_check(free_joints: str, integrator: str) -> None:
+    if free_joints not in FREE_JOINT_STEPPING:
+        raise ValueError(f"free_joints must be one of {FREE_JOINT_STEPPING}, got {free_joints!r}")
+    if free_joints == "mujoco" and integrator != "semi_implicit_euler":
+        raise ValueError("free_joints='mujoco' reproduces mj_step with mjINT_EULER only "
+                         "(integrator='semi_implicit_euler'); MuJoCo's RK4 with a rotating free "
+                         "joint is matched by neither stepping (see dynamics.rollout); use "
+                         "free_joints='lie'")
 
 
 def _retract(space, q, d):
@@ -157,23 +201,34 @@ def scan_steps(integrator: str, fd, q0, qd0, tau, dt, space: Manifold | None = N
     return jnp.concatenate([q0[None], q]), jnp.concatenate([qd0[None], qd])
 
 
-@functools.partial(jax.jit, static_argnames=("integrator", "method"))
+def stepped(integrator: str, free_joints: str, model: Model, fd, q0, qd0, tau, dt):
+    """`scan_steps` of a model's accelerations ``fd``: on the groups, or (``free_joints=
+    "mujoco"``, with free or spherical joints) in MuJoCo's coordinates, converted back."""
+    if free_joints == "lie" or not model.topology.multi_dof:
+        return scan_steps(integrator, fd, q0, qd0, tau, dt, manifold(model))
+    fd_mj, space, to_mj, from_mj = mujoco_stepping(model, fd)
+    return from_mj(*scan_steps(integrator, fd_mj, *to_mj(q0, qd0), tau, dt, space))
+
+
+@functools.partial(jax.jit, static_argnames=("integrator", "method", "free_joints"))
 def rollout(model: Model, q0: Float[Array, " nq"], qd0: Float[Array, " nv"],
             tau: Float[Array, "T nv"], dt, integrator: str = "semi_implicit_euler",
-            gravity=DEFAULT_GRAVITY, method: str = "aba"
+            gravity=DEFAULT_GRAVITY, method: str = "aba", free_joints: str = "lie"
             ) -> tuple[Float[Array, "T+1 nq"], Float[Array, "T+1 nv"]]:
     """Fixed-step simulation from q0 (nq,), qd0 (nv,) under torques ``tau`` (T, nv), ``tau[k]``
     held over [k·dt, (k+1)·dt]. Returns (q (T+1, nq), qd (T+1, nv)), row 0 the initial state.
 
     ``integrator``: ``"semi_implicit_euler"`` or ``"rk4"``, MuJoCo's ``mjINT_EULER`` and
     ``mjINT_RK4`` step for step (module docstring); ``gravity`` (3,); ``method`` the
-    ``forward_dynamics`` method (``"aba"`` or ``"crba"``). Differentiable in every array
-    argument (states, torques, dt, gravity, model parameters).
+    ``forward_dynamics`` method (``"aba"`` or ``"crba"``); ``free_joints`` ``"lie"`` (on the
+    groups) or ``"mujoco"`` (in MuJoCo's coordinates: ``mj_step``'s states to rounding).
+    Differentiable in every array argument (states, torques, dt, gravity, model parameters).
     """
+    stepping_check(free_joints, integrator)
     q0, qd0, tau, dtype = _check_inputs(model, q0, qd0, tau, integrator)
     dt = jnp.asarray(dt, dtype)
     g = gravity_vector(gravity, dtype)
-    return scan_steps(integrator, _model_fd(model, g, method), q0, qd0, tau, dt, manifold(model))
+    return stepped(integrator, free_joints, model, _model_fd(model, g, method), q0, qd0, tau, dt)
 
 
 def simulate(model: Model, q0: Float[Array, " nq"], qd0: Float[Array, " nv"],
