@@ -58,12 +58,14 @@ def _say(msg: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
-def reference_configuration(model, srdf: str, state: str) -> np.ndarray:
-    """q (nv,) of the SRDF ``<group_state name=state>`` in ``model.joint_names`` order."""
+def reference_configuration(model, srdf: str, state: str, extra: dict | None = None) -> np.ndarray:
+    """q (nv,) of the SRDF ``<group_state name=state>`` in ``model.joint_names`` order;
+    ``extra``: values of joints the state leaves out (the Panda's mimic finger joint)."""
     root = ET.parse(robots.example_robot_data_path(srdf)).getroot()
     for gs in root.iter("group_state"):
         if gs.get("name") == state:
             values = {j.get("name"): float(j.get("value")) for j in gs.iter("joint")}
+            values.update(extra or {})
             missing = [n for n in model.joint_names if n not in values]
             if missing:
                 raise ValueError(f"group_state {state!r} of {srdf} lacks joints {missing}")
@@ -380,7 +382,8 @@ def run(cfg: dict, quick: bool = False) -> dict:
     for robot in cfg["robots"]:
         urdf = str(robots.example_robot_urdf(robot["name"]))
         model = robots.load_example_robot(robot["name"])
-        q0 = reference_configuration(model, robot["srdf"], robot["reference"])
+        q0 = reference_configuration(model, robot["srdf"], robot["reference"],
+                                     robot.get("extra_joints"))
         x0 = jnp.concatenate([jnp.asarray(q0), jnp.zeros(model.nv)])
         problem = build_problem(model, cfg, robot)
         tgts = targets(robot, cfg)
