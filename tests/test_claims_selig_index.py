@@ -158,3 +158,55 @@ def test_figure1_claims_fail_when_broken(monkeypatch, mutate, fails):
     ledger = _run(selig.figure1_claims)
     assert sorted(c.label for c in ledger.claims) == ["Fig. 1", "Fig. 1 (planar)"]
     assert {c.label for c in ledger.claims if not c.passed} == fails
+
+
+# ---- proof steps: eqs. 35, 37, 38 (∇ on SO(3)), eqs. 59–60 and Fig. 2 -----------------------
+
+def _bracket_not_antisymmetric(monkeypatch):
+    from lietorch_cartan import algebra
+
+    original = algebra.bracket
+    monkeypatch.setattr(algebra, "bracket", lambda x, y, a: original(x, y, a) + 0.1 * x * y)
+
+
+def _bracket_reversed(monkeypatch):
+    from lietorch_cartan import algebra
+
+    original = algebra.bracket
+    monkeypatch.setattr(algebra, "bracket", lambda x, y, a: original(y, x, a))
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (None, set()),
+    (_bracket_not_antisymmetric, {"eq. 38", "eq. 37"}),
+    # eq. 37's ½[V, V] = Σaᵢ½[V, ωᵢ] vanishes for either order: only eq. 38 sees the sign
+    (_bracket_reversed, {"eq. 38"}),
+])
+def test_levi_civita_claims_fail_when_broken(monkeypatch, mutate, fails):
+    from lietorch_cartan.reproduce import selig
+
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(selig.levi_civita_claims)
+    assert sorted(c.label for c in ledger.claims) == ["eq. 35 (erratum)", "eq. 37", "eq. 38"]
+    assert {c.label for c in ledger.claims if not c.passed} == fails
+    assert len(ledger.errata) == 1 and ledger.errata[0].passed  # no toolkit code in eq. 35
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (None, set()),
+    # pitch along x: s₁ = (0, 0, 0.6; 0.3, 0, 0) pairs with s₂ for β ≠ 0 (not stationary),
+    # while with the counter-example's offset x axis s₁ᵀQ_p s₂ = β(0.6·(−0.6) + 0.3·1.2) = 0:
+    # that curve becomes stationary, so its lower bound fails too
+    (_screw_pitch_off_axis, {"Fig. 2", "eq. 59", "eq. 60", "eq. 59 (counter-example)"}),
+    (_product_ddV_sign, {"eq. 60"}),  # eq. 59's V̈ is Taylor-mode autodiff of G, not the jet
+])
+def test_first_integral_claims_fail_when_broken(monkeypatch, mutate, fails):
+    from lietorch_cartan.reproduce import selig
+
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(selig.first_integral_claims)
+    assert sorted(c.label for c in ledger.claims) == ["Fig. 2", "eq. 59",
+                                                      "eq. 59 (counter-example)", "eq. 60"]
+    assert {c.label for c in ledger.claims if not c.passed} == fails

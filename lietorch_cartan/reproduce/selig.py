@@ -103,15 +103,24 @@ def _figure1(out: pathlib.Path) -> str:
     return "selig_fig1_cycloid.png"
 
 
+#: Fig. 2's two screws (eq. 91): axis z with pitch 0.3, axis x with pitch 0, meeting at 0
+FIG2 = dict(direction1=(0.0, 0.0, 0.6), point1=(0.0, 0.0, 0.0), pitch1=0.3,
+            direction2=(1.2, 0.0, 0.0), point2=(0.0, 0.0, 0.0), pitch2=0.0)
+
+
+def figure2_curve(t, jet=False, **changes):
+    """The curve drawn in Fig. 2 (``FIG2``; ``changes`` override its parameters)."""
+    from lietorch_cartan.curves import closed_form as cf
+
+    return cf.two_screws(t, **{**FIG2, **changes}, jet=jet)
+
+
 def _figure2(out: pathlib.Path) -> str:
     """Eq. 91: two screws with perpendicular axes meeting at the origin; pitch 0 about the
     horizontal (x) axis, 0.3 about the vertical (z) axis. Frames of the body point (0, 1, 0)."""
     import matplotlib.pyplot as plt
 
-    from lietorch_cartan.curves import closed_form as cf
-
-    G, _ = cf.two_screws(jnp.linspace(0.0, 6.0, 40), [0.0, 0.0, 0.6], [0, 0, 0], 0.3,
-                         [1.2, 0.0, 0.0], [0, 0, 0], 0.0)
+    G, _ = figure2_curve(jnp.linspace(0.0, 6.0, 40))
     origins = np.asarray(G @ jnp.broadcast_to(jnp.array([0.0, 1.0, 0.0]), (40, 3)))
     fig = plt.figure(figsize=(6, 6))
     ax = fig.add_subplot(projection="3d")
@@ -481,13 +490,19 @@ def point_acceleration_claims(t0: float = 0.7) -> dict[str, float]:
     eq31 = np.cross(dw, x) + du + np.cross(w, np.cross(w, x)) + np.cross(w, u)
     hat = lambda s: np.asarray(SE3.hat(jnp.asarray(s)))  # noqa: E731
     eq30 = (hat(dv) + hat(v) @ hat(v)) @ p
+    import scipy.linalg
+
+    eS_r0 = scipy.linalg.expm(hat(np.asarray(S(t0)))) @ np.asarray(r0)  # e^{S(t)}r₀, not G's
+    eq29 = hat(dv) @ eS_r0 + hat(v) @ hat(v) @ eS_r0
     out = {"eq. 27 ((ṙ, 0) = S_d (r, 1))": float(np.abs(hat(v) @ p - dp).max()),
            "eq. 28 (ṙ = ω × r + v)": float(np.abs(eq28 - dp[:3]).max()),
            "eq. 30 ((Ṡ_d + S_d²) r)": float(np.abs(eq30 - ddp).max()),
            "eq. 31 (r̈ componentwise)": float(np.abs(eq31 - ddp[:3]).max()),
+           "eq. 29 (Ṡ_d e^S r₀ + S_d² e^S r₀, e^S by scipy expm)": float(
+               np.abs(eq29 - ddp).max()),
            "V̇ alone (ω̇ × r + v̇) vs r̈": float(np.abs(np.cross(dw, x) + du - ddp[:3]).max())}
     where = "algebra.dexp (S_d, eq. 15), groups.SE3"
-    for key in list(out)[:4]:
+    for key in list(out)[:5]:
         check("Selig", key.split(" (")[0], f"{key}: the point velocity/acceleration from the "
               "velocity screw = forward-mode derivatives of G(t)r₀", where, "closed form",
               out[key], 1e-12)
@@ -926,6 +941,7 @@ def run(out_dir: pathlib.Path, progress) -> str:
     progress("point acceleration, curvature")
     point = point_acceleration_claims()
     curvature = curvature_claims()
+    steps = levi_civita_claims() | first_integral_claims()
     progress("planar motions with X ≠ 0")
     planar = planar_claims()
     progress("Frenet–Serret and Bishop: converse, Cornu, w = 0")
@@ -986,6 +1002,15 @@ is the 3-sphere of radius 2). Eq. 43 is Milnor's sign convention (the negative o
 R(X, Y) = ∇_X∇_Y − ∇_Y∇_X − ∇_[X,Y]); with it eq. 50 reads +¼[[X, Y], W].
 
 {table(curvature)}
+
+### Proof steps: the expansion of ∇_V V (eqs. 35, 37, 38), the first integral (eqs. 59–60), Fig. 2
+
+Eqs. 35–38 on SO(3) ⊂ ℝ³ˣ³ with the Frobenius metric (bi-invariant), whose Levi-Civita
+connection along a curve is the tangential part of d/dt (autodiff): eq. 35's Leibniz rule as
+printed (+ X da/dt) and corrected (+ Y da/dt). Eqs. 59–60 and Fig. 2 on the figure's curve;
+the offset-axis variant is the counter-example of eq. 59.
+
+{table(steps)}
 
 ### Planar motions with X ≠ 0 (eqs. 75–81)
 
@@ -1364,4 +1389,146 @@ def first_variation_claims(n: int = 401, T: float = 2.0) -> dict[str, float]:
                 "curves.invariants.jerk, algebra.bracket",
                 out[f"eq. 48 with eq. 40 corrected: error (relative), {m}"],
                 out[f"covariant first variation: error (relative), {m}"], 1e-6)
+    return out
+
+
+# ---- proof steps of §3–§5 (eqs. 35, 37, 38, 59, 60) and Fig. 2 -----------------------------
+
+def _rodrigues_jnp(w):
+    """Rotation matrix of the rotation vector w (|w| > 0), jnp (independent of ``groups``)."""
+    theta = jnp.linalg.norm(w)
+    K = jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]) / theta
+    return jnp.eye(3) + jnp.sin(theta) * K + (1 - jnp.cos(theta)) * K @ K
+
+
+def levi_civita_claims(t0: float = 0.6, seed: int = 11) -> dict[str, float]:
+    """Eqs. 35, 37, 38 (the expansion of ∇_V V in a basis of left-invariant fields) on SO(3)
+    ⊂ ℝ³ˣ³ with the Frobenius metric (bi-invariant), whose Levi-Civita connection along a
+    curve is the tangential part of the ambient derivative, ∇_V W = P_G(dW/dt), P_G(M) =
+    G skew(GᵀM) (a submanifold's induced connection: no formula of the paper). G(t) = Rodrigues
+    of a quadratic r(t), V = Ġ = Σ aᵢ(t) G êᵢ (aᵢ the body velocity), the left-invariant
+    fields ω_x, ω_y, ω_z = G êᵢ; d/dt by forward-mode autodiff. Eq. 38: ∇_V ω_k = G·½[a, e_k]
+    with the toolkit's bracket; eq. 37: ∇_V V = Σ aᵢ∇_V ω_i + Σ ω_i ȧᵢ, and = ½[V, V] + V̇ (the
+    toolkit's bracket, summed over the basis as in eq. 38); eq. 35 (Leibniz rule) printed
+    ∇_X(aY) = a∇_X Y + X da/dt against the corrected a∇_X Y + Y da/dt (Schutz's X(a)Y) for
+    X = V, Y = G ŷ, a(t) scalar. O(1) values, a few dozen operations: 1e-13."""
+    from lietorch_cartan import algebra
+
+    k = jnp.asarray(np.random.default_rng(seed).normal(size=(5, 3)))
+    G = lambda t: _rodrigues_jnp(k[0] + k[1] * t + k[2] * t * t)  # noqa: E731
+    d = lambda f, t: jax.jvp(f, (t,), (1.0,))[1]  # noqa: E731
+    hat = lambda w: jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]],  # noqa: E731
+                               [-w[1], w[0], 0.0]])
+    vee = lambda W: jnp.stack([W[2, 1], W[0, 2], W[1, 0]])  # noqa: E731
+    body = lambda t: vee(G(t).T @ d(G, t))  # noqa: E731  aᵢ(t)
+    Gm = G(t0)
+    D = lambda W: Gm @ (Gm.T @ d(W, t0) - d(W, t0).T @ Gm) / 2  # noqa: E731  ∇_V W = P_G(Ẇ)
+    a, da = body(t0), d(body, t0)
+    E = jnp.eye(3)
+    br = lambda x, y: algebra.bracket(x, y, "so3")  # noqa: E731
+    field = lambda i: (lambda t: G(t) @ hat(E[i]))  # noqa: E731  ω_i = G êᵢ
+    nabla_basis = [D(field(i)) for i in range(3)]
+    out = {"eq. 38": float(max(jnp.abs(nabla_basis[i] - Gm @ hat(0.5 * br(a, E[i]))).max()
+                               for i in range(3)))}
+    acc = D(lambda t: d(G, t))  # ∇_V V, V = Ġ
+    expansion = sum(a[i] * nabla_basis[i] + da[i] * Gm @ hat(E[i]) for i in range(3))
+    half_bracket = 0.5 * sum(a[i] * br(a, E[i]) for i in range(3))  # ½[V, V] by eq. 38
+    out["eq. 37"] = float(max(jnp.abs(acc - expansion).max(),
+                              jnp.abs(acc - Gm @ hat(half_bracket + da)).max()))
+    y, (c0, c1, c2) = k[3], k[4]
+    scalar = lambda t: c0 + c1 * t + c2 * t * t  # noqa: E731
+    Y = lambda t: G(t) @ hat(y)  # noqa: E731
+    lhs = D(lambda t: scalar(t) * Y(t))
+    common = scalar(t0) * D(Y)
+    out["eq. 35 (printed: + X da/dt)"] = float(jnp.abs(
+        lhs - common - d(G, t0) * d(scalar, t0)).max())
+    out["eq. 35 (corrected: + Y da/dt)"] = float(jnp.abs(
+        lhs - common - Y(t0) * d(scalar, t0)).max())
+    where = "algebra.bracket (so3)"
+    check("Selig", "eq. 38", "∇_V ω_k = ½[V, ω_k] for the left-invariant fields ω_x, ω_y, ω_z "
+          "of SO(3), V = Σaᵢωᵢ: the Levi-Civita connection of the bi-invariant Frobenius "
+          "metric (tangential part of d/dt in ℝ³ˣ³, autodiff) = G·½[a, e_k]", where,
+          "closed form", out["eq. 38"], 1e-13)
+    check("Selig", "eq. 37", "∇_V V = Σaᵢ∇_V ωᵢ + Σωᵢ daᵢ/dt = ½[V, V] + V̇ on SO(3) "
+          "(∇_V V and ∇_V ωᵢ by the tangential part of d/dt, ½[V, V] as Σaᵢ½[V, ωᵢ] with the "
+          "toolkit's bracket)", where, "closed form", out["eq. 37"], 1e-13)
+    erratum("Selig", "eq. 35", "∇_X(aY) = a∇_X Y + X da/dt",
+            "∇_X(aY) = a∇_X Y + Y da/dt (da/dt = X(a); eq. 37 uses this form)",
+            "∇_V(aY) on SO(3), V = Ġ, Y = Gŷ, a(t) quadratic: the tangential part of d/dt(aY) "
+            "(autodiff) against each form", "(SO(3) in ℝ³ˣ³, this report)",
+            out["eq. 35 (printed: + X da/dt)"], out["eq. 35 (corrected: + Y da/dt)"], 1e-13)
+    return out
+
+
+def _fig2_first_integral(ts, point2):
+    """G⁻¹V̈G (4×4) at the times ts on the Fig. 2 curve (its x axis through ``point2``), V̈ =
+    G⃛G⁻¹ − G̈G⁻¹V − V̇V − VV̇ from the Taylor-mode derivatives of G(t) (as ``_spatial_jet``)."""
+    from jax.experimental import jet
+
+    def one(t):
+        fn = lambda u: figure2_curve(u, point2=point2)[0].as_matrix()  # noqa: E731
+        G, (d1, d2, d3) = jet.jet(fn, (t,), ((1.0, 0.0, 0.0),))
+        Gi = jnp.linalg.inv(G)
+        V = d1 @ Gi
+        dV = d2 @ Gi - V @ V
+        ddV = d3 @ Gi - d2 @ Gi @ V - dV @ V - V @ dV
+        return Gi @ ddV @ G
+
+    return jax.vmap(one)(ts)
+
+
+def first_integral_claims(t0: float = 0.7) -> dict[str, float]:
+    """Fig. 2 and eqs. 59–60 on the figure's curve (eq. 91, ``figure2_curve``): the frames drawn
+    are e^{t s₁}e^{t s₂} with s₁ = (0, 0, 0.6; 0, 0, 0.18) (pitch 0.3 on z) and s₂ = (1.2, 0, 0;
+    0, 0, 0) (pitch 0 on x), by scipy's expm of the 4×4 matrices written out here, the pitches
+    h = ω·v/|ω|² of the toolkit's screws; eq. 59: X(t) = G⁻¹V̈G constant, V̈ from Taylor-mode
+    autodiff of the figure's G(t) (``_fig2_first_integral``: no formula of the paper) at 7 times on
+    [0, 6], and the same check fails (X varies by ≥ 1e-2) with the x axis offset by 0.5 along
+    y; eq. 60 (with the text's dG⁻¹/dt = −G⁻¹V): V⁽³⁾ (autodiff of the toolkit's jet V̈) = V
+    GXG⁻¹ + GX dG⁻¹/dt with X = G⁻¹V̈G from the Taylor-mode route and dG⁻¹/dt by autodiff of
+    G(t)⁻¹, in 4×4 matrices. O(1)
+    values, t ≤ 6: 1e-12."""
+    import scipy.linalg
+
+    from lietorch_cartan.curves import closed_form as cf
+    from lietorch_cartan.groups import SE3
+
+    ts = np.linspace(0.0, 6.0, 40)
+    G, _ = figure2_curve(jnp.asarray(ts))
+    s1, s2 = np.array([0, 0, 0.6, 0, 0, 0.18]), np.array([1.2, 0, 0, 0, 0, 0])
+    hat = lambda s: np.asarray(SE3.hat(jnp.asarray(s)))  # noqa: E731
+    ref = np.stack([scipy.linalg.expm(t * hat(s1)) @ scipy.linalg.expm(t * hat(s2)) for t in ts])
+    pitch = lambda s: float(s[:3] @ s[3:] / (s[:3] @ s[:3]))  # noqa: E731
+    screws = [np.asarray(cf.screw(jnp.asarray(FIG2[f"direction{i}"]), FIG2[f"point{i}"],
+                                  FIG2[f"pitch{i}"])) for i in (1, 2)]
+    out = {"Fig. 2: frames − closed form, pitches − (0.3, 0)": float(max(
+        np.abs(np.asarray(G.as_matrix()) - ref).max(), abs(pitch(screws[0]) - 0.3),
+        abs(pitch(screws[1])), np.abs(screws[0] - s1).max(), np.abs(screws[1] - s2).max()))}
+    for key, point2 in (("eq. 59", (0.0, 0.0, 0.0)), ("eq. 59 (offset axes)", (0.0, 0.5, 0.0))):
+        Xs = np.asarray(_fig2_first_integral(jnp.linspace(0.0, 6.0, 7), jnp.asarray(point2)))
+        out[key] = float(np.abs(Xs - Xs[0]).max())
+    d = lambda f, t: jax.jvp(f, (t,), (1.0,))[1]  # noqa: E731
+    t = jnp.asarray(t0)
+    Gm, Vt, _, _ = figure2_curve(t, jet=True)
+    Gm, Vh = np.asarray(Gm.as_matrix()), hat(Vt)
+    dddV = hat(d(lambda s: figure2_curve(s, jet=True)[3], t))
+    X = np.asarray(_fig2_first_integral(t[None], jnp.zeros(3))[0])  # Taylor mode, not the jet
+    dGinv = np.asarray(d(lambda s: jnp.linalg.inv(figure2_curve(s)[0].as_matrix()), t))
+    out["eq. 60"] = float(max(np.abs(dddV - (Vh @ Gm @ X @ np.linalg.inv(Gm) + Gm @ X @ dGinv))
+                              .max(), np.abs(dGinv + np.linalg.inv(Gm) @ Vh).max()))
+    where = "curves.closed_form.two_screws"
+    check("Selig", "Fig. 2", "the figure's curve (eq. 91) = e^{ts₁}e^{ts₂}, s₁ of pitch 0.3 on z, "
+          "s₂ of pitch 0 on x, meeting at the origin (scipy expm, 40 frames on [0, 6]; pitches "
+          "of the toolkit's screws)", where + ", curves.closed_form.screw", "closed form",
+          out["Fig. 2: frames − closed form, pitches − (0.3, 0)"], 1e-12)
+    check("Selig", "eq. 59", "V̈ = GXG⁻¹ with X constant along the Fig. 2 curve (a solution of "
+          "eq. 56): max |G⁻¹V̈G(t) − G⁻¹V̈G(0)| over 7 times on [0, 6], V̈ by Taylor-mode "
+          "autodiff of G(t)", where, "finite differences", out["eq. 59"], 1e-12)
+    check("Selig", "eq. 59 (counter-example)", "… the same X(t) varies (≥ 1e-2) when the x "
+          "axis is offset by 0.5 along y (not a solution of eq. 56)", where,
+          "finite differences", out["eq. 59 (offset axes)"], 1e-2, bound="lower")
+    check("Selig", "eq. 60", "V⁽³⁾ = V GXG⁻¹ + GX dG⁻¹/dt (X = G⁻¹V̈G by Taylor mode, V⁽³⁾ "
+          "from the toolkit's jet, 4×4 matrices) and "
+          "dG⁻¹/dt = −G⁻¹V on the Fig. 2 curve (V⁽³⁾, dG⁻¹/dt by autodiff)",
+          where + " (jet)", "finite differences", out["eq. 60"], 1e-12)
     return out
