@@ -79,7 +79,7 @@ def test_killing_claims_pass_and_fail_when_perturbed(monkeypatch):
     original = algebra.killing_form
     monkeypatch.setattr(algebra, "killing_form", lambda name: 0.5 * original(name))
     ledger = _run(section.killing_claims)
-    assert not any(_verdicts(ledger, "§2"))  # Colón's −2δ
+    assert not any(_verdicts(ledger, "§3 / Lemma 4"))  # Colón's −2δ
     assert not ledger.errata[0].passed  # eq. 21: now the printed −2I "holds"
 
 

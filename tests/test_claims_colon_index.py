@@ -9,7 +9,8 @@ import jax.numpy as jnp
 import pytest
 from test_claims import _run
 
-LABELS = ("eq. 28", "eq. 28 (gyroscopic term)", "eq. 29", "eq. 34", "eq. 29 (worked example)")
+LABELS = ("eq. 28", "eq. 28 (gyroscopic term)", "eq. 29 (Thm. 3, eq. 26)", "eq. 34",
+          "eq. 29 (worked example)")
 
 
 def _failing(*ledgers):
@@ -70,9 +71,57 @@ def test_per_link_and_eq34_claims_pass():
 
 @pytest.mark.parametrize("mutate, fails", [
     (_gyroscopic_reversed, {"eq. 28"}),
-    (_origin_acceleration_dropped, {"eq. 29", "eq. 29 (worked example)"}),
+    (_origin_acceleration_dropped, {"eq. 29 (Thm. 3, eq. 26)", "eq. 29 (worked example)"}),
     (_reversed_matrix_bracket, {"eq. 34"}),
 ])
 def test_per_link_and_eq34_claims_fail_when_broken(monkeypatch, mutate, fails):
     mutate(monkeypatch)
     assert _run_all() == fails
+
+
+# ---- the proofs' intermediate steps (eqs. 8, 10, 13, 15, 17–20, 22–23, 25) -----------------
+
+STEPS = ("eq. 10", "eq. 13", "eq. 15", "eq. 17", "eq. 19", "eq. 20", "eq. 22", "eq. 23",
+         "eq. 25", "eq. 18", "eq. 18 (+½K reading)", "eq. 18 (positive definite)",
+         "eq. 8 (erratum)")
+
+
+def _sigma2_sign(monkeypatch):
+    """σ̄₂ = +(i/2)σ₂ in ``SU2.hat`` (the sign of Colón's basis lost): [σ̄₁, σ̄₂] = −σ̄₃."""
+    from lietorch_cartan.groups import SU2
+
+    original = SU2.hat
+    flip = jnp.array([1.0, -1.0, 1.0])
+    monkeypatch.setattr(SU2, "hat", staticmethod(lambda v: original(jnp.asarray(v) * flip)))
+
+
+def _killing_sign(monkeypatch):
+    """K = +2δ on su(2): ⟨,⟩ = −½K then negative definite."""
+    from lietorch_cartan import algebra
+
+    original = algebra.killing_form
+    monkeypatch.setattr(algebra, "killing_form", lambda name: -original(name))
+
+
+def _bracket_reversed_colon(monkeypatch):
+    from lietorch_cartan import algebra
+
+    original = algebra.bracket
+    monkeypatch.setattr(algebra, "bracket", lambda x, y, a: original(y, x, a))
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (None, set()),
+    (_sigma2_sign, {"eq. 19"}),
+    (_killing_sign, {"eq. 18 (positive definite)"}),
+    (_bracket_reversed_colon, {"eq. 15"}),
+])
+def test_proof_step_claims_fail_when_broken(monkeypatch, mutate, fails):
+    from lietorch_cartan.reproduce import colon
+
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(colon.proof_step_claims)
+    assert sorted(c.label for c in ledger.claims) == sorted(STEPS)
+    assert {c.label for c in ledger.claims if not c.passed} == fails
+    assert len(ledger.errata) == 1 and ledger.errata[0].passed

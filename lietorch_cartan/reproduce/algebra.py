@@ -58,7 +58,7 @@ def invariant_form_claims(seed: int = 2) -> dict[str, float]:
     ``SE3.adjoint_action`` on random G) and its infinitesimal form (⟨[x, y], z⟩ +
     ⟨y, [x, z]⟩ = 0, i.e. ad(x)ᵀQ_p + Q_p ad(x) = 0), the text after eq. 21 (Q_∞ is degenerate and semi-definite,
     every Q_p with β ≠ 0 non-degenerate and indefinite: the eigenvalues of
-    ``algebra.bi_invariant_metric``), and Colón §2's K([X, Y], Z) = −K(Y, [X, Z]) on su(2)
+    ``algebra.bi_invariant_metric``), and Colón §3's K([X, Y], Z) = −K(Y, [X, Z]) on su(2)
     (``algebra.killing_form``, ``algebra.bracket``). O(1) values: 1e-13."""
     x, y, z = np.random.default_rng(seed).normal(size=(3, 6))
     out = {}
@@ -102,7 +102,7 @@ def invariant_form_claims(seed: int = 2) -> dict[str, float]:
           "algebra.bi_invariant_metric", "closed form",
           out["β ≠ 0: min over Q_p of min(−λ_min, λ_max, min |λ|) (indefinite, non-degenerate)"],
           0.1, bound="lower")
-    check("Colón", "§2, K ad-invariant", "K([X, Y], Z) = −K(Y, [X, Z]) on su(2)",
+    check("Colón", "§3, K ad-invariant", "K([X, Y], Z) = −K(Y, [X, Z]) on su(2)",
           "algebra.killing_form, algebra.bracket", "invariant",
           out["Colón: K([X, Y], Z) + K(Y, [X, Z])"], 1e-13)
     return out
@@ -219,10 +219,12 @@ def float32_accuracy(n_theta: int = 64, n_axes: int = 4, seed: int = 3,
 
 
 def killing_claims() -> None:
-    """Colón §2 (K = −2δ on su(2)), so(3), se(2), and Selig eq. 21's normalisation."""
+    """Colón §3 / Lemma 4's proof (K = −2δ on su(2)), so(3), se(2), and Selig eq. 21's
+    normalisation."""
     rows = killing_table()
     for name, label, res in rows:
-        paper, where = ("Colón", "§2, K(σ̄ᵢ, σ̄ⱼ)") if name == "su2" else ("toolkit", name)
+        paper, where = (("Colón", "§3 / Lemma 4 (proof), K(σ̄ᵢ, σ̄ⱼ)") if name == "su2"
+                        else ("toolkit", name))
         check(paper, where, f"Killing form tr(ad x ad y) of {name} = {label}",
               "algebra.killing_form", "closed form", res, 1e-12)
     # Selig eq. 21 calls Q_∞ = [[−2I, 0], [0, 0]] the Killing form; tr(ad x ad y) on se(3) is
@@ -268,7 +270,7 @@ def run(out_dir: pathlib.Path, progress) -> str:
               "| identity | max residual |", "|---|---|"]
     lines += [f"| {k} | {v:.1e} |" for k, v in hom.items()]
     for k, v in hom.items():  # entries O(1) (|ξ| ~ 2): 1e-13 ≈ 450 ε₆₄
-        check("Colón", "§2, SU(2) → SO(3)", k + " = 0", "groups.SU2", "invariant", v, 1e-13)
+        check("Colón", "§3, SU(2) → SO(3)", k + " = 0", "groups.SU2", "invariant", v, 1e-13)
     progress("SU2 → SO3")
 
     orders = (1, 2, 4, 8, 12, 16, 24)

@@ -269,7 +269,7 @@ def inertia_operator_claims(n: int = 7, seed: int = 3) -> dict[str, float]:
           "closed form", out["tensor"], 1e-13)
     check("Colón", "Prop. 2", "𝕀 ϕ(principal axis) = principal moment · ϕ(axis)", where,
           "closed form", out["eigenvectors"], 1e-13)
-    check("Colón", "Thm. 2", "𝕀∂ₜΞ + [Ξ, 𝕀Ξ] = ϕ(I ω̇ + ω × I ω), non-zero inertia", where,
+    check("Colón", "Thm. 2 / eq. 16", "𝕀∂ₜΞ + [Ξ, 𝕀Ξ] = ϕ(I ω̇ + ω × I ω), non-zero inertia", where,
           "closed form", out["Euler"], 1e-13)
     return out
 
@@ -752,10 +752,11 @@ def point_kinematics_claims(p=SPATIAL, state=EXAMPLE) -> dict[str, float]:
         out[f"Lemma 3 ({rep})"] = float(jnp.abs(v - v_ref).max())
         out[f"Lemma 6 ({rep})"] = float(jnp.abs(a - a_ref).max())
     for lemma, eq in (("Lemma 3", "v = [Ξ(i), X] + v_O(i) (eq. 14)"),
-                      ("Lemma 6", "A = [∂ₜΞ(i), X] + [Ξ(i), [Ξ(i), X]] + A_O(i)")):
-        check("Colón", f"{lemma} (points)", f"{eq} for points fixed in each link of the spatial "
-              "arm, so3 and su2, = the derivative of the world position (autodiff of forward "
-              "kinematics)", "kinematics.cartan_connections", "closed form",
+                      ("Lemma 6", "A = [∂ₜΞ(i), X] + [Ξ(i), [Ξ(i), X]] + A_O(i) (eq. 24)")):
+        number = {"Lemma 3": 14, "Lemma 6": 24}[lemma]
+        check("Colón", f"{lemma} / eq. {number} (points)", f"{eq} for points fixed in each "
+              "link of the spatial arm, so3 and su2, = the derivative of the world position "
+              "(autodiff of forward kinematics)", "kinematics.cartan_connections", "closed form",
               max(out[f"{lemma} (so3)"], out[f"{lemma} (su2)"]), 1e-13)
     return out
 
@@ -876,7 +877,8 @@ def per_link_claims(p=SPATIAL, state=EXAMPLE) -> dict[str, float]:
     check("Colón", "eq. 28 (gyroscopic term)", "… with the bracket [Ξ(i), 𝕀ᵢΞ(i)] non-trivial "
           "on both links: min |ω × 𝕀ω| ≥ 1e-3", where, "invariant",
           out["smallest |[Ξ, 𝕀Ξ]| (gyroscopic term)"], 1e-3, bound="lower")
-    check("Colón", "eq. 29", "per link of the spatial arm, mᵢ[∂ₜΞ(i), X(i)] + mᵢ[Ξ(i), [Ξ(i), "
+    check("Colón", "eq. 29 (Thm. 3, eq. 26)", "per link of the spatial arm, "
+          "mᵢ[∂ₜΞ(i), X(i)] + mᵢ[Ξ(i), [Ξ(i), "
           "X(i)]] + mᵢA_O(i) (so3, su2) = mᵢQᵀÿ_CM (autodiff of the CoM's world position; "
           "relative)", where, "closed form", out["eq. 29"], 1e-13)
     return out
@@ -1119,6 +1121,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     per_link = per_link_claims() | eq34_claims()
     gauge = gauge_change_claims()
     moving = moving_frame_claims() | point_kinematics_claims()
+    steps = proof_step_claims()
     progress("closed form")
     closed = closed_form_agreement()
     start = time.perf_counter()
@@ -1184,6 +1187,11 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         "points fixed in the spatial arm's links against autodiff of forward kinematics:",
         "", "| check | max abs error |", "|---|---|",
     ] + [f"| {k} | {v:.1e} |" for k, v in moving.items()] + [
+        "", "### The proofs' intermediate steps (eqs. 8, 10, 13, 15, 17–20, 22–23, 25)", "",
+        "Each step on generic curves exp(c(t)·σ̄) in 2×2 matrices against autodiff (eq. 8 as "
+        "printed and corrected; eq. 18 under both signs of its extracted text):", "",
+        "| check | value |", "|---|---|",
+    ] + [f"| {k} | {v:.1e} |" for k, v in steps.items()] + [
         "", "### Agreement with Pinocchio and MuJoCo C", "",
         "Random states q ∈ [−π, π], q̇, q̈, τ ~ N(0, 1), 4 per robot, float64; forward dynamics "
         "at the sampled τ. Relative error: max over samples of max|ours − peer| / max|peer|. "
@@ -1200,3 +1208,156 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
         "the su2/so3 ratio of rnea's relative errors is "
         + ", ".join(f"{r:.2f}" for r in su2_so3) + " (Panda, Talos)."]
     return "\n".join(parts)
+
+
+# ---- proof steps (eqs. 8, 10, 13, 15, 17–20, 22–23, 25) in 2×2 su(2) matrices -------------
+
+def _hat_sigma(v):
+    """v·σ̄ with the basis ``_SIGMA`` written out (independent of ``groups.SU2.hat``)."""
+    return jnp.einsum("...i,ijk->...jk", jnp.asarray(v).astype(complex), jnp.asarray(_SIGMA))
+
+
+def _vee_sigma(X):
+    """Coordinates in σ̄: vᵢ = ⟨σ̄ᵢ, X⟩ = −2 tr(σ̄ᵢX) (the basis is orthonormal for ⟨,⟩)."""
+    return jnp.real(-2.0 * jnp.einsum("ijk,...kj->...i", jnp.asarray(_SIGMA), X))
+
+
+def proof_step_claims(t0: float = 0.35, seed: int = 23) -> dict[str, float]:
+    """The intermediate steps of Colón's proofs, each evaluated on generic data in 2×2
+    complex su(2) matrices against forward-mode autodiff (α(t), R(t) = exp(c(t)·σ̄) with c
+    quadratic in t, ``_expm_su2``; points X(t) quadratic; brackets are commutators):
+    eq. 8 (Lemma 1's d/dt(αXα⁻¹), printed with "X(1/α²)α̇" against −αXα⁻¹α̇α⁻¹), eq. 10
+    (Lemma 2), eq. 13 (Theorem 1's induction step, Q = R(0)R(1)), eq. 15 (Lemma 3's
+    D_tX = Ẋ + [Ξ, X] for a point moving in the frame, the toolkit's bracket), eq. 17 (Theorem
+    2's D_tΛ = 𝕀∂ₜΞ + [Ξ, 𝕀Ξ], Λ = 𝕀Ξ, against the rate of the world angular momentum
+    SΛS⁻¹), eq. 18 (Lemma 4's ⟨𝕀Ξ₁, Ξ₂⟩ = −½ΣmK([X, Ξ₁], [X, Ξ₂]) with the toolkit's Killing
+    form), eq. 19 (ϕ = ``SU2.hat`` maps x × ω, x × (x × ω) to the brackets), eq. 20 (the
+    eigenvectors of [X, [X, ·]] are those of x × (x × ·), same eigenvalues), eqs. 22–23 (the
+    derivative of eq. 11 before and after ∂ₜR⁻¹ = −R⁻¹ṘR⁻¹), eq. 25 (A = D_t²X + A_O, A_O = 0:
+    the frame's origin fixed). O(1) values, a few dozen operations: 1e-13 (≈ 450 ε₆₄)."""
+    from ..algebra import bracket, killing_form
+
+    rng = np.random.default_rng(seed)
+    c = jnp.asarray(rng.normal(size=(4, 3, 3)))
+    poly = lambda k, t: k[0] + k[1] * t + k[2] * t * t  # noqa: E731
+    curve = lambda k: (lambda t: _expm_su2(poly(k, t)))  # noqa: E731
+    R0, R1, R2 = curve(c[0]), curve(c[1]), curve(c[2])
+    Xt = lambda t: _hat_sigma(poly(c[3], t))  # noqa: E731  a point moving in the frame
+    d = lambda f, t: jax.jvp(f, (t,), (jnp.ones_like(t),))[1]  # noqa: E731
+    t = jnp.asarray(t0)
+    inv, br = jnp.linalg.inv, (lambda A, B: A @ B - B @ A)
+    mc = lambda F: inv(F(t)) @ d(F, t)  # noqa: E731  Maurer–Cartan form F⁻¹dF
+    err = lambda A, B: float(jnp.abs(A - B).max())  # noqa: E731
+    out = {}
+    # eq. 8: d/dt(αXα⁻¹), X constant
+    a, da, X = R0(t), d(R0, t), Xt(0.0)
+    ref = d(lambda s: R0(s) @ X @ inv(R0(s)), t)
+    out["eq. 8 (corrected)"] = err(ref, da @ X @ inv(a) - a @ X @ inv(a) @ da @ inv(a))
+    out["eq. 8 (printed)"] = err(ref, da @ X @ inv(a) - a @ X @ inv(a @ a) @ da)
+    out["[α, α̇] (non-commuting)"] = float(jnp.abs(br(a, da)).max())
+    # eq. 10 (Lemma 2) and eq. 13 (Theorem 1's step, Q = R(0)R(1))
+    P01 = lambda s: R0(s) @ R1(s)  # noqa: E731
+    out["eq. 10"] = err(mc(P01), inv(R1(t)) @ mc(R0) @ R1(t) + mc(R1))
+    P012 = lambda s: P01(s) @ R2(s)  # noqa: E731
+    Q = P01(t)
+    out["eq. 13"] = max(err(mc(P012), inv(R2(t)) @ mc(P01) @ R2(t) + mc(R2)),
+                        err(inv(R2(t)) @ inv(Q) @ Q @ d(R2, t), mc(R2)))
+    # eq. 15: v = S⁻¹ d/dt(S X S⁻¹) S = Ẋ + [Ξ, X], Ξ = S⁻¹Ṡ (S = R0), toolkit bracket
+    S, Xi = R0(t), mc(R0)
+    world = lambda s: R0(s) @ Xt(s) @ inv(R0(s))  # noqa: E731
+    v = _vee_sigma(inv(S) @ d(world, t) @ S)
+    out["eq. 15"] = err(v, _vee_sigma(d(Xt, t)) + bracket(_vee_sigma(Xi), _vee_sigma(Xt(t)),
+                                                           "su2"))
+    # eq. 17: a cloud of point masses, 𝕀 = −Σm[P, [P, ·]]
+    m, p = rng.uniform(0.2, 1.5, 5), rng.normal(size=(5, 3))
+    Ps = [_hat_sigma(x) for x in p]
+    inertia = lambda Y: -sum(mk * br(Pk, br(Pk, Y)) for mk, Pk in zip(m, Ps))  # noqa: E731
+    Lam = lambda s: inertia(mc_at(R0, s))  # noqa: E731
+
+    def mc_at(F, s):
+        return inv(F(s)) @ d(F, s)
+
+    dXi = d(lambda s: mc_at(R0, s), t)
+    rate = inv(S) @ d(lambda s: R0(s) @ Lam(s) @ inv(R0(s)), t) @ S  # S⁻¹ d/dt(world Λ) S
+    out["eq. 17"] = max(err(rate, d(Lam, t) + br(Xi, Lam(t))),
+                        err(rate, inertia(dXi) + br(Xi, inertia(Xi))))
+    # eq. 18 with the toolkit's Killing form in σ̄ coordinates
+    K = jnp.asarray(killing_form("su2"))
+    kf = lambda A, B: _vee_sigma(A) @ K @ _vee_sigma(B)  # noqa: E731
+    ip = lambda A, B: -0.5 * kf(A, B)  # noqa: E731  ⟨,⟩ = −½K
+    X1, X2 = _hat_sigma(rng.normal(size=3)), _hat_sigma(rng.normal(size=3))
+    lhs = ip(inertia(X1), X2)
+    form = lambda A, B: sum(mk * kf(br(Pk, A), br(Pk, B)) for mk, Pk in zip(m, Ps))  # noqa
+    out["eq. 18 (−½K)"] = float(abs(lhs - (-0.5) * form(X1, X2)))
+    out["eq. 18 (+½K, the reading without a minus)"] = float(abs(lhs - 0.5 * form(X1, X2)))
+    gram = jnp.array([[-0.5 * form(_hat_sigma(e), _hat_sigma(f)) for f in np.eye(3)]
+                      for e in np.eye(3)])
+    out["eq. 18: λ_min/λ_max of −½ΣmK([X, ·], [X, ·])"] = float(
+        jnp.linalg.eigvalsh(gram).min() / jnp.abs(jnp.linalg.eigvalsh(gram)).max())
+    # eq. 19 with the toolkit's ϕ = SU2.hat; eq. 20 (eigenvectors transferred)
+    x, w = rng.normal(size=3), rng.normal(size=3)
+    phi = lambda v: np.asarray(SU2.hat(jnp.asarray(v)))  # noqa: E731
+    out["eq. 19"] = max(err(br(phi(x), phi(w)), phi(np.cross(x, w))),
+                        err(br(phi(x), br(phi(x), phi(w))), phi(np.cross(x, np.cross(x, w)))))
+    Xx = _hat_sigma(x)
+    M = np.stack([np.asarray(_vee_sigma(br(Xx, br(Xx, _hat_sigma(e))))) for e in np.eye(3)], 1)
+    lam, vecs = np.linalg.eigh(M)
+    cross2 = np.outer(x, x) - (x @ x) * np.eye(3)  # x × (x × ·)
+    out["eq. 20"] = float(max(np.abs(cross2 @ vecs - vecs * lam).max(),
+                              np.abs(lam - np.linalg.eigvalsh(cross2)).max()))
+    # eqs. 22–23: ∂ₜ of eq. 11, R = R1, Ξ(i−1) = Xt (generic)
+    R, dR, Om = R1(t), d(R1, t), mc(R1)
+    dOm = d(lambda s: mc_at(R1, s), t)
+    full = d(lambda s: inv(R1(s)) @ Xt(s) @ R1(s) + mc_at(R1, s), t)
+    dRinv = d(lambda s: inv(R1(s)), t)
+    eq22 = dRinv @ Xt(t) @ R + inv(R) @ d(Xt, t) @ R + inv(R) @ Xt(t) @ dR + dOm
+    eq23 = (-Om @ inv(R) @ Xt(t) @ R + inv(R) @ d(Xt, t) @ R + inv(R) @ Xt(t) @ R @ Om + dOm)
+    out["eq. 22"] = max(err(full, eq22), err(dRinv, -inv(R) @ dR @ inv(R)))
+    out["eq. 23"] = err(full, eq23)
+    # eq. 25: A = S⁻¹ d²/dt²(S X S⁻¹) S = D_t(D_t X) = Ẍ + [Ξ̇, X] + 2[Ξ, Ẋ] + [Ξ, [Ξ, X]]
+    acc = inv(S) @ d(lambda s: d(world, s), t) @ S
+    DX = lambda s: d(Xt, s) + br(mc_at(R0, s), Xt(s))  # noqa: E731
+    DDX = d(DX, t) + br(Xi, DX(t))
+    expanded = (d(lambda s: d(Xt, s), t) + br(dXi, Xt(t)) + 2 * br(Xi, d(Xt, t))
+                + br(Xi, br(Xi, Xt(t))))
+    out["eq. 25"] = max(err(acc, DDX), err(acc, expanded))
+    where = "(su(2) matrices, this report)"
+    rows = (("eq. 10", "Lemma 2's proof: (R₀R₁)⁻¹d(R₀R₁) = R₁⁻¹Ω₀R₁ + R₁⁻¹dR₁ (R₀, R₁ generic "
+             "curves in SU(2); left side by autodiff of the product)", where),
+            ("eq. 13", "Theorem 1's induction step: (QR₂)⁻¹d(QR₂) = R₂⁻¹(Q⁻¹dQ)R₂ + R₂⁻¹dR₂, Q "
+             "= R₀R₁, and R₂⁻¹Q⁻¹Q dR₂ = R₂⁻¹dR₂", where),
+            ("eq. 15", "Lemma 3's proof: v = D_tX = Ẋ + [Ξ, X] (Ξ = S⁻¹Ṡ) for a point moving in "
+             "the frame (Ẋ ≠ 0) = S⁻¹ d/dt(SXS⁻¹) S (autodiff); the same identity as Lemma "
+             "1 (eq. 7), here with the toolkit's su2 bracket", "algebra.bracket (su2)"),
+            ("eq. 17", "Theorem 2's proof: D_tΛ = ∂ₜΛ + [Ξ, Λ] = 𝕀∂ₜΞ + [Ξ, 𝕀Ξ] (Λ = 𝕀Ξ, 𝕀 of 5 "
+             "point masses) = S⁻¹ d/dt(SΛS⁻¹) S, the rate of the world angular momentum", where),
+            ("eq. 19", "Prop. 2's proof: [ϕ(x), ϕ(ω)] = ϕ(x × ω) and [X, [X, Ξ]] = ϕ(x × (x × ω)) "
+             "with ϕ = SU2.hat", "groups.SU2.hat"),
+            ("eq. 20", "Prop. 2's proof: the eigenvectors of [X, [X, ·]] (its matrix in σ̄, eigh) "
+             "are eigenvectors of x × (x × ·) with the same eigenvalues", where),
+            ("eq. 22", "Lemma 5's proof: ∂ₜ(R⁻¹ΞR + Ω) = ∂ₜ(R⁻¹)ΞR + R⁻¹∂ₜΞR + R⁻¹ΞṘ + Ω̇, and "
+             "∂ₜR⁻¹ = −R⁻¹ṘR⁻¹ (Ξ(i−1) generic; autodiff)", where),
+            ("eq. 23", "Lemma 5's proof: = −ΩR⁻¹ΞR + R⁻¹∂ₜΞR + R⁻¹ΞRΩ + Ω̇ (autodiff of eq. 11)",
+             where),
+            ("eq. 25", "Lemma 6's proof: A = (D_t)²X + A_O = Ẍ + [∂ₜΞ, X] + 2[Ξ, Ẋ] + [Ξ, [Ξ, "
+             "X]] (A_O = 0: fixed origin) = S⁻¹ d²/dt²(SXS⁻¹) S, D_t applied twice and "
+             "expanded", where))
+    for label, statement, impl in rows:
+        check("Colón", label, statement, impl, "closed form", out[label], 1e-13)
+    check("Colón", "eq. 18", "Lemma 4's proof: ⟨𝕀Ξ₁, Ξ₂⟩ = −½ΣmK([X, Ξ₁], [X, Ξ₂]) (⟨,⟩ = −½K, "
+          "the toolkit's Killing form). The extracted text shows no minus sign before ½K "
+          "(the PDF extraction dropped many minus signs: ambiguous, not registered as an "
+          "erratum)", "algebra.killing_form", "closed form", out["eq. 18 (−½K)"], 1e-13)
+    check("Colón", "eq. 18 (+½K reading)", "… the reading +½ΣmK([X, Ξ₁], [X, Ξ₂]) does not hold "
+          "(|difference| ≥ 1e-2)", "algebra.killing_form", "closed form",
+          out["eq. 18 (+½K, the reading without a minus)"], 1e-2, bound="lower")
+    check("Colón", "eq. 18 (positive definite)", "−½ΣmK([X, ·], [X, ·]) is positive definite "
+          "(λ_min/λ_max ≥ 1e-3, a generic cloud): the minus sign is the one that makes 𝕀 "
+          "positive for K = −2δ", "algebra.killing_form", "invariant",
+          out["eq. 18: λ_min/λ_max of −½ΣmK([X, ·], [X, ·])"], 1e-3, bound="lower")
+    erratum("Colón", "eq. 8", "d/dt(αXα⁻¹) = α̇Xα⁻¹ − αX(1/α²)α̇ (read (α²)⁻¹)",
+            "d/dt(αXα⁻¹) = α̇Xα⁻¹ − αXα⁻¹α̇α⁻¹ (the two agree only where α, α̇ commute, e.g. "
+            f"α = e; here |[α, α̇]| = {out['[α, α̇] (non-commuting)']:.2f})",
+            "each form against autodiff of α(t)Xα(t)⁻¹, α a generic curve in SU(2)", where,
+            out["eq. 8 (printed)"], out["eq. 8 (corrected)"], 1e-13)
+    return out
