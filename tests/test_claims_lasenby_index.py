@@ -270,3 +270,33 @@ def test_eq56_claims_fail_when_broken(monkeypatch, mutate, fails):
     ledger = _run(lasenby.eq56_claims)
     assert {c.label for c in ledger.claims} == {"eq. 56 (force)", "eq. 56 (torque)"}
     assert _failing_labels(ledger) == fails
+
+
+# ---- §2.3–2.4: eq. 33 (ḟₖ by the product rule), eqs. 35, 43–47 ------------------------------
+
+OMEGAS = ("eq. 35", "eqs. 43–45", "eq. 46", "eq. 47", "eq. 33")
+
+
+def _body_rate_is_spatial(monkeypatch):  # Ω_B = −2ṘR̃ (the spatial rate passed off as the body's)
+    monkeypatch.setattr(ga, "body_angular_velocity", ga.spatial_angular_velocity)
+
+
+def _vectors_rotated_back(monkeypatch):  # R̃ a R instead of R a R̃ on vectors only
+    original = ga.Rotor.apply
+
+    def apply(self, x):
+        return original(self.reverse(), x) if isinstance(x, ga.Vector) else original(self, x)
+
+    monkeypatch.setattr(ga.Rotor, "apply", apply)
+
+
+@pytest.mark.parametrize("mutation, fails", [
+    (None, set()),
+    (_body_rate_is_spatial, {"eq. 47"}),
+    # the reference frame R_M(t) is built with Rotor.apply: every comparison with it fails
+    (_vectors_rotated_back, set(OMEGAS)),
+])
+def test_angular_velocity_claims_fail_exactly_where_broken(monkeypatch, mutation, fails):
+    if mutation is not None:
+        mutation(monkeypatch)
+    assert _failing(lasenby.angular_velocity_claims, OMEGAS)[1] == fails

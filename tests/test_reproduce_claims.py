@@ -106,7 +106,7 @@ def test_selig_point_acceleration_fails_with_the_fixed_axis_velocity(monkeypatch
     monkeypatch.setattr(algebra, "dexp", lambda xi, name, order=None: jnp.eye(6))
     ledger = _run(selig.point_acceleration_claims)
     assert not any(_verdicts(ledger, "eq. 28") + _verdicts(ledger, "eq. 30")
-                   + _verdicts(ledger, "eq. 31"))
+                   + _verdicts(ledger, "eq. 31") + _verdicts(ledger, "eq. 29"))
 
 
 def test_selig_curvature_fails_for_a_non_invariant_metric(monkeypatch):
@@ -260,8 +260,9 @@ def test_selig_lie_algebra_claims_fail_for_a_broken_bracket_and_adjoint(monkeypa
 
 
 def test_lasenby_angular_velocity_claims_fail_for_the_body_rate_and_a_dropped_term(monkeypatch):
-    """Eqs. 35 and 42–47 pass; Ω = −2R̃Ṙ (the body-frame rate, not eq. 35's spatial one) and
-    Ω̇ without its B̈ term fail; eqs. 42–46 (not perturbed) still pass."""
+    """Eqs. 35 and 43–47 pass; Ω = −2R̃Ṙ (the body-frame rate, not eq. 35's spatial one) and
+    Ω̇ without its B̈ term fail (eq. 46, and eq. 47's Ω̇_B = R̃Ω̇_S R built on it); eqs. 43–45
+    (not perturbed) still pass."""
     from lietorch_cartan import ga
     from lietorch_cartan.reproduce import lasenby
 
@@ -272,8 +273,9 @@ def test_lasenby_angular_velocity_claims_fail_for_the_body_rate_and_a_dropped_te
                         lambda B, dB, ddB: acc(B, dB, ga.Bivector(0.0 * ddB.coeffs)))
     ledger = _run(lasenby.angular_velocity_claims)
     assert _verdicts(ledger, "eq. 35") == [False]
+    assert _verdicts(ledger, "eq. 46") == [False]
     assert _verdicts(ledger, "eq. 47") == [False]
-    assert _verdicts(ledger, "eqs. 42–46") == [True]
+    assert _verdicts(ledger, "eqs. 43–45") == [True]
 
 
 def test_colon_moving_frame_claims_fail_with_the_bracket_reversed(monkeypatch):
@@ -325,4 +327,4 @@ def test_invariant_form_claims_fail_for_a_non_invariant_metric(monkeypatch):
     assert _verdicts(ledger, "eq. 23") == [False]
     assert _verdicts(ledger, "eqs. 22–23") == [False]
     assert _verdicts(ledger, "§2 (after eq. 21)")[1] is False  # Q_∞ no longer ≤ 0
-    assert _verdicts(ledger, "§2, K ad-invariant") == [True]
+    assert _verdicts(ledger, "§3, K ad-invariant") == [True]

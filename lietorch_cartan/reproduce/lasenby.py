@@ -547,46 +547,71 @@ def eq20_near_pi(n_axes: int = 20, seed: int = 5) -> tuple[str, dict]:
 
 def angular_velocity_claims(sizes=(0.0, 1e-6, 0.3, 1.0, 3.0), seed: int = 7) -> dict:
     """§2.4: Ω = −2ṘR̃ (eq. 35, ``ga.spatial_angular_velocity``) and Ω, Ω̇ from the rotor's
-    bivector B(t) (R = e^B) and its derivatives (eqs. 42–47, ``ga.angular_velocity_from_
-    bivector`` / ``angular_acceleration_from_bivector``), against the rotation-matrix route:
-    Ω̂ = Ṙ_M R_Mᵀ by forward-mode autodiff of R_M(t) (columns R eₖ R̃), and Ω̇ its derivative;
-    |B| from 0 (the series branch) to 3 (θ = 6 rad); O(1) values, tolerance 1e-12."""
+    bivector B(t) (R = e^B) and its derivatives (eqs. 43–45 for Ω, eq. 46 for Ω̇, ``ga.
+    angular_velocity_from_bivector`` / ``angular_acceleration_from_bivector``), against the
+    rotation-matrix route: Ω̂ = Ṙ_M R_Mᵀ by forward-mode autodiff of R_M(t) (columns R eₖ R̃),
+    and Ω̇ its derivative; eq. 47, Ω̇_B = R̃Ω̇_S R (geometric products, Ω̇_S of eq. 46) and the
+    derivative of ``ga.body_angular_velocity`` (autodiff), against the derivative of R_MᵀṘ_M;
+    eq. 33, ḟₖ = Ṙeₖ R̃ + R eₖṘ̃ (geometric products, Ṙ by autodiff of the rotor's
+    coefficients) against the derivative of R_M's columns; |B| from 0 (the series branch) to 3
+    (θ = 6 rad); O(1) values, tolerance 1e-12."""
     from lietorch_cartan.ga import (Bivector, Rotor, Vector, angular_acceleration_from_bivector,
-                                    angular_velocity_from_bivector, exp,
+                                    angular_velocity_from_bivector, body_angular_velocity, exp,
                                     spatial_angular_velocity)
 
     c = np.random.default_rng(seed).normal(size=(4, 3))
     direction = c[0] / np.linalg.norm(c[0])
-    err = {"eq. 35": 0.0, "eqs. 42–46": 0.0, "eq. 47": 0.0}
+    err = {"eq. 35": 0.0, "eqs. 43–45": 0.0, "eq. 46": 0.0, "eq. 47": 0.0, "eq. 33": 0.0}
+    vee = lambda W: jnp.stack([W[2, 1], W[0, 2], W[1, 0]])  # noqa: E731
     for size in sizes:
         k = jnp.asarray(np.concatenate([size * direction[None], c[1:]]))
         path = lambda t, k=k: k[0] + k[1] * t + k[2] * t * t + k[3] * jnp.sin(3 * t)  # noqa: E731
+        frame = lambda s, path=path: jnp.stack([exp(Bivector(path(s))).apply(  # noqa: E731
+            Vector(jnp.eye(3)[j])).coeffs for j in range(3)], -1)
 
-        def omega_matrix(t, path=path):
-            R, dR = jax.jvp(lambda s: jnp.stack([exp(Bivector(path(s))).apply(
-                Vector(jnp.eye(3)[j])).coeffs for j in range(3)], -1), (t,), (1.0,))
-            W = dR @ R.T
-            return jnp.stack([W[2, 1], W[0, 2], W[1, 0]])
+        def omega_matrix(t, frame=frame, body=False):
+            R, dR = jax.jvp(frame, (t,), (1.0,))
+            return vee(R.T @ dR if body else dR @ R.T)
 
         t = jnp.asarray(0.0)
         d = lambda f, t: jax.jvp(f, (t,), (1.0,))[1]  # noqa: E731
         B, dB = Bivector(path(t)), Bivector(d(path, t))
         ddB = Bivector(d(lambda s: d(path, s), t))
         w_ref, dw_ref = omega_matrix(t), d(omega_matrix, t)
-        R, dR = jax.jvp(lambda s: exp(Bivector(path(s))).coeffs, (t,), (1.0,))
+        dwb_ref = d(lambda s: omega_matrix(s, body=True), t)
+        rotor = lambda s, path=path: exp(Bivector(path(s))).coeffs  # noqa: E731
+        R, dR = jax.jvp(rotor, (t,), (1.0,))
         err["eq. 35"] = max(err["eq. 35"], float(jnp.abs(
             spatial_angular_velocity(Rotor(R), Rotor(dR)).coeffs - w_ref).max()))
-        err["eqs. 42–46"] = max(err["eqs. 42–46"], float(jnp.abs(
+        err["eqs. 43–45"] = max(err["eqs. 43–45"], float(jnp.abs(
             angular_velocity_from_bivector(B, dB).coeffs - w_ref).max()))
-        err["eq. 47"] = max(err["eq. 47"], float(jnp.abs(
-            angular_acceleration_from_bivector(B, dB, ddB).coeffs - dw_ref).max()))
+        dw = angular_acceleration_from_bivector(B, dB, ddB)
+        err["eq. 46"] = max(err["eq. 46"], float(jnp.abs(dw.coeffs - dw_ref).max()))
+        body = (Rotor(R).reverse() * dw * Rotor(R)).full().coeffs[4:7]  # R̃Ω̇_S R
+        dwb = d(lambda s: body_angular_velocity(Rotor(rotor(s)), Rotor(d(rotor, s))).coeffs, t)
+        err["eq. 47"] = max(err["eq. 47"], float(max(jnp.abs(body - dwb_ref).max(),
+                                                     jnp.abs(dwb - dwb_ref).max())))
+        dframe = d(frame, t)
+        for j in range(3):
+            e = Vector(jnp.eye(3)[j])
+            prod = (Rotor(dR) * e * Rotor(R).reverse()
+                    + Rotor(R) * e * Rotor(dR).reverse()).full().coeffs[1:4]
+            err["eq. 33"] = max(err["eq. 33"], float(jnp.abs(prod - dframe[:, j]).max()))
     what = f"|B| ∈ {{{', '.join(f'{x:g}' for x in sizes)}}}, against Ṙ_M R_Mᵀ by autodiff"
     check("Lasenby", "eq. 35", f"Ω = −2ṘR̃ ({what})", "ga.spatial_angular_velocity",
           "closed form", err["eq. 35"], 1e-12)
-    check("Lasenby", "eqs. 42–46", f"Ω from B and Ḃ ({what})", "ga.angular_velocity_from_bivector",
-          "closed form", err["eqs. 42–46"], 1e-12)
-    check("Lasenby", "eq. 47", f"Ω̇ from B, Ḃ and B̈ ({what}, differentiated)",
-          "ga.angular_acceleration_from_bivector", "closed form", err["eq. 47"], 1e-12)
+    check("Lasenby", "eqs. 43–45", f"Ω from B and Ḃ via θ̇ and dB̂/dt ({what})",
+          "ga.angular_velocity_from_bivector", "closed form", err["eqs. 43–45"], 1e-12)
+    check("Lasenby", "eq. 46", f"Ω̇ from B, Ḃ and B̈ ({what}, differentiated)",
+          "ga.angular_acceleration_from_bivector", "closed form", err["eq. 46"], 1e-12)
+    check("Lasenby", "eq. 47", "Ω̇_B = R̃Ω̇_S R (Ω̇_S of eq. 46, geometric products) and d/dt of "
+          f"Ω_B = −2R̃Ṙ = the derivative of R_MᵀṘ_M ({what.split(', ')[0]}, autodiff)",
+          "ga.angular_acceleration_from_bivector, ga.body_angular_velocity", "closed form",
+          err["eq. 47"], 1e-12)
+    check("Lasenby", "eq. 33", "ḟₖ = Ṙeₖ R̃ + R eₖṘ̃ (geometric products, Ṙ by autodiff of the "
+          f"rotor) = d/dt of R_M's columns fₖ ({what.split(', ')[0]})",
+          "ga geometric product, Rotor.reverse, Rotor.apply", "closed form", err["eq. 33"],
+          1e-12)
     return err
 
 
@@ -1246,7 +1271,8 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
                  "(★) and is exact at every angle.\n\n" + near_pi)
     progress("angular velocity from rotors")
     w = angular_velocity_claims()
-    parts.append("### Angular velocity and acceleration from rotors (§2.4, eqs. 35, 42–47)\n\n"
+    parts.append("### Angular velocity and acceleration from rotors (§2.3–2.4, eqs. 33, "
+                 "35, 43–47)\n\n"
                  "Against the rotation-matrix route (Ṙ_M R_Mᵀ by autodiff), |B| from 0 to 3: "
                  + ", ".join(f"{k}: {v:.1e}" for k, v in w.items()) + ".")
     dr = rotor_derivative_claims()
