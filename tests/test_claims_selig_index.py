@@ -210,3 +210,22 @@ def test_first_integral_claims_fail_when_broken(monkeypatch, mutate, fails):
     assert sorted(c.label for c in ledger.claims) == ["Fig. 2", "eq. 59",
                                                       "eq. 59 (counter-example)", "eq. 60"]
     assert {c.label for c in ledger.claims if not c.passed} == fails
+
+
+@pytest.mark.parametrize("mutate, fails", [
+    (None, set()),
+    # R(S, V)V = ¼[[s, v], v] with a bracket that is not antisymmetric: eq. 44 fails; eq. 46's
+    # lower bound (the algebra bracket does not belong there) still holds; 42, 47 use none
+    (_bracket_not_antisymmetric, {"eq. 44"}),
+])
+def test_variation_step_claims_fail_when_broken(monkeypatch, mutate, fails):
+    """The family and its covariant derivatives are compiled once (``_variation_family``, no
+    toolkit code); the toolkit's bracket enters eqs. 44 and 46 outside, on every call."""
+    from lietorch_cartan.reproduce import selig
+
+    if mutate is not None:
+        mutate(monkeypatch)
+    ledger = _run(selig.variation_step_claims)
+    assert sorted(c.label for c in ledger.claims) == ["eq. 42", "eq. 42 (non-zero)", "eq. 44",
+                                                      "eq. 46 (algebra bracket)", "eq. 47"]
+    assert {c.label for c in ledger.claims if not c.passed} == fails

@@ -941,7 +941,7 @@ def run(out_dir: pathlib.Path, progress) -> str:
     progress("point acceleration, curvature")
     point = point_acceleration_claims()
     curvature = curvature_claims()
-    steps = levi_civita_claims() | first_integral_claims()
+    steps = levi_civita_claims() | first_integral_claims() | variation_step_claims()
     progress("planar motions with X ≠ 0")
     planar = planar_claims()
     progress("Frenet–Serret and Bishop: converse, Cornu, w = 0")
@@ -1003,12 +1003,15 @@ R(X, Y) = ∇_X∇_Y − ∇_Y∇_X − ∇_[X,Y]); with it eq. 50 reads +¼[[X,
 
 {table(curvature)}
 
-### Proof steps: the expansion of ∇_V V (eqs. 35, 37, 38), the first integral (eqs. 59–60), Fig. 2
+### Proof steps: ∇_V V (eqs. 35, 37, 38), the first variation (eqs. 42–47), eqs. 59–60, Fig. 2
 
-Eqs. 35–38 on SO(3) ⊂ ℝ³ˣ³ with the Frobenius metric (bi-invariant), whose Levi-Civita
-connection along a curve is the tangential part of d/dt (autodiff): eq. 35's Leibniz rule as
-printed (+ X da/dt) and corrected (+ Y da/dt). Eqs. 59–60 and Fig. 2 on the figure's curve;
-the offset-axis variant is the counter-example of eq. 59.
+Eqs. 35–38 and 42–47 on SO(3) ⊂ ℝ³ˣ³ with the Frobenius metric (bi-invariant), whose
+Levi-Civita connection along a curve is the tangential part of d/dt (autodiff): eq. 35's
+Leibniz rule as printed (+ X da/dt) and corrected (+ Y da/dt); eqs. 42–47 on a two-parameter
+family exp(εη(t))G(t), where the variation and velocity fields commute (so eq. 46 with the
+algebra bracket of their body coordinates fails, as the eq. 48 erratum above finds). Eqs.
+59–60 and Fig. 2 on the figure's curve; the offset-axis variant is the counter-example of
+eq. 59.
 
 {table(steps)}
 
@@ -1531,4 +1534,117 @@ def first_integral_claims(t0: float = 0.7) -> dict[str, float]:
           "from the toolkit's jet, 4×4 matrices) and "
           "dG⁻¹/dt = −G⁻¹V on the Fig. 2 curve (V⁽³⁾, dG⁻¹/dt by autodiff)",
           where + " (jet)", "finite differences", out["eq. 60"], 1e-12)
+    return out
+
+
+@functools.lru_cache(maxsize=2)
+def _variation_family(seed: int, n: int, T: float):
+    """The two-parameter family of ``variation_step_claims``, compiled: its integrals (J(±h),
+    ∫⟨∇_S∇_V V, ∇_V V⟩) and pointwise covariant derivatives. No toolkit code, so compiled once
+    and shared by the mutation tests (the toolkit's bracket is applied outside)."""
+    from lietorch_cartan.curves.invariants import simpson
+
+    k = jnp.asarray(np.random.default_rng(seed).normal(size=(5, 3)))
+    bump = lambda t: (t * (T - t) / T**2) ** 2 * 16.0  # noqa: E731  η, η̇ = 0 at 0, T
+    eta = lambda t: bump(t) * (k[3] + t * k[4])  # noqa: E731
+    base = lambda t: _rodrigues_jnp(k[0] + k[1] * t + k[2] * t * t)  # noqa: E731
+
+    def G(t, e):
+        w = e * eta(t) + jnp.asarray([1e-30, 0.0, 0.0])  # Rodrigues needs |w| > 0
+        return _rodrigues_jnp(w) @ base(t)
+
+    dt = lambda f: (lambda t, e: jax.jvp(lambda s: f(s, e), (t,), (1.0,))[1])  # noqa: E731
+    de = lambda f: (lambda t, e: jax.jvp(lambda s: f(t, s), (e,), (1.0,))[1])  # noqa: E731
+
+    def P(f):  # tangential part at G(t, e) of the ambient field f(t, e)
+        def proj(t, e):
+            g, m = G(t, e), f(t, e)
+            return g @ (g.T @ m - m.T @ g) / 2
+        return proj
+
+    V, S = dt(G), de(G)
+    acc = P(dt(V))  # ∇_V V
+    ip = lambda A, B: jnp.sum(A * B)  # noqa: E731  tr(AᵀB)
+    ts = jnp.linspace(0.0, T, n)
+    nabla_S_acc = P(de(acc))
+
+    @jax.jit
+    def integrals(e):  # J(e), J(−e) and ∫⟨∇_S∇_V V, ∇_V V⟩ at ε = 0
+        J = lambda x: 0.5 * simpson(jax.vmap(lambda t: ip(acc(t, x), acc(t, x)))(ts), ts)  # noqa
+        return J(e), J(-e), simpson(jax.vmap(lambda t: ip(nabla_S_acc(t, 0.0),
+                                                          acc(t, 0.0)))(ts), ts)
+
+    @jax.jit
+    def pointwise(t, e, h):  # the matrices of eqs. 44, 46 and the residual of eq. 47 at (t, e)
+        nabla_S_V = P(de(V))
+        jerk = P(dt(acc))  # ∇²V
+        snap = P(dt(jerk))  # ∇³V
+        pairing = lambda u: ip(S(u, e), jerk(u, e))  # noqa: E731  ⟨S, ∇²V⟩ along the curve
+        # V⟨S, ∇²V⟩ by the fourth-order central difference
+        f = jax.vmap(pairing)(t + h * jnp.array([-2.0, -1.0, 1.0, 2.0]))
+        ddt = (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * h)
+        r47 = jnp.abs(ip(P(dt(S))(t, e), jerk(t, e)) - (ddt - ip(S(t, e), snap(t, e))))
+        return (G(t, e), S(t, e), V(t, e), nabla_S_V(t, e), P(dt(S))(t, e), nabla_S_acc(t, e),
+                P(dt(nabla_S_V))(t, e), r47)
+
+    return integrals, pointwise
+
+
+def variation_step_claims(t0: float = 0.45, n: int = 41, T: float = 1.0,
+                          seed: int = 12) -> dict[str, float]:
+    """Eqs. 42, 44, 46, 47 (the steps from J to eq. 48) on SO(3) ⊂ ℝ³ˣ³ with the Frobenius
+    metric ⟨A, B⟩ = tr(AᵀB) (bi-invariant), whose Levi-Civita connection along any field
+    is the tangential part of the ambient derivative, P_G(M) = G skew(GᵀM). A two-parameter
+    family G(t, ε) = exp(εη(t))G(t) (Rodrigues, η vanishing with η̇ at t = 0, T), V = ∂ₜG,
+    S = ∂_εG (coordinate fields: their Lie bracket is 0); ∇_V = P∂ₜ, ∇_S = P∂_ε by
+    forward-mode autodiff. Eq. 42: dJ/dε of J = ½∫⟨∇_V V, ∇_V V⟩dt (central differences in ε,
+    h = 1e-4: truncation h²/6·|J'''| plus rounding ε₆₄|J|/h ≲ 1e-9) = ∫⟨∇_S∇_V V, ∇_V V⟩dt
+    (Simpson on the same n = 41 samples, so the quadrature is common): relative 1e-7. Eq. 44
+    at (t₀, 0): ∇_S∇_V V = ∇_V∇_S V + ∇_[S,V]V − R(S, V)V with [S, V] = 0 and R(S, V)V =
+    G·¼[[s, v], v] (eq. 50, s, v the body coordinates GᵀS, GᵀV); eq. 46 as the paper uses it,
+    [S, V] the algebra bracket G[s, v] of the body coordinates: ∇_S V − ∇_V S = 0 on a
+    variation, so it fails (≥ 1e-2; the fields' own bracket, 0, is what holds); eq. 47's
+    integration by parts ⟨∇_V S, ∇²V⟩ = d/dt⟨S, ∇²V⟩ − ⟨S, ∇³V⟩ (∇²V = ∇_V∇_V V, ∇³V =
+    ∇_V∇²V; d/dt⟨S, ∇²V⟩ by the fourth-order central difference, h = 1e-3: h⁴/30·|f⁽⁵⁾| +
+    ε₆₄|f|/h ≲ 1e-10 for |f⁽⁵⁾| ≲ 1e3, tolerance 1e-7; the second-order difference at h = 1e-4
+    measured 3e-7 here, |f‴| ≈ 2e2: the pairing holds third derivatives of G). Brackets of R
+    and of eq. 46 by the toolkit's so3 bracket. O(1) values, a few dozen operations: 1e-13 for
+    eq. 44."""
+    from lietorch_cartan import algebra
+
+    integrals, pointwise = _variation_family(seed, n, float(T))
+    h = 1e-4
+    Jp, Jm, rhs42 = integrals(h)
+    dJ = (Jp - Jm) / (2 * h)
+    out = {"eq. 42 (relative)": float(abs(dJ - rhs42) / abs(rhs42)),
+           "eq. 42: |dJ/dε| (non-zero)": float(abs(dJ))}
+    g, Sm, Vm, nabla_S_V, nabla_V_S, lhs44, nabla_V_nabla_S_V, r47 = pointwise(
+        jnp.asarray(t0), jnp.asarray(0.0), 1e-3)
+    hat = lambda w: jnp.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]],  # noqa: E731
+                               [-w[1], w[0], 0.0]])
+    vee = lambda W: jnp.stack([W[2, 1], W[0, 2], W[1, 0]])  # noqa: E731
+    s, v = vee(g.T @ Sm), vee(g.T @ Vm)  # body coordinates of S, V
+    br = lambda x, y: algebra.bracket(x, y, "so3")  # noqa: E731
+    curvature = g @ hat(0.25 * br(br(s, v), v))  # R(S, V)V, eq. 50
+    out["eq. 44"] = float(jnp.abs(lhs44 - (nabla_V_nabla_S_V - curvature)).max())
+    out["eq. 46 (algebra bracket [s, v]): |∇_S V − ∇_V S − G[s, v]|"] = float(jnp.abs(
+        nabla_S_V - nabla_V_S - g @ hat(br(s, v))).max())
+    out["eq. 47"] = float(r47)
+    where = "(SO(3) in ℝ³ˣ³, this report)"
+    check("Selig", "eq. 42", "L_S J = dJ/dε (central differences) = ∫⟨∇_S∇_V V, ∇_V V⟩dt on "
+          "SO(3), J = ½∫⟨∇_V V, ∇_V V⟩, ∇ the tangential part of d/dt (relative)", where,
+          "finite differences", out["eq. 42 (relative)"], 1e-7)
+    check("Selig", "eq. 42 (non-zero)", "the same dJ/dε is ≠ 0 (≥ 1e-2)", where,
+          "finite differences", out["eq. 42: |dJ/dε| (non-zero)"], 1e-2, bound="lower")
+    check("Selig", "eq. 44", "∇_S∇_V V = ∇_V∇_S V + ∇_[S,V]V − R(S, V)V on a variation of a "
+          "curve in SO(3) ([S, V] = 0 for the coordinate fields; R(S, V)V = ¼[[S, V], V] of "
+          "eq. 50 in body coordinates)", where, "closed form", out["eq. 44"], 1e-13)
+    check("Selig", "eq. 46 (algebra bracket)", "∇_S V = ∇_V S + [S, V] with [S, V] read as the "
+          "algebra bracket of the body coordinates fails on a variation (≥ 1e-2): there the "
+          "fields commute and ∇_S V = ∇_V S (eq. 45 holds for left-invariant fields)", where,
+          "closed form", out["eq. 46 (algebra bracket [s, v]): |∇_S V − ∇_V S − G[s, v]|"], 1e-2,
+          bound="lower")
+    check("Selig", "eq. 47", "⟨∇_V S, ∇²_V V⟩ = V⟨S, ∇²_V V⟩ − ⟨S, ∇³_V V⟩ (the integration by "
+          "parts; ∇ the tangential part of d/dt, V⟨·⟩ = d/dt by 4th-order differences, h = 1e-3)",
+          where, "finite differences", out["eq. 47"], 1e-7)
     return out
