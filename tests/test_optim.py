@@ -103,6 +103,25 @@ def test_frame_placement_is_the_matrix_log_of_the_pose_error(arm):
     np.testing.assert_allclose(r, [L[2, 1], L[0, 2], L[1, 0], *L[:3, 3]], atol=1e-10)
 
 
+def test_frame_placement_jacobian_matches_autodiff():
+    """The pose residual's analytic Jacobian [J_r(r)⁻¹ J_b, 0] (what the DDP's Gauss–Newton
+    model uses) equals forward-mode AD of the residual, for a 3-D arm with a target that is
+    rotated and translated away (r large: J_r far from 1)."""
+    from lietorch_cartan.groups import SE3
+
+    model = models.random_tree(3, 6)  # tilted axes, slides and hinges
+    frame = model.topology.body_names[-1]
+    residual = optim.frame_placement(model, frame)
+    rng = np.random.default_rng(0)
+    target = SE3.exp(jnp.asarray(rng.normal(size=6)))
+    for _ in range(3):
+        x = jnp.asarray(rng.normal(size=2 * model.nv))
+        u = jnp.asarray(rng.normal(size=model.nv))
+        p = dict(target=target)
+        want = jax.jacfwd(lambda z: residual(z[:x.size], z[x.size:], p))(jnp.concatenate([x, u]))
+        np.testing.assert_allclose(residual.jacobian(x, u, p), want, atol=1e-11)
+
+
 def test_acceleration_residuals_against_autodiff_of_the_motion(arm):
     """joint_acceleration is forward dynamics; frame_acceleration is d/dt of the tip's
     spatial velocity V = vee(Ġ G⁻¹) along q(t) = q + tq̇ + ½t²q̈ (autodiff of frame_pose)."""

@@ -37,14 +37,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from lietorch_cartan.dynamics import DEFAULT_GRAVITY, INTEGRATORS
-from lietorch_cartan.kinematics import frame_pose
+from lietorch_cartan.groups import SE3
+from lietorch_cartan.kinematics import frame_jacobian, frame_pose
 from lietorch_cartan.models.model import Model
 from lietorch_cartan.optim._dynamics import difference
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Residual:
-    """Cost ½·weight·‖fn(x, u, p)‖²; its quadratic model is Gauss–Newton."""
+    """Cost ½·weight·‖fn(x, u, p)‖²; its quadratic model is Gauss–Newton, with the Jacobian
+    ``fn.jacobian(x, u, p)`` (m, nx + nu) where ``fn`` has one (`frame_placement`), else by
+    automatic differentiation (`quadratic_model`)."""
     fn: Callable
     weight: float = 1.0
 
@@ -107,6 +110,15 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
         pose = frame_pose(model, x[:model.nv], frame)
         return (p[target].inverse() @ pose).log()
 
+    def jacobian(x, u, p):
+        """∂r/∂(x, u) (6, nx + nu) = [J_r(r)⁻¹ J_b(q), 0]: G(q ⊕ δ) = G exp(J_b δ) with J_b the
+        frame's body Jacobian, and log(E exp(ξ)) = r + J_r(r)⁻¹ξ + O(ξ²), J_r(r) = J_l(−r)."""
+        Jb = frame_jacobian(model, x[:model.nv], frame, velocity="body")
+        dr = SE3.jacobian_left_inverse(-residual(x, u, p)) @ Jb
+        return jnp.concatenate([dr, jnp.zeros((6, x.shape[0] + u.shape[0] - model.nv),
+                                              dr.dtype)], axis=1)
+
+    residual.jacobian = jacobian
     return residual
 
 
@@ -271,9 +283,9 @@ def _cost(terms, x, u, p):
 
 def quadratic_model(terms, x, u, p, scale):
     """scale·(ℓ, ℓₓ, ℓᵤ, ℓₓₓ, ℓᵤₓ, ℓᵤᵤ) of the terms at (x, u): Gauss–Newton for residuals,
-    exact second derivatives for scalar costs. A residual's Jacobian is taken in reverse
-    mode when it has fewer rows than (x, u) has entries (an end-effector pose: 6 rows against
-    2 nv + nu; measured 2.7× faster for the Kinova reach than forward mode), else forward."""
+    exact second derivatives for scalar costs. A residual's Jacobian is its own
+    (``fn.jacobian``), else taken in reverse mode when it has fewer rows than (x, u) has
+    entries (measured 2.7× faster than forward mode for a pose residual), else forward."""
     nx, nu = x.shape[0], u.shape[0]
     z = jnp.concatenate([x, u])
     split = lambda z: (z[:nx], z[nx:])
@@ -284,7 +296,10 @@ def quadratic_model(terms, x, u, p, scale):
         if isinstance(t, Residual):
             f = lambda z, t=t: t.fn(*split(z), p)
             r = f(z)
-            J = (jax.jacrev if r.size < z.size else jax.jacfwd)(f)(z)
+            if hasattr(t.fn, "jacobian"):
+                J = t.fn.jacobian(x, u, p)
+            else:
+                J = (jax.jacrev if r.size < z.size else jax.jacfwd)(f)(z)
             value += 0.5 * t.weight * jnp.sum(r * r)
             grad += t.weight * (J.T @ r)
             hess += t.weight * (J.T @ J)
