@@ -54,7 +54,9 @@ print("converged:", bool(s.converged), " max residual:", float(jnp.abs(s.residua
 ts = jnp.linspace(0.0, 2.0, N_SAMPLES)
 G, V, dV, ddV = jax.jit(jax.vmap(s))(ts)
 at_knots = jax.jit(jax.vmap(s))(times)[0]
-print("keyframe error:", float(jnp.abs((at_knots @ keyframes.inverse()).log()).max()))
+keyframe_error = float(jnp.abs((at_knots @ keyframes.inverse()).log()).max())
+print("keyframe error:", keyframe_error)
+assert bool(s.converged) and keyframe_error < 1e-10
 
 # %% [markdown]
 # The cubic Hermite in SO(3) × ℝ³ on each segment, with the spline's knot velocities.

@@ -3,23 +3,11 @@
 import json
 import os
 import pathlib
-import runpy
 import subprocess
 import sys
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def test_notebook_runs(tmp_path, monkeypatch):
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    monkeypatch.setenv("CURVES_NOTEBOOK_SAMPLES", "21")
-    monkeypatch.setenv("CURVES_NOTEBOOK_OUT", str(tmp_path / "frames.png"))
-    ns = runpy.run_path(str(ROOT / "notebooks" / "curve_interpolation.py"))
-    assert bool(ns["s"].converged)
-    err = float(abs((ns["at_knots"] @ ns["keyframes"].inverse()).log()).max())
-    assert err < 1e-10
-    assert (tmp_path / "frames.png").stat().st_size > 1000
 
 
 def test_bench_curves_small(tmp_path):

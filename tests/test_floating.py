@@ -185,19 +185,21 @@ def test_kernels_take_a_free_root(floating_robot):
            "fdd": dynamics.forward_dynamics_derivatives(model, q, v, tau, impl="reference")}
     for impl in ("native", "xla"):
         _close(dynamics.rnea(model, q, v, a, impl=impl), ref["rnea"])
-        _close(jax.vmap(lambda *x: dynamics.rnea(model, *x, impl=impl))(q, v, a), ref["rnea"])
         _close(dynamics.forward_dynamics(model, q, v, tau, impl=impl), ref["fd"])
-        _close(dynamics.mass_matrix(model, q, impl=impl), ref["M"])
-        for got, want in zip(dynamics.rnea_derivatives(model, q, v, a, impl=impl), ref["rd"]):
-            _close(got, want)
-        for got, want in zip(dynamics.forward_dynamics_derivatives(model, q, v, tau, impl=impl),
-                             ref["fdd"]):
-            _close(got, want)
-        grad = jax.grad(lambda x: jnp.sum(dynamics.forward_dynamics(model, x, v[0], tau[0],
-                                                                     impl=impl) ** 2))
-        grad_ref = jax.grad(lambda x: jnp.sum(dynamics.forward_dynamics(
-            model, x, v[0], tau[0], impl="reference") ** 2))
-        _close(grad(q[0]), grad_ref(q[0]))
+    # the derivative programs are the same trace on every backend (xla's: test_dynamics_impls)
+    impl = "native"
+    _close(jax.vmap(lambda *x: dynamics.rnea(model, *x, impl=impl))(q, v, a), ref["rnea"])
+    _close(dynamics.mass_matrix(model, q, impl=impl), ref["M"])
+    for got, want in zip(dynamics.rnea_derivatives(model, q, v, a, impl=impl), ref["rd"]):
+        _close(got, want)
+    for got, want in zip(dynamics.forward_dynamics_derivatives(model, q, v, tau, impl=impl),
+                         ref["fdd"]):
+        _close(got, want)
+    grad = jax.grad(lambda x: jnp.sum(dynamics.forward_dynamics(model, x, v[0], tau[0],
+                                                                 impl=impl) ** 2))
+    grad_ref = jax.grad(lambda x: jnp.sum(dynamics.forward_dynamics(
+        model, x, v[0], tau[0], impl="reference") ** 2))
+    _close(grad(q[0]), grad_ref(q[0]))
 
 
 def _heavier(model, scale):

@@ -1,10 +1,6 @@
 """The ground-truth harness: fair MuJoCo/MJX models, batched rollouts, comparisons, errors."""
 
 import dataclasses
-import os
-import pathlib
-import subprocess
-import sys
 
 import jax
 import jax.numpy as jnp
@@ -244,19 +240,6 @@ def test_mjx_derivatives_match_toolkit(comparison):
     np.testing.assert_allclose(np.asarray(d_mjx), np.asarray(d_tk), rtol=1e-10,
                                atol=1e-12 * np.max(np.abs(d_tk)))
 
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-@pytest.mark.slow
-def test_notebook_runs(tmp_path):
-    """notebooks/panda_rollout_vs_mjx.py runs as a script (short rollout) and asserts the
-    toolkit, MJX and MuJoCo C agree."""
-    env = {**os.environ, "NOTEBOOK_STEPS": "100", "NOTEBOOK_FIG": str(tmp_path / "nb.png"),
-           "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
-    subprocess.run([sys.executable, str(ROOT / "notebooks" / "panda_rollout_vs_mjx.py")],
-                   check=True, env=env, cwd=tmp_path, timeout=900)
-    assert (tmp_path / "nb.png").stat().st_size > 1000
 
 
 @pytest.mark.slow

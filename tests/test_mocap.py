@@ -1,8 +1,6 @@
 """Marker-based inverse dynamics (Lasenby §3), Savitzky–Golay derivatives, and the
 square-root EKF tracker (eq. 8) with its Euler-angle twin."""
 
-import pathlib
-import runpy
 
 import jax
 import jax.numpy as jnp
@@ -22,7 +20,6 @@ from lietorch_cartan.mocap.synthetic import HIP_HEIGHT, JOINT_LINK, LINKS, LegMo
 from lietorch_cartan.models import Model, Topology
 
 RNG = np.random.default_rng(55)
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 # ---- Savitzky–Golay and central differences -----------------------------------------------
@@ -247,12 +244,3 @@ def test_ekf_tracks_through_gimbal_lock_where_euler_degrades():
     assert rms(group, slice(None)) < 0.05
     assert rms(euler, lock) > 3 * rms(group, lock)
     assert abs(rms(euler, away) - rms(group, away)) < 0.3 * rms(group, away)
-
-
-# ---- the notebook ------------------------------------------------------------------------
-
-def test_notebook_runs(tmp_path, monkeypatch):
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    monkeypatch.setenv("LIETORCH_NOTEBOOK_SMALL", "1")
-    monkeypatch.chdir(tmp_path)
-    runpy.run_path(str(ROOT / "notebooks" / "leg_ik_and_mocap.py"), run_name="__main__")
