@@ -154,6 +154,7 @@ def test_dynamics_match_pinocchio(ball_robot, impl):
         pin.computeRNEADerivatives(pm, data, pq, v_k, a_k)
         _close(got["rd"][0][k], data.dtau_dq)
         _close(got["rd"][1][k], data.dtau_dv)
+        _close(got["rd"][2][k], np.triu(M) + np.triu(M, 1).T)
         pin.computeABADerivatives(pm, data, pq, v_k, tau_k)
         _close(got["fdd"][0][k], data.ddq_dq)
         _close(got["fdd"][1][k], data.ddq_dv)

@@ -119,7 +119,9 @@ def test_frame_placement_jacobian_matches_autodiff():
         u = jnp.asarray(rng.normal(size=model.nv))
         p = dict(target=target)
         want = jax.jacfwd(lambda z: residual(z[:x.size], z[x.size:], p))(jnp.concatenate([x, u]))
-        np.testing.assert_allclose(residual.jacobian(x, u, p), want, atol=1e-11)
+        r, J = residual.value_and_jacobian(x, u, p)
+        np.testing.assert_array_equal(r, residual(x, u, p))
+        np.testing.assert_allclose(J, want, atol=1e-11)
 
 
 def test_acceleration_residuals_against_autodiff_of_the_motion(arm):

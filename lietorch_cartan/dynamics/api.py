@@ -329,13 +329,6 @@ class _Chart(NamedTuple):
     c: jax.Array
 
 
-def _ball_blocks(x, model: Model, f):
-    """x (*batch, nv) with each spherical joint's block replaced by f(k, block)."""
-    for k, (_, vs, _) in enumerate(_balls(model)):
-        x = x.at[..., vs].set(f(k, x[..., vs]))
-    return x
-
-
 @functools.partial(jax.jit, static_argnames=("batch",))  # one fused program, not eager ops
 def _chart_state(model: Model, q, qd, g, batch) -> _Chart:
     """The kernels' chart of the states (q (*batch, nq), qd (*batch, nv)) and gravity g.
@@ -379,11 +372,23 @@ def _chart_state(model: Model, q, qd, g, batch) -> _Chart:
     return _Chart(qc, qd, jnp.concatenate(placements, -1), g, jnp.stack(Es, -3), c)
 
 
+def _chain_map(model: Model, st: _Chart, x, inverse: bool, transpose: bool):
+    """x (*batch, nv) with each spherical joint's block b mapped by E, E⁻¹, Eᵀ or E⁻ᵀ."""
+    def one(k, b):
+        E = st.E[..., k, :, :]
+        E = jnp.swapaxes(E, -1, -2) if transpose else E
+        return (jnp.linalg.solve(E, b[..., None]) if inverse else E @ b[..., None])[..., 0]
+
+    x = jnp.broadcast_to(x, st.c.shape)
+    for k, (_, vs, _) in enumerate(_balls(model)):
+        x = x.at[..., vs].set(one(k, x[..., vs]))
+    return x
+
+
 @jax.jit
 def _to_chart_acceleration(model: Model, st: _Chart, a):
     """q̈_c = E⁻¹(a − c) − (g_b, 0, …) (*batch, nv)."""
-    x = _ball_blocks(jnp.broadcast_to(a, st.c.shape) - st.c, model, lambda k, b: jnp.linalg.solve(st.E[..., k, :, :],
-                                                                     b[..., None])[..., 0])
+    x = _chain_map(model, st, a - st.c, inverse=True, transpose=False)
     return x.at[..., :3].add(-st.g_base) if _free_root(model) else x
 
 
@@ -392,21 +397,19 @@ def _from_chart_acceleration(model: Model, st: _Chart, x):
     """a = E (q̈_c + (g_b, 0, …)) + c (*batch, nv)."""
     if _free_root(model):
         x = x.at[..., :3].add(st.g_base)
-    return _ball_blocks(x, model, lambda k, b: (st.E[..., k, :, :] @ b[..., None])[..., 0]) + st.c
+    return _chain_map(model, st, x, inverse=False, transpose=False) + st.c
 
 
 @jax.jit
 def _from_chart_force(model: Model, st: _Chart, tau_c):
     """τ = E⁻ᵀ τ_c (*batch, nv)."""
-    return _ball_blocks(tau_c, model, lambda k, b: jnp.linalg.solve(
-        jnp.swapaxes(st.E[..., k, :, :], -1, -2), b[..., None])[..., 0])
+    return _chain_map(model, st, tau_c, inverse=True, transpose=True)
 
 
 @jax.jit
 def _to_chart_force(model: Model, st: _Chart, tau):
     """τ_c = Eᵀ τ (*batch, nv)."""
-    return _ball_blocks(jnp.broadcast_to(tau, st.c.shape), model, lambda k, b: (
-        jnp.swapaxes(st.E[..., k, :, :], -1, -2) @ b[..., None])[..., 0])
+    return _chain_map(model, st, tau, inverse=False, transpose=True)
 
 
 def _tangent_jacobians(f, x0s, batch):
@@ -576,12 +579,11 @@ def rnea_derivatives(model: Model, q, qd, qdd, gravity=DEFAULT_GRAVITY, *, impl:
     backend = _kernel_backend("rnea_derivatives", model, impl, {})
     (q, qd, qdd), batch, dtype = _inputs("rnea_derivatives", model, q=q, qd=qd, qdd=qdd)
     g, batch = _gravity("rnea_derivatives", gravity, batch, dtype)
-    if backend is not None and _balls(model):
-        dq, dv = _tangent_jacobians(lambda d, v: rnea(
-            model, configuration.integrate(model, q, d), v, qdd, g[1], impl=backend),
-            (jnp.zeros(batch + (model.nv,), dtype), jnp.broadcast_to(qd, batch + qd.shape[-1:])),
-            batch)
-        return dq, dv, mass_matrix(model, q, impl=backend)
+    if backend is not None and _balls(model):  # M = ∂τ/∂q̈ from the same kernel call
+        return _tangent_jacobians(lambda d, v, a: rnea(
+            model, configuration.integrate(model, q, d), v, a, g[1], impl=backend),
+            (jnp.zeros(batch + (model.nv,), dtype), *(jnp.broadcast_to(x, batch + x.shape[-1:])
+                                                       for x in (qd, qdd))), batch)
     if backend is not None and _floating(model):
         st = _chart_state(model, q, qd, g[1], batch)
         dq, dv, M = _kernel_call(backend, model, _ZERO_GRAVITY, batch, "rnea_jacobians", st.q,

@@ -45,9 +45,9 @@ from lietorch_cartan.optim._dynamics import difference
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Residual:
-    """Cost ½·weight·‖fn(x, u, p)‖²; its quadratic model is Gauss–Newton, with the Jacobian
-    ``fn.jacobian(x, u, p)`` (m, nx + nu) where ``fn`` has one (`frame_placement`), else by
-    automatic differentiation (`quadratic_model`)."""
+    """Cost ½·weight·‖fn(x, u, p)‖²; its quadratic model is Gauss–Newton, with the value and
+    Jacobian ``fn.value_and_jacobian(x, u, p)`` ((m,), (m, nx + nu)) where ``fn`` has one
+    (`frame_placement`), else by automatic differentiation (`quadratic_model`)."""
     fn: Callable
     weight: float = 1.0
 
@@ -110,15 +110,17 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
         pose = frame_pose(model, x[:model.nv], frame)
         return (p[target].inverse() @ pose).log()
 
-    def jacobian(x, u, p):
-        """∂r/∂(x, u) (6, nx + nu) = [J_r(r)⁻¹ J_b(q), 0]: G(q ⊕ δ) = G exp(J_b δ) with J_b the
-        frame's body Jacobian, and log(E exp(ξ)) = r + J_r(r)⁻¹ξ + O(ξ²), J_r(r) = J_l(−r)."""
+    def value_and_jacobian(x, u, p):
+        """(r, ∂r/∂(x, u) (6, nx + nu) = [J_r(r)⁻¹ J_b(q), 0]): G(q ⊕ δ) = G exp(J_b δ) with
+        J_b the frame's body Jacobian, and log(E exp(ξ)) = r + J_r(r)⁻¹ξ + O(ξ²),
+        J_r(r) = J_l(−r)."""
+        r = residual(x, u, p)
         Jb = frame_jacobian(model, x[:model.nv], frame, velocity="body")
-        dr = SE3.jacobian_left_inverse(-residual(x, u, p)) @ Jb
-        return jnp.concatenate([dr, jnp.zeros((6, x.shape[0] + u.shape[0] - model.nv),
-                                              dr.dtype)], axis=1)
+        dr = SE3.jacobian_left_inverse(-r) @ Jb
+        return r, jnp.concatenate([dr, jnp.zeros((6, x.shape[0] + u.shape[0] - model.nv),
+                                                 dr.dtype)], axis=1)
 
-    residual.jacobian = jacobian
+    residual.value_and_jacobian = value_and_jacobian
     return residual
 
 
@@ -284,7 +286,7 @@ def _cost(terms, x, u, p):
 def quadratic_model(terms, x, u, p, scale):
     """scale·(ℓ, ℓₓ, ℓᵤ, ℓₓₓ, ℓᵤₓ, ℓᵤᵤ) of the terms at (x, u): Gauss–Newton for residuals,
     exact second derivatives for scalar costs. A residual's Jacobian is its own
-    (``fn.jacobian``), else taken in reverse mode when it has fewer rows than (x, u) has
+    (``fn.value_and_jacobian``), else taken in reverse mode when it has fewer rows than (x, u) has
     entries (measured 2.7× faster than forward mode for a pose residual), else forward."""
     nx, nu = x.shape[0], u.shape[0]
     z = jnp.concatenate([x, u])
@@ -295,10 +297,10 @@ def quadratic_model(terms, x, u, p, scale):
     for t in terms:
         if isinstance(t, Residual):
             f = lambda z, t=t: t.fn(*split(z), p)
-            r = f(z)
-            if hasattr(t.fn, "jacobian"):
-                J = t.fn.jacobian(x, u, p)
+            if hasattr(t.fn, "value_and_jacobian"):
+                r, J = t.fn.value_and_jacobian(x, u, p)
             else:
+                r = f(z)
                 J = (jax.jacrev if r.size < z.size else jax.jacfwd)(f)(z)
             value += 0.5 * t.weight * jnp.sum(r * r)
             grad += t.weight * (J.T @ r)
