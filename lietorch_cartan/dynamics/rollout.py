@@ -124,6 +124,8 @@ def mujoco_stepping(model: Model, fd):
 
 
 def stepping_check(free_joints: str, integrator: str) -> None:
+    """ValueError naming the option unless ``free_joints`` is one of `FREE_JOINT_STEPPING`
+    and, for ``"mujoco"``, the integrator is semi-implicit Euler."""
     if free_joints not in FREE_JOINT_STEPPING:
         raise ValueError(f"free_joints must be one of {FREE_JOINT_STEPPING}, got {free_joints!r}")
     if free_joints == "mujoco" and integrator != "semi_implicit_euler":
@@ -221,7 +223,8 @@ def rollout(model: Model, q0: Float[Array, " nq"], qd0: Float[Array, " nv"],
     ``integrator``: ``"semi_implicit_euler"`` or ``"rk4"``, MuJoCo's ``mjINT_EULER`` and
     ``mjINT_RK4`` step for step (module docstring); ``gravity`` (3,); ``method`` the
     ``forward_dynamics`` method (``"aba"`` or ``"crba"``); ``free_joints`` ``"lie"`` (on the
-    groups) or ``"mujoco"`` (in MuJoCo's coordinates: ``mj_step``'s states to rounding).
+    groups) or ``"mujoco"`` (semi-implicit Euler in MuJoCo's coordinates: ``mj_step``'s states
+    to rounding; refused for RK4).
     Differentiable in every array argument (states, torques, dt, gravity, model parameters).
     """
     stepping_check(free_joints, integrator)
