@@ -6,7 +6,8 @@ name); ``peers`` rolls batches out with each simulator (``mujoco.rollout``, batc
 MJX's ``mjx.step`` with ``qfrc_applied``, the toolkit's ``dynamics.rollout`` and its kernels
 (``dynamics.rollout(..., impl="auto")``)) and evaluates
 their dynamics (q̈, M, inverse dynamics); ``compare`` reports per-step errors and timings;
-``studies`` has the energy-drift study and the gradient comparison (finite differences, MJX).
+``studies`` has the energy-drift study and the gradient comparison (finite differences, MJX);
+``replay`` plays an optimised plan (torques, optionally its feedback gains) in MuJoCo C or MJX.
 """
 
 from lietorch_cartan.groundtruth.compare import (REFERENCE, SIMULATORS, compare,
@@ -22,6 +23,7 @@ from lietorch_cartan.groundtruth.peers import (MJX_DTYPES, mjx_dynamics, mjx_pre
                                                mujoco_rollouts, pinocchio_dynamics,
                                                put_mjx_model,
                                                toolkit_dynamics, toolkit_rollouts)
+from lietorch_cartan.groundtruth.replay import REPLAY_SIMULATORS, replay
 from lietorch_cartan.groundtruth.studies import energy_drift, gradient_comparison
 
 __all__ = ["GroundTruth", "MJ_INTEGRATORS", "MJX_DTYPES", "REFERENCE", "SIMULATORS",
@@ -29,5 +31,6 @@ __all__ = ["GroundTruth", "MJ_INTEGRATORS", "MJX_DTYPES", "REFERENCE", "SIMULATO
            "gradient_comparison", "ground_truth", "mjx_dynamics", "mjx_precision",
            "mjx_rollouts", "mjx_trajectory", "mujoco_dynamics", "mujoco_rollouts",
            "nonfinite_samples", "nonfinite_summary", "pinocchio_dynamics",
-           "per_step_max", "plot_errors", "put_mjx_model", "random_inputs", "summary_table",
+           "per_step_max", "plot_errors", "put_mjx_model", "random_inputs", "replay",
+           "REPLAY_SIMULATORS", "summary_table",
            "timed", "toolkit_dynamics", "toolkit_rollouts"]
