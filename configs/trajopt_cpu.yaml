@@ -6,6 +6,7 @@ dt: 0.01              # s
 weights: {placement: 1.0, state: 0.1, control: 0.1, terminal: 1000.0}
 tol: 1.0e-9           # stop when the expected decrease d1 < tol (Crocoddyl's th_stop)
 max_iter: 200
+validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)
 repeats: 3            # median wall time of one solve over this many calls
 random_targets: {count: 16, radius: 0.1, seed: 0}   # uniform in a ball (m) around the target
 direct:               # optim.solve_direct on the nominal target, same start as the DDP

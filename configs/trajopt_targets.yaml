@@ -7,6 +7,7 @@ dt: 0.01
 weights: {placement: 1.0, state: 0.1, control: 0.1, terminal: 1000.0}
 tol: 1.0e-9
 max_iter: 200
+validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)
 repeats: 3
 random_targets: {count: 255, radius: 0.1, seed: 0}   # + the nominal target: 256 problems
 robots:

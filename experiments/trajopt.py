@@ -36,7 +36,6 @@ import os
 import pathlib
 import platform
 import time
-import xml.etree.ElementTree as ET
 
 import jax
 
@@ -56,21 +55,6 @@ from lietorch_cartan.models import robots  # noqa: E402
 
 def _say(msg: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
-
-
-def reference_configuration(model, srdf: str, state: str, extra: dict | None = None) -> np.ndarray:
-    """q (nv,) of the SRDF ``<group_state name=state>`` in ``model.joint_names`` order;
-    ``extra``: values of joints the state leaves out (the Panda's mimic finger joint)."""
-    root = ET.parse(robots.example_robot_data_path(srdf)).getroot()
-    for gs in root.iter("group_state"):
-        if gs.get("name") == state:
-            values = {j.get("name"): float(j.get("value")) for j in gs.iter("joint")}
-            values.update(extra or {})
-            missing = [n for n in model.joint_names if n not in values]
-            if missing:
-                raise ValueError(f"group_state {state!r} of {srdf} lacks joints {missing}")
-            return np.asarray([values[n] for n in model.joint_names])
-    raise ValueError(f"no group_state {state!r} in {srdf}")
 
 
 def build_problem(model, cfg: dict, robot: dict) -> optim.Problem:
@@ -224,7 +208,8 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
                            iterations=np.asarray(many.iterations).tolist(),
                            converged=np.asarray(many.converged).tolist(),
                            time_s=t_batch, first_call_s=first_batch),
-                x=np.asarray(one.x), u=np.asarray(one.u))
+                x=np.asarray(one.x), u=np.asarray(one.u),
+                plans=dict(x=np.asarray(many.x), u=np.asarray(many.u), K=np.asarray(many.K)))
 
 
 def run_direct(problem, x0, target, cfg) -> list[dict]:
@@ -364,13 +349,38 @@ def run_crocoddyl(model, urdf: str, robot: dict, cfg: dict, x0, tgts, ours) -> d
     return out
 
 
-def validate_mujoco(urdf: str, cfg: dict, x0, u) -> dict:
-    """Max joint error of the optimised torques played open loop in MuJoCo C (same dt and
-    integrator) against the planned trajectory."""
-    gt = G.ground_truth(urdf, dt=cfg["dt"], integrator="semi_implicit_euler", contacts="disable")
-    nv = gt.model.nv
-    q, qd = G.mujoco_rollouts(gt, np.asarray(x0[:nv])[None], np.asarray(x0[nv:])[None], u[None])
-    return q[0], qd[0]
+def validate_mujoco(urdf: str, model, robot: dict, cfg: dict, x0, tgts, plans) -> dict:
+    """The optimised plans (``plans``: x, u, K of every target) played from x0 in MuJoCo C
+    (every problem) and MJX float64 (the nominal one), open loop and with the feedback law
+    u = u* − K (x − x*) (`groundtruth.replay`), MuJoCo stepping at the plan's dt (Euler, as
+    planned) and at ``validate_dt`` (each plan torque held over dt / validate_dt steps): per
+    setting the max joint error to the plan and the final placement error, over problems."""
+    sub = round(cfg["dt"] / cfg.get("validate_dt", 0.001))
+    place = optim.frame_placement(model, robot["frame"])
+    place_error = jax.jit(jax.vmap(lambda x, t: jnp.linalg.norm(
+        place(x, None, dict(target=SE3(SO3.identity(), t))))))
+    nv, tgts = model.nv, jnp.asarray(tgts)
+    out = dict(substeps=sub, plan_final_placement_error=np.asarray(
+        place_error(jnp.asarray(plans["x"][:, -1]), tgts)).tolist(), settings=[])
+    for substeps in (1, sub):
+        gt = G.ground_truth(urdf, dt=cfg["dt"] / substeps, integrator="semi_implicit_euler",
+                            contacts="disable")
+        for sim, n in (("mujoco_c", len(tgts)), ("mjx_float64", 1)):
+            for feedback in (False, True):
+                xs = np.stack([G.replay(gt, x0, plans["u"][i], substeps=substeps, simulator=sim,
+                                        **(dict(K=plans["K"][i], x_plan=plans["x"][i])
+                                           if feedback else {}))
+                               for i in range(n)])
+                joint = np.max(np.abs(xs[..., :nv] - plans["x"][:n, :, :nv]), axis=(1, 2))
+                final = np.asarray(place_error(jnp.asarray(xs[:, -1]), tgts[:n]))
+                out["settings"].append(dict(
+                    simulator=sim, dt=cfg["dt"] / substeps, feedback=feedback, problems=n,
+                    max_joint_error=float(joint.max()), median_joint_error=float(np.median(joint)),
+                    nominal_joint_error=float(joint[0]),
+                    max_final_placement_error=float(final.max()),
+                    nominal_final_placement_error=float(final[0])))
+                _say(f"replay: {json.dumps(out['settings'][-1])}")
+    return out
 
 
 def run(cfg: dict, quick: bool = False) -> dict:
@@ -382,7 +392,7 @@ def run(cfg: dict, quick: bool = False) -> dict:
     for robot in cfg["robots"]:
         urdf = str(robots.example_robot_urdf(robot["name"]))
         model = robots.load_example_robot(robot["name"])
-        q0 = reference_configuration(model, robot["srdf"], robot["reference"],
+        q0 = models.srdf_configuration(model, robot["srdf"], robot["reference"],
                                      robot.get("extra_joints"))
         x0 = jnp.concatenate([jnp.asarray(q0), jnp.zeros(model.nv)])
         problem = build_problem(model, cfg, robot)
@@ -393,16 +403,14 @@ def run(cfg: dict, quick: bool = False) -> dict:
         direct = run_direct(problem, x0, tgts[0], cfg) if "direct" in cfg else []
         _say(f"{robot['name']}: crocoddyl")
         croc = run_crocoddyl(model, urdf, robot, cfg, x0, tgts, ours)
-        q, qd = validate_mujoco(urdf, cfg, x0, ours["u"])
-        mj = dict(max_joint_error=float(np.max(np.abs(q - ours["x"][:, :model.nv]))),
-                  max_velocity_error=float(np.max(np.abs(qd - ours["x"][:, model.nv:]))))
+        mj = validate_mujoco(urdf, model, robot, cfg, x0, tgts, ours["plans"])
         efforts = (compare_efforts(model, cfg, robot, x0, tgts[0])
                    if cfg.get("compare_efforts") else [])
         constrained = (run_constrained(model, urdf, cfg, robot, x0, tgts[0], ours["x"])
                        if "constrained" in cfg else None)
         entry = dict(robot=robot["name"],
                      ours={k: ours[k] for k in ("nominal", "default_start", "batch")},
-                     direct=direct, crocoddyl=croc, mujoco_open_loop=mj, efforts=efforts,
+                     direct=direct, crocoddyl=croc, replay=mj, efforts=efforts,
                      constrained=constrained, load_average=list(os.getloadavg()))
         if croc is not None:
             entry["default_start_cost_ratio"] = (ours["default_start"]["cost"]
@@ -481,10 +489,21 @@ def markdown(res: dict) -> str:
                       f"{k['penalty']:.0e} | {k['active']} | {k['max_multiplier']:.3g} | "
                       f"{k['max_speed_ratio']:.6f} ({k['unconstrained_speed_ratio']:.3f}) | "
                       f"{k['max_torque_ratio']:.3f} |"]
-        mj = r["mujoco_open_loop"]
-        lines += ["", f"Open-loop torques in MuJoCo C (same dt, Euler): max joint error "
-                  f"{mj['max_joint_error']:.2e} rad, max velocity error "
-                  f"{mj['max_velocity_error']:.2e} rad/s.", ""]
+        mj = r["replay"]
+        lines += ["", "The optimised torques played from x0 in MuJoCo C (every problem) and MJX "
+                  "float64 (the nominal one), open loop and with the DDP's feedback law "
+                  "u = u* − K (x − x*) evaluated at the plan's rate (`groundtruth.replay`); "
+                  "the plan's own final placement error: max "
+                  f"{max(mj['plan_final_placement_error']):.2e}, nominal "
+                  f"{mj['plan_final_placement_error'][0]:.2e}.", "",
+                  "| simulator | step (s) | feedback | problems | max joint error (rad) | "
+                  "median | nominal | max final placement error | nominal |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {e['simulator']} | {e['dt']:g} | {'K' if e['feedback'] else 'open loop'} | "
+                  f"{e['problems']} | {e['max_joint_error']:.2e} | {e['median_joint_error']:.2e} | "
+                  f"{e['nominal_joint_error']:.2e} | {e['max_final_placement_error']:.2e} | "
+                  f"{e['nominal_final_placement_error']:.2e} |" for e in mj["settings"]]
+        lines.append("")
         if r.get("efforts"):
             lines += ["The same reach with each effort term (weight w_u on ½‖τ‖², ½‖q̈‖² or "
                       "½‖V̇‖², V̇ the end effector's spatial acceleration), every solution "

@@ -17,7 +17,8 @@ from lietorch_cartan.models.robots import (EXAMPLE_ROBOTS, example_robot_data_pa
                                            mujoco_dof_index, mujoco_from_urdf,
                                            mujoco_qpos_index,
                                            pinocchio_configuration, pinocchio_indices,
-                                           rigid_body_only, urdf_without_geometry)
+                                           rigid_body_only, srdf_configuration,
+                                           urdf_without_geometry)
 from lietorch_cartan.models.urdf import (combine_inertials, from_urdf, to_urdf,
                                           urdf_joint_limits)
 
@@ -27,6 +28,6 @@ __all__ = [
     "example_robot_urdf", "from_mjcf", "from_mujoco", "from_urdf", "insect_leg",
     "load_example_robot", "mujoco_dof_index", "mujoco_from_urdf", "mujoco_qpos_index",
     "pinocchio_configuration", "pinocchio_indices", "planar_2link", "planar_chain",
-    "random_tree", "rigid_body_only", "spatial_chain", "to_mjcf", "to_urdf",
+    "random_tree", "rigid_body_only", "spatial_chain", "srdf_configuration", "to_mjcf", "to_urdf",
     "urdf_joint_limits", "urdf_without_geometry", "virtual_chain",
 ]

@@ -86,6 +86,24 @@ def load_example_robot(name: str, dtype=None, floating_base: bool = False) -> Mo
     return from_urdf(example_robot_urdf(name), floating_base=floating_base, dtype=dtype)
 
 
+def srdf_configuration(model: Model, srdf: str, state: str, extra: dict | None = None) -> np.ndarray:
+    """q (nv,) of the SRDF's ``<group_state name=state>`` (``srdf`` a path relative to
+    example-robot-data's robots folder, e.g. ``"kinova_description/srdf/kinova.srdf"``) in
+    ``model.joint_names`` order; ``extra``: values of joints the state leaves out (the Panda's
+    mimic finger joint). 1-DoF joints only."""
+    path = example_robot_data_path(srdf)
+    root = ET.parse(path).getroot()
+    for gs in root.iter("group_state"):
+        if gs.get("name") == state:
+            values = {j.get("name"): float(j.get("value")) for j in gs.iter("joint")}
+            values.update(extra or {})
+            missing = [n for n in model.joint_names if n not in values]
+            if missing:
+                raise ValueError(f"group_state {state!r} of {path} lacks joints {missing}")
+            return np.asarray([values[n] for n in model.joint_names])
+    raise ValueError(f"no group_state {state!r} in {path}")
+
+
 def urdf_without_geometry(source) -> str:
     """The URDF (path or XML string) as an XML string without ``<visual>``, ``<collision>``,
     ``<gazebo>``, ``<transmission>`` and ``<material>`` elements."""
