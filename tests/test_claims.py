@@ -210,12 +210,29 @@ def test_rollout_claims_fail_when_the_toolkit_drifts_from_mujoco():
     assert [c.passed for c in _run(groundtruth.rollout_claims, result(1e-9)).claims] == [False]
 
 
+# ---- trajectory-optimisation section ------------------------------------------------------
+
+def test_trajopt_claims_fail_for_a_wrong_cost_replay_or_gradient():
+    from lietorch_cartan.reproduce import trajopt
+
+    assert _verdicts(_run(trajopt.published_cost_claim, 8.12508), "Crocoddyl") == [True]
+    assert _verdicts(_run(trajopt.published_cost_claim, 8.1257), "Crocoddyl") == [False]
+    rows = [dict(simulator="mujoco_c", dt=trajopt.DT, feedback=False, joint=3e-13, final=0.0),
+            dict(simulator="mujoco_c", dt=trajopt.DT, feedback=True, joint=2e-6, final=0.0),
+            dict(simulator="mujoco_c", dt=trajopt.FINE_DT, feedback=False, joint=0.1, final=0.0)]
+    assert _verdicts(_run(trajopt.replay_claims, rows), "plan = MuJoCo") == [True, False]
+    fd = np.array([1.0, -2.0, 0.5])
+    assert _verdicts(_run(trajopt.gradient_claim, fd * (1 + 1e-7), fd), "optimal") == [True]
+    assert _verdicts(_run(trajopt.gradient_claim, fd * 0.99, fd), "optimal") == [False]
+
+
 # ---- the report ----------------------------------------------------------------------------
 
 # Each section of the small-default report end to end, one test per section (CI's workers
 # share them out: together ~150 s on a 2-core machine); the index and errata layout once.
 @pytest.mark.slow
-@pytest.mark.parametrize("section", ["algebra", "colon", "selig", "lasenby", "groundtruth"])
+@pytest.mark.parametrize("section", ["algebra", "colon", "selig", "lasenby", "groundtruth",
+                                     "trajopt"])
 def test_report_section_every_claim_passes(tmp_path, section):
     """``reproduce`` of one section: its claims recorded and every verdict PASS, every
     erratum's two forms evaluated and separated, the report opening with the claim index

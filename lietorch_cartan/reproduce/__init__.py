@@ -28,6 +28,7 @@ SECTIONS: tuple[str, ...] = (
     "selig",
     "lasenby",
     "groundtruth",
+    "trajopt",
 )
 
 
