@@ -82,7 +82,8 @@ class ConstrainedSolution(NamedTuple):
 
 def constraint_values(problem: Problem, xs, us, params) -> Multipliers:
     """h and g at every node of (xs (T+1, nx), us (T, nu)), laid out as :class:`Multipliers`."""
-    h, g = jax.vmap(problem.path_constraint_values, (0, 0, None))(xs[:-1], us, params)
+    h, g = jax.vmap(problem.path_constraint_values, (0, 0, None, 0))(
+        xs[:-1], us, params, jnp.arange(problem.horizon))
     return Multipliers(h, g, *problem.terminal_constraint_values(xs[-1], params))
 
 
@@ -110,7 +111,7 @@ def _phr_model(values, x, u, nu, lam, rho):
 def augmented_objective(problem: Problem, params, mult: Multipliers, rho) -> ddp.Objective:
     """L_ρ of the module docstring as the DDP's :class:`~.ddp.Objective`."""
     base = ddp.objective(problem, params)
-    path = lambda x, u: problem.path_constraint_values(x, u, params)  # noqa: E731
+    path = lambda k: lambda x, u: problem.path_constraint_values(x, u, params, k)  # noqa: E731
     term = lambda x, u: problem.terminal_constraint_values(x, params)  # noqa: E731
 
     def cost(xs, us):
@@ -121,8 +122,8 @@ def augmented_objective(problem: Problem, params, mult: Multipliers, rho) -> ddp
 
     def quadratic(xs, us):
         run, end = base.quadratic(xs, us)
-        run_al = jax.vmap(lambda x, u, nu, lam: _phr_model(path, x, u, nu, lam, rho))(
-            xs[:-1], us, mult.eq, mult.ineq)
+        run_al = jax.vmap(lambda x, u, nu, lam, k: _phr_model(path(k), x, u, nu, lam, rho))(
+            xs[:-1], us, mult.eq, mult.ineq, jnp.arange(problem.horizon))
         end_al = _phr_model(term, xs[-1], jnp.zeros_like(us[0]), mult.terminal_eq,
                             mult.terminal_ineq, rho)
         add = lambda a, b: tuple(x + y for x, y in zip(a, b))  # noqa: E731

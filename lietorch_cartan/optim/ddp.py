@@ -159,13 +159,16 @@ class Objective(NamedTuple):
 
 
 def objective(problem: Problem, params) -> Objective:
-    """``problem``'s own cost with ``params``."""
+    """``problem``'s own cost with ``params`` (step k's terms with
+    ``problem.node_params(params, k)``)."""
     zero_u = jnp.zeros(problem.nu)
 
     def quadratic(xs, us):
-        run = jax.vmap(lambda x, u: quadratic_model(problem.running, x, u, params,
-                                                    problem.dt))(xs[:-1], us)
-        term = quadratic_model(problem.terminal, xs[-1], zero_u.astype(xs.dtype), params, 1.0)
+        run = jax.vmap(lambda x, u, k: quadratic_model(
+            problem.running, x, u, problem.node_params(params, k), problem.dt))(
+                xs[:-1], us, jnp.arange(problem.horizon))
+        term = quadratic_model(problem.terminal, xs[-1], zero_u.astype(xs.dtype),
+                               problem.node_params(params, problem.horizon), 1.0)
         return run, term
 
     return Objective(lambda xs, us: problem.total_cost(xs, us, params), quadratic)

@@ -5,8 +5,10 @@ start of the next solve one step later. :func:`mpc` closes the loop: at each ste
 solves the problem from the current state, warm-started by the shifted previous solution
 (the first solve starts from ``u_init``, default the gravity torques), applies the first
 control for one step of the problem's own dynamics, and moves on; the horizon recedes
-(the same T steps, the same params, from each new state). For another plant (model
-mismatch, MuJoCo), write the loop with :func:`shift` and :func:`~.ddp.solve`.
+(the same T steps, the same params, from each new state: a :class:`~.problem.PerStep`
+path stays tied to the horizon's nodes, it is not shifted with time). For another plant
+(model mismatch, MuJoCo), or to move a time-varying reference along, write the loop with
+:func:`shift` and :func:`~.ddp.solve`.
 """
 
 from __future__ import annotations

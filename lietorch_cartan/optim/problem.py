@@ -11,6 +11,12 @@ qₖ₊₁ = qₖ + dt·q̇ₖ₊₁, which is also Crocoddyl's ``IntegratedActi
 and p a pytree of per-problem parameters (targets, references) that ``jax.vmap`` maps over.
 The running cost is scaled by dt and the terminal one is not, as in Crocoddyl.
 
+Time-varying parameters: a :class:`PerStep` leaf of p holds one value per node, its leaves
+with a leading axis of length T + 1 (node k = 0…T); the terms at node k see p with every
+PerStep replaced by its row k (:meth:`Problem.node_params`), the running terms rows 0…T−1,
+the terminal ones row T. A p without PerStep is the same at every node. Under ``jax.vmap``
+over problems a PerStep's leaves carry the batch axis first, (B, T+1, …).
+
 Cost terms are plain JAX functions of (x, u, p) (u is zeros at the terminal node):
 :class:`Residual` (½·w·‖r(x, u, p)‖², Gauss–Newton Hessian wᵣJᵀJ as Crocoddyl's residual
 costs) or :class:`Cost` (a scalar w·c(x, u, p), exact Hessian by ``jax.hessian``). Ready-made
@@ -30,7 +36,7 @@ Lagrangian around the DDP); the other solvers refuse a problem that has them.
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from typing import Any, Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -41,6 +47,23 @@ from lietorch_cartan.groups import SE3
 from lietorch_cartan.kinematics import frame_jacobian, frame_pose
 from lietorch_cartan.models.model import Model
 from lietorch_cartan.optim._dynamics import difference
+
+
+class PerStep(NamedTuple):
+    """A time-varying parameter: ``values`` a pytree (arrays, an SE3 batch, …) whose leaves
+    all have a leading axis of length T + 1, row k the value at node k = 0…T (row T the
+    terminal node's). Put it anywhere in a problem's params; :meth:`Problem.node_params`
+    gives the terms each node's row."""
+    values: Any
+
+
+def _is_per_step(leaf) -> bool:
+    return isinstance(leaf, PerStep)
+
+
+def has_per_step(params) -> bool:
+    """Whether the pytree ``params`` holds a :class:`PerStep`."""
+    return any(_is_per_step(leaf) for leaf in jax.tree.leaves(params, is_leaf=_is_per_step))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -242,25 +265,57 @@ class Problem:
     def constrained(self) -> bool:
         return bool(self.constraints or self.terminal_constraints)
 
-    def path_constraint_values(self, x, u, p):
-        """(h, g): the path equalities and inequalities at (x, u), concatenated."""
-        return _constraint_values(self.constraints, x, u, p)
+    def node_params(self, p, k):
+        """p as the terms at node k see it: every :class:`PerStep` in p replaced by its row
+        k of ``values`` (k an int or a traced integer, 0…T; T the terminal node). ``k`` None
+        is allowed only for a p without PerStep. A p without PerStep is returned as it is."""
+        if not has_per_step(p):
+            return p
+        if k is None:
+            raise ValueError("params hold an optim.PerStep: give the node k (0…T) at which "
+                             "to evaluate the terms")
+        n = self.horizon + 1
+
+        def row(leaf):
+            if not _is_per_step(leaf):
+                return leaf
+
+            def take(a):
+                a = jnp.asarray(a)
+                if a.ndim == 0 or a.shape[0] != n:
+                    raise ValueError(f"an optim.PerStep leaf must have a leading axis of "
+                                     f"length horizon + 1 = {n}, got shape {a.shape}")
+                return a[k]
+
+            return jax.tree.map(take, leaf.values)
+
+        return jax.tree.map(row, p, is_leaf=_is_per_step)
+
+    def path_constraint_values(self, x, u, p, k=None):
+        """(h, g): the path equalities and inequalities at (x, u) at step k (``node_params``),
+        concatenated."""
+        return _constraint_values(self.constraints, x, u, self.node_params(p, k))
 
     def terminal_constraint_values(self, x, p):
-        """(h_T, g_T) at x (u zeros)."""
-        return _constraint_values(self.terminal_constraints, x, jnp.zeros(self.nu, x.dtype), p)
+        """(h_T, g_T) at x (u zeros), with the params of node T."""
+        return _constraint_values(self.terminal_constraints, x, jnp.zeros(self.nu, x.dtype),
+                                  self.node_params(p, self.horizon))
 
-    def running_cost(self, x, u, p):
-        """dt·ℓ(x, u; p), a scalar."""
-        return self.dt * _cost(self.running, x, u, p)
+    def running_cost(self, x, u, p, k=None):
+        """dt·ℓ(x, u; p) at step k (``node_params``; k may be left out when p holds no
+        :class:`PerStep`), a scalar."""
+        return self.dt * _cost(self.running, x, u, self.node_params(p, k))
 
     def terminal_cost(self, x, p):
-        """ℓ_T(x; p), a scalar."""
-        return _cost(self.terminal, x, jnp.zeros(self.nu, x.dtype), p)
+        """ℓ_T(x; p) with the params of node T, a scalar."""
+        return _cost(self.terminal, x, jnp.zeros(self.nu, x.dtype),
+                     self.node_params(p, self.horizon))
 
     def total_cost(self, xs, us, p):
-        """Σₖ dt·ℓ(xₖ, uₖ) + ℓ_T(x_T) for xs (T+1, nx), us (T, nu)."""
-        run = jax.vmap(self.running_cost, (0, 0, None))(xs[:-1], us, p)
+        """Σₖ dt·ℓ(xₖ, uₖ; pₖ) + ℓ_T(x_T; p_T) for xs (T+1, nx), us (T, nu), pₖ =
+        ``node_params(p, k)``."""
+        steps = jnp.arange(self.horizon)
+        run = jax.vmap(self.running_cost, (0, 0, None, 0))(xs[:-1], us, p, steps)
         return jnp.sum(run) + self.terminal_cost(xs[-1], p)
 
 

@@ -42,7 +42,8 @@ from lietorch_cartan.optim.problem import Problem
 @functools.partial(jax.jit, static_argnames="problem")
 def cost_gradient(problem: Problem, params, solution):
     """dJ*/dθ: the gradient of the optimal cost with respect to ``params`` (a pytree like
-    it; leaf-wise, e.g. ∂J*/∂t for an SE3 target's translation t) at a converged
+    it; leaf-wise, e.g. ∂J*/∂t for an SE3 target's translation t; a :class:`~.problem.PerStep`
+    gets a PerStep of its nodes' gradients, row k ∂J*/∂θₖ) at a converged
     ``solution`` of ``problem`` with these params (module docstring: valid while the
     active set of the box does not change; a problem with path or terminal constraints is
     refused: its envelope theorem needs their multipliers)."""
@@ -65,7 +66,8 @@ def _reference_step(problem: Problem, x, u):
 def control_sensitivity(problem: Problem, params, solution, dparams, *, u_lower=None,
                         u_upper=None):
     """du*/dθ · dθ (T, nu): the first-order change of the optimal controls of a converged
-    ``solution`` when ``params`` moves by ``dparams`` (a pytree like params); controls at
+    ``solution`` when ``params`` moves by ``dparams`` (a pytree like params, a
+    :class:`~.problem.PerStep` moved by a PerStep of per-node moves); controls at
     a bound of the box (``u_lower`` / ``u_upper`` as given to the solve) stay there.
     Linear in dparams: ``jax.jacfwd`` over it gives the Jacobian."""
     T, nu, nx = problem.horizon, problem.nu, problem.nx
@@ -82,23 +84,24 @@ def control_sensitivity(problem: Problem, params, solution, dparams, *, u_lower=
     Z = jnp.concatenate([S, E], axis=1)  # ∂(xₖ, uₖ)/∂u (T, nx + nu, T·nu)
     z = jnp.concatenate([x[:-1], u], axis=1)
     moved = lambda e: jax.tree.map(lambda a, d: a + e * d, params, dparams)  # noqa: E731
-    run = lambda z, e: problem.running_cost(z[:nx], z[nx:], moved(e))  # noqa: E731
+    run = lambda z, e, k: problem.running_cost(z[:nx], z[nx:], moved(e), k)  # noqa: E731
     term = lambda x, e: problem.terminal_cost(x, moved(e))  # noqa: E731
+    steps = jnp.arange(T)
 
     def adjoint(lam, z):  # λₖ = ℓₓ + Fₓᵀλₖ₊₁, λ_T = ∂ℓ_T/∂x; emits λₖ₊₁
         fx, lx = z
         return lx + fx.T @ lam, lam
 
-    lx = jax.vmap(jax.grad(run), (0, None))(z, 0.0)[:, :nx]
+    lx = jax.vmap(jax.grad(run), (0, None, 0))(z, 0.0, steps)[:, :nx]
     _, lam = jax.lax.scan(adjoint, jax.grad(term)(x[-1], 0.0), (fx, lx), reverse=True)
 
-    def stage(z, lam):  # ∇² in (z, ε) of the stage Lagrangian ℓₖ + λₖ₊₁ᵀF, θ = θ₀ + ε·dθ
+    def stage(z, lam, k):  # ∇² in (z, ε) of the stage Lagrangian ℓₖ + λₖ₊₁ᵀF, θ = θ₀ + ε·dθ
         def lagrangian(w):
-            return run(w[:-1], w[-1]) + lam @ _reference_step(problem, w[:nx], w[nx:-1])
+            return run(w[:-1], w[-1], k) + lam @ _reference_step(problem, w[:nx], w[nx:-1])
 
         return jax.hessian(lagrangian)(jnp.append(z, 0.0))
 
-    W = jax.vmap(stage)(z, lam)
+    W = jax.vmap(stage)(z, lam, steps)
     W_T = jax.hessian(lambda w: term(w[:-1], w[-1]))(jnp.append(x[-1], 0.0))
     H = (jnp.einsum("kai,kab,kbj->ij", Z, W[:, :-1, :-1], Z)
          + S_T.T @ W_T[:-1, :-1] @ S_T)
