@@ -4,7 +4,8 @@ from an infeasible start (:mod:`.ddp`), path and terminal constraints by an augm
 Lagrangian around it (:mod:`.constrained`), direct shooting on spline controls with optax
 (:mod:`.direct`), warm starts and receding-horizon control (:mod:`.mpc`), and derivatives
 of the optimum with respect to the parameters (:mod:`.sensitivity`). Parameters may vary
-over the horizon (:class:`PerStep`, one row per node)."""
+over the horizon (:class:`PerStep`, one row per node), e.g. a curve of stationary
+acceleration to track (:func:`stationary_curve_path`)."""
 
 from lietorch_cartan.optim.constrained import (ConstrainedLog, ConstrainedSolution,
                                                Multipliers, solve_constrained)
@@ -14,7 +15,8 @@ from lietorch_cartan.optim.mpc import ClosedLoop, mpc, shift
 from lietorch_cartan.optim.problem import (Cost, Equality, Inequality, PerStep, Problem,
                                            Residual, control_error, frame_acceleration,
                                            frame_placement, joint_acceleration,
-                                           position_limits, state_error, velocity_limits)
+                                           position_limits, state_error,
+                                           stationary_curve_path, velocity_limits)
 from lietorch_cartan.optim.sensitivity import control_sensitivity, cost_gradient
 
 __all__ = ["ClosedLoop", "ConstrainedLog", "ConstrainedSolution", "Cost", "DirectLog",
@@ -22,4 +24,4 @@ __all__ = ["ClosedLoop", "ConstrainedLog", "ConstrainedSolution", "Cost", "Direc
            "Residual", "Solution", "box_qp", "control_error", "control_sensitivity",
            "cost_gradient", "frame_acceleration", "frame_placement", "joint_acceleration",
            "mpc", "position_limits", "shift", "solve", "solve_constrained", "solve_direct",
-           "spline_basis", "state_error", "velocity_limits"]
+           "spline_basis", "state_error", "stationary_curve_path", "velocity_limits"]

@@ -22,7 +22,11 @@ Cost terms are plain JAX functions of (x, u, p) (u is zeros at the terminal node
 costs) or :class:`Cost` (a scalar w·c(x, u, p), exact Hessian by ``jax.hessian``). Ready-made
 residuals: :func:`frame_placement` (log of the SE(3) pose error), :func:`state_error`,
 :func:`control_error`, :func:`joint_acceleration` and :func:`frame_acceleration` (the
-frame's spatial acceleration, Selig eqs. 17, 39).
+frame's spatial acceleration, Selig eqs. 17, 39). Tracking a path of poses, e.g. a curve of
+stationary acceleration of :mod:`lietorch_cartan.curves` sampled at the nodes by
+:func:`stationary_curve_path`: ``Residual(frame_placement(model, frame, target="path"), w)``
+with ``p["path"]`` that :class:`PerStep` of SE3 poses (node k's term compares the frame
+with the pose at t = k·dt).
 
 Constraints beyond the torque box are :class:`Equality` (h = 0) and :class:`Inequality`
 (g ≤ 0) terms, plain JAX functions of (x, u, p) returning vectors, listed as the problem's
@@ -145,6 +149,40 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
 
     residual.value_and_jacobian = value_and_jacobian
     return residual
+
+
+def stationary_curve_path(curve, horizon: int, dt: float) -> PerStep:
+    """The poses G(tₖ) (an SE3 batch (horizon + 1,)) of a curve of stationary acceleration
+    (:class:`lietorch_cartan.curves.StationaryCurve`, from ``curves.solve_bvp`` on SE3) at
+    the nodes tₖ = k·dt, k = 0…horizon, as a :class:`PerStep`: the ``p["path"]`` of the
+    tracking residual ``frame_placement(model, frame, target="path")``. The curve must span
+    the horizon: a ValueError when its T differs from horizon·dt by more than rounding
+    (1e-9 relative; checked where T is concrete, not under ``jax.vmap`` over curves). Only
+    the poses are sampled: the curve's (spatial) velocities do not enter."""
+    from lietorch_cartan.curves import StationaryCurve
+
+    if not isinstance(curve, StationaryCurve):
+        raise TypeError(f"curve must be a curves.StationaryCurve, got {type(curve).__name__}")
+    if not isinstance(curve.G0, SE3):
+        raise TypeError(f"curve must be on SE3 (frame poses), got {type(curve.G0).__name__}")
+    if int(horizon) != horizon or horizon < 1:
+        raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
+    if not float(dt) > 0:
+        raise ValueError(f"dt must be positive, got {dt!r}")
+    span = int(horizon) * float(dt)
+    if not isinstance(curve.T, jax.core.Tracer):
+        T = float(curve.T)
+        if abs(T - span) > 1e-9 * max(abs(T), span):
+            raise ValueError(f"the curve spans T = {T!r} but horizon·dt = {horizon}·{dt} = "
+                             f"{span!r}")
+    t = jnp.arange(int(horizon) + 1, dtype=curve.V0.dtype) * jnp.asarray(dt, curve.V0.dtype)
+    return PerStep(_sample_poses(curve, t))
+
+
+@jax.jit
+def _sample_poses(curve, t):
+    """G(tᵢ) of a StationaryCurve at the times t (n,): an SE3 batch (n,)."""
+    return jax.vmap(lambda s: curve(s)[0])(t)
 
 
 def state_error(reference: str = "x_ref", model: Model | None = None) -> Callable:
