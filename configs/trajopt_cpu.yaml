@@ -18,7 +18,8 @@ direct:               # optim.solve_direct on the nominal target, same start as 
 robots:
   - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,
      reference: arm_up, target: [0.6, 0.2, 0.5]}
-compare_efforts: true   # the nominal reach with ½‖τ‖², ½‖q̈‖², ½‖V̇‖² as its effort term
+compare_efforts: true   # the nominal reach with ½‖τ‖², ½‖q̈‖², ½‖V̇‖² as its effort term, and
+                        # tracking the stationary-acceleration curve to the target with ½‖τ‖²
 constrained:            # optim.solve_constrained on the nominal reach: the URDF's joint velocity
   constraint_tol: 1.0e-8  # limits (every step and x_T), its efforts as the torque box. (Its
   max_outer: 30           # position limits exclude arm_up's joint 3, so they are left out.)

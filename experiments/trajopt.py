@@ -4,8 +4,11 @@ optimised torques played open loop in MuJoCo C; on the nominal target also the t
 direct single shooting with optax (``optim.solve_direct``: L-BFGS / Adam on spline knots,
 the variants of the config's ``direct`` section) from the same start, and (with
 ``compare_efforts: true``) the reach with its effort term ½‖τ‖², ½‖q̈‖² or ½‖V̇‖² (the end
-effector's spatial acceleration), each solution measured in every effort and in the end
-effector's covariant jerk (a table and a plot); with a ``constrained`` section, the
+effector's spatial acceleration), and the end effector tracking the stationary-acceleration
+curve from its start pose to the target (``curves.solve_bvp`` at rest at both ends over the
+horizon, sampled by ``optim.stationary_curve_path``) with ½‖τ‖², each solution measured in
+every effort, in the end effector's covariant jerk and in its distance to that curve (a
+table and a plot); with a ``constrained`` section, the
 nominal reach under the URDF's joint velocity limits and effort box by
 ``optim.solve_constrained`` (residuals and multipliers in the table).
 
@@ -46,10 +49,12 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
+from lietorch_cartan import curves  # noqa: E402
 from lietorch_cartan import groundtruth as G  # noqa: E402
 from lietorch_cartan import optim  # noqa: E402
 from lietorch_cartan.dynamics import gravity_torques  # noqa: E402
 from lietorch_cartan.groups import SE3, SO3  # noqa: E402
+from lietorch_cartan.kinematics import frame_pose  # noqa: E402
 from lietorch_cartan import models  # noqa: E402
 from lietorch_cartan.models import robots  # noqa: E402
 
@@ -84,33 +89,57 @@ def build_problem(model, cfg: dict, robot: dict) -> optim.Problem:
         terminal=[optim.Residual(place, w["terminal"])])
 
 
-EFFORTS = ("torque", "joint_acceleration", "frame_acceleration")
-_SYMBOL = {"torque": "τ", "joint_acceleration": "q̈", "frame_acceleration": "V̇"}
+EFFORTS = ("torque", "joint_acceleration", "frame_acceleration", "curve_tracking")
+_LABEL = {"torque": "min ½‖τ‖²", "joint_acceleration": "min ½‖q̈‖²",
+          "frame_acceleration": "min ½‖V̇‖²",
+          "curve_tracking": "track the stationary-acceleration curve, ½‖τ‖²"}
 
 
 def build_objective(model, cfg: dict, robot: dict, effort: str) -> optim.Problem:
     """The reach with its effort term ½w_u‖e‖² chosen: ``"torque"`` (e = τ, Crocoddyl's
     control regularisation: the problem of `build_problem`), ``"joint_acceleration"``
     (e = q̈) or ``"frame_acceleration"`` (e = V̇, the end effector's spatial acceleration,
-    Selig eq. 39)."""
+    Selig eq. 39); or ``"curve_tracking"``: the running placement term compares the frame
+    with ``params["path"]`` (the `reach_curve` poses, an ``optim.PerStep``) instead of the
+    target, with e = τ and the same state and terminal terms."""
     if effort == "torque":
         return build_problem(model, cfg, robot)
     w = cfg["weights"]
     place = optim.frame_placement(model, robot["frame"])
-    term = (optim.joint_acceleration(model) if effort == "joint_acceleration"
-            else optim.frame_acceleration(model, robot["frame"]))
+    if effort == "curve_tracking":
+        running = optim.Residual(optim.frame_placement(model, robot["frame"], target="path"),
+                                 w["placement"])
+        term = optim.control_error()
+    else:
+        running = optim.Residual(place, w["placement"])
+        term = (optim.joint_acceleration(model) if effort == "joint_acceleration"
+                else optim.frame_acceleration(model, robot["frame"]))
     return optim.Problem(
         model, cfg["horizon"], cfg["dt"],
-        running=[optim.Residual(place, w["placement"]),
+        running=[running,
                  optim.Residual(optim.state_error(model=model), w["state"]),
                  optim.Residual(term, w["control"])],
         terminal=[optim.Residual(place, w["terminal"])])
 
 
-def trajectory_measures(model, frame: str, x, u, dt: float) -> dict:
+def reach_curve(model, cfg: dict, robot: dict, x0, target) -> curves.StationaryCurve:
+    """The stationary-acceleration curve on SE3 from the frame's pose at q0 to the reach's
+    target pose (rotation the identity, as in the placement cost), at rest at both ends
+    (V = 0), over the horizon T·dt."""
+    start = frame_pose(model, x0[:model.nv], robot["frame"])
+    goal = SE3(SO3.identity(), jnp.asarray(target))
+    c = curves.solve_bvp(start, goal, jnp.zeros(6), jnp.zeros(6), cfg["horizon"] * cfg["dt"])
+    if not bool(c.converged):
+        raise RuntimeError(f"the reach curve did not converge: residual {c.residual}")
+    return c
+
+
+def trajectory_measures(model, frame: str, x, u, dt: float, path=None) -> dict:
     """Of one trajectory x (T+1, 2nv), u (T, nv): ∫‖τ‖², ∫‖q̈‖², ∫‖V̇‖² (the frame's spatial
     acceleration), ∫‖jerk‖² with Selig's covariant jerk ∇_V∇_V V = V̈ − ½[V, V̇] (eq. 40,
-    its sign corrected for spatial V; V̈ by central differences of V̇), by the rectangle rule."""
+    its sign corrected for spatial V; V̈ by central differences of V̇), by the rectangle rule;
+    with ``path`` (an SE3 batch (T+1,)) the frame's pose error to it, max over the nodes of
+    ‖log(Pₖ⁻¹ G(qₖ))‖."""
     from lietorch_cartan import algebra
     from lietorch_cartan.kinematics import frame_jacobian
 
@@ -122,35 +151,50 @@ def trajectory_measures(model, frame: str, x, u, dt: float) -> dict:
     Vddot = (Vdot[2:] - Vdot[:-2]) / (2 * dt)
     jerk = Vddot - 0.5 * jax.vmap(lambda a, b: algebra.bracket(a, b, "se3"))(V[1:-1], Vdot[1:-1])
     integral = lambda y: float(dt * jnp.sum(y * y))  # noqa: E731
-    return dict(torque=integral(us), joint_acceleration=integral(qdd),
-                frame_acceleration=integral(Vdot), frame_jerk=integral(jerk),
-                frame_acceleration_norm=np.linalg.norm(np.asarray(Vdot), axis=-1).tolist())
+    out = dict(torque=integral(us), joint_acceleration=integral(qdd),
+               frame_acceleration=integral(Vdot), frame_jerk=integral(jerk),
+               frame_acceleration_norm=np.linalg.norm(np.asarray(Vdot), axis=-1).tolist())
+    if path is not None:
+        G = jax.vmap(lambda q: frame_pose(model, q, frame))(jnp.asarray(x)[:, :nv])
+        out["path_error"] = float(np.max(np.linalg.norm(
+            np.asarray((path.inverse() @ G).log()), axis=-1)))
+    return out
 
 
 def compare_efforts(model, cfg: dict, robot: dict, x0, target) -> list[dict]:
-    """The nominal reach solved with each effort term of ``EFFORTS`` (box-DDP, same start),
-    every solution measured by every effort (`trajectory_measures`)."""
+    """The nominal reach solved with each effort term of ``EFFORTS`` (box-DDP, same start;
+    ``"curve_tracking"`` with params["path"] the `reach_curve` sampled at the nodes), every
+    solution measured by every effort and by its distance to that curve
+    (`trajectory_measures`)."""
     params = dict(target=SE3(SO3.identity(), jnp.asarray(target)), x_ref=x0)
+    curve = reach_curve(model, cfg, robot, x0, target)
+    path = optim.stationary_curve_path(curve, cfg["horizon"], cfg["dt"])
     rows = []
     for effort in EFFORTS:
         problem = build_objective(model, cfg, robot, effort)
+        p = dict(params, path=path) if effort == "curve_tracking" else params
         t = time.perf_counter()
-        sol = jax.block_until_ready(optim.solve(problem, x0, params, max_iter=cfg["max_iter"],
+        sol = jax.block_until_ready(optim.solve(problem, x0, p, max_iter=cfg["max_iter"],
                                                 tol=cfg["tol"]))
         place = optim.frame_placement(model, robot["frame"])(sol.x[-1], None, params)
+        extra = {}
+        if effort == "curve_tracking":  # the curve's own ‖V̇(tₖ)‖ (spatial, as the frame's)
+            dV = jax.vmap(lambda t: curve(t)[2])(cfg["dt"] * jnp.arange(cfg["horizon"]))
+            extra["curve_acceleration_norm"] = np.linalg.norm(np.asarray(dV), axis=-1).tolist()
         rows.append(dict(effort=effort, converged=bool(sol.converged),
                          iterations=int(sol.iterations), cost=float(sol.cost),
                          first_call_s=time.perf_counter() - t,
                          final_placement_error=float(jnp.linalg.norm(place)),
                          **trajectory_measures(model, robot["frame"], np.asarray(sol.x),
-                                               np.asarray(sol.u), cfg["dt"])))
+                                               np.asarray(sol.u), cfg["dt"], path.values),
+                         **extra))
         _say(f"effort {effort}: " + json.dumps({k: v for k, v in rows[-1].items()
-                                                 if k != "frame_acceleration_norm"}))
+                                                 if not k.endswith("acceleration_norm")}))
     return rows
 
 
 def plot_efforts(rows: list[dict], dt: float, path: pathlib.Path) -> None:
-    """‖V̇(t)‖ of the end effector for each effort term."""
+    """‖V̇(t)‖ of the end effector for each effort term (and of the tracked curve)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -159,11 +203,18 @@ def plot_efforts(rows: list[dict], dt: float, path: pathlib.Path) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     for r in rows:
         a = np.asarray(r["frame_acceleration_norm"])
-        ax.plot(dt * np.arange(len(a)), a, label=f"min ½‖{_SYMBOL[r['effort']]}‖²")
+        tracking = r["effort"] == "curve_tracking"
+        ax.plot(dt * np.arange(len(a)), a, "--" if tracking else "-", label=_LABEL[r["effort"]])
+        if tracking:
+            c = np.asarray(r["curve_acceleration_norm"])
+            ax.plot(dt * np.arange(len(c)), c, "k:", label="the stationary-acceleration curve")
     ax.set_xlabel("time (s)")
     ax.set_yscale("log")
+    low = min(np.min(r["frame_acceleration_norm"]) for r in rows)
+    ax.set_ylim(bottom=0.5 * low)  # the curve's ‖V̇‖ passes through 0 where it turns
     ax.set_ylabel("end-effector ‖V̇‖ (ω̇ rad/s² and v̇ m/s² together)")
-    ax.set_title("Reach: the effort term's effect on the end effector's acceleration")
+    ax.set_title("Reach: the effort term's effect on the end effector's acceleration",
+                 fontsize="medium")
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -487,15 +538,21 @@ def markdown(res: dict) -> str:
                   f"{mj['max_velocity_error']:.2e} rad/s.", ""]
         if r.get("efforts"):
             lines += ["The same reach with each effort term (weight w_u on ½‖τ‖², ½‖q̈‖² or "
-                      "½‖V̇‖², V̇ the end effector's spatial acceleration), every solution "
-                      "measured by every effort (∫ over the horizon; jerk V̈ − ½[V, V̇], "
-                      "Selig eq. 40 corrected):", "",
+                      "½‖V̇‖², V̇ the end effector's spatial acceleration), and with ½‖τ‖² "
+                      "while the end effector tracks the stationary-acceleration curve from "
+                      "its start pose to the target (at rest at both ends, over the horizon; "
+                      "weight w_p on the pose error to the curve's pose at each node instead "
+                      "of to the target), every solution measured by every effort (∫ over "
+                      "the horizon; jerk V̈ − ½[V, V̇], Selig eq. 40 corrected) and by its "
+                      "largest pose error ‖log(G_curve⁻¹G)‖ to that curve:", "",
                       "| minimised | converged | iterations | ∫‖τ‖² | ∫‖q̈‖² | ∫‖V̇‖² | "
-                      "∫‖jerk‖² | final placement error |", "|---|---|---|---|---|---|---|---|"]
+                      "∫‖jerk‖² | final placement error | max error to the curve |",
+                      "|---|---|---|---|---|---|---|---|---|"]
             lines += [f"| {e['effort']} | {e['converged']} | {e['iterations']} | "
                       f"{e['torque']:.4g} | {e['joint_acceleration']:.4g} | "
                       f"{e['frame_acceleration']:.4g} | {e['frame_jerk']:.4g} | "
-                      f"{e['final_placement_error']:.2e} |" for e in r["efforts"]]
+                      f"{e['final_placement_error']:.2e} | {e['path_error']:.3g} |"
+                      for e in r["efforts"]]
             lines += ["", f"![effort terms]({r['robot']}_efforts.png)", ""]
     return "\n".join(lines)
 
