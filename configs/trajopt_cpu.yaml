@@ -3,7 +3,8 @@
 out_dir: results/trajopt
 horizon: 100          # steps (Crocoddyl's example: T = 100)
 dt: 0.01              # s
-weights: {placement: 1.0, state: 0.1, control: 0.1, terminal: 1000.0}
+weights: {placement: 1.0, state: 0.1, control: 0.1, terminal: 1000.0,
+          tracking: 1000.0}  # compare_efforts' curve tracking (w_p = 1 leaves it the torque reach)
 tol: 1.0e-9           # stop when the expected decrease d1 < tol (Crocoddyl's th_stop)
 max_iter: 200
 validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)

@@ -85,14 +85,16 @@ def build_objective(model, cfg: dict, robot: dict, effort: str) -> optim.Problem
     (e = q̈) or ``"frame_acceleration"`` (e = V̇, the end effector's spatial acceleration,
     Selig eq. 39); or ``"curve_tracking"``: the running placement term compares the frame
     with ``params["path"]`` (the `reach_curve` poses, an ``optim.PerStep``) instead of the
-    target, with e = τ and the same state and terminal terms."""
+    target, weighted ``weights.tracking`` (default: the placement weight; with the reach's
+    w_p = 1 the torque term dominates and the tracking reach is the torque reach), with
+    e = τ and the same state and terminal terms."""
     if effort == "torque":
         return build_problem(model, cfg, robot)
     w = cfg["weights"]
     place = optim.frame_placement(model, robot["frame"])
     if effort == "curve_tracking":
         running = optim.Residual(optim.frame_placement(model, robot["frame"], target="path"),
-                                 w["placement"])
+                                 w.get("tracking", w["placement"]))
         term = optim.control_error()
     else:
         running = optim.Residual(place, w["placement"])
