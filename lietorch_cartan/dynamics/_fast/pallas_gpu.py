@@ -24,6 +24,9 @@ class _RowRef:
     def __init__(self, ref, n: int, rows: int, start):
         self.ref, self.n, self.start, self.shape = ref, n, start, (rows,)
 
+    def __len__(self) -> int:  # the programs' builders take len() of their input rows
+        return self.shape[0]
+
     def __getitem__(self, r: int):
         return self.ref[pl.ds(r * self.n + self.start, BLOCK)]
 
