@@ -283,11 +283,17 @@ def test_bad_inputs_are_named(robot_zoo):
 
 def test_pallas_kernel_in_interpreter(robot_zoo, monkeypatch):
     """The GPU kernel's indexing (flat rows, padded blocks), run by Pallas' interpreter (an
-    explicit opt-in off GPU)."""
+    explicit opt-in off GPU); its derivative kernels on a small tree (their programs index
+    the input rows by length)."""
     monkeypatch.setenv("LIETORCH_CARTAN_PALLAS_INTERPRET", "1")
     model = robot_zoo("ur5").model
     q, qd, qdd = states(model.nv, 150, seed=5)  # 150: two blocks of 128, the last one padded
     assert rel(rnea(model, q, qd, qdd, impl="pallas"), rnea(model, q, qd, qdd, impl="reference")) < TOL
+    tree = random_tree(3, 3, joint_types=("revolute",))
+    q, qd, qdd = states(tree.nv, 5, seed=6)
+    for got, want in zip(rnea_derivatives(tree, q, qd, qdd, impl="pallas"),
+                         rnea_derivatives(tree, q, qd, qdd, impl="reference")):
+        assert np.abs(want).max() > 1e-3 and rel(got, want) < TOL
 
 
 _CHILD = """
