@@ -3,12 +3,12 @@
 A plan is T torques ``u`` (T, nv) from the state ``x0`` = (q, q̇) (2·nv,), each held over one
 step of length ``dt_plan``; a trajectory optimiser (``optim.solve``) also returns its states
 ``x_plan`` (T+1, 2·nv) and feedback gains ``K`` (T, nv, 2·nv). ``replay`` steps the
-simulator at ``gt.dt`` = dt_plan / ``substeps`` and applies, at every simulator step,
+simulator at ``gt.dt`` = dt_plan / ``substeps`` with the torque
 
 * open loop: u(t) = u_k on [t_k, t_{k+1});
 * with feedback: u(t) = u_k − K_k (x(t_k) − x̄_k) on [t_k, t_{k+1}) (the optimiser's law
   u = u* − K (x̂ − x*), evaluated at the plan's rate and held, as discrete-time gains are
-  designed for).
+  designed for; x − x̄ is the plain difference, continuous joints are not wrapped).
 
 With ``substeps=1`` and the plan's integrator the simulator reproduces the plan to rounding.
 With a finer step the gap to the plan measures the plan's time discretisation; the gains of a
