@@ -345,25 +345,11 @@ def run_crocoddyl(model, urdf: str, robot: dict, cfg: dict, x0, tgts, ours) -> d
         q = [np.arctan2(x[iq[j] + 1], x[iq[j]]) if nqj[j] == 2 else x[iq[j]] for j in range(nv)]
         return np.concatenate([q, x[pm.nq:][iv]])
 
-    state = crocoddyl.StateMultibody(pm)
-    actuation = crocoddyl.ActuationModelFull(state)
-    w, fid = cfg["weights"], pm.getFrameId(robot["frame"])
     x0p = to_pin(np.asarray(x0))
 
     def problem(target):
-        place = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelFramePlacement(
-            state, fid, pin.SE3(np.eye(3), np.asarray(target)), state.nv))
-        run, term = crocoddyl.CostModelSum(state), crocoddyl.CostModelSum(state)
-        run.addCost("gripperPose", place, w["placement"])
-        run.addCost("xReg", crocoddyl.CostModelResidual(
-            state, crocoddyl.ResidualModelState(state, x0p, state.nv)), w["state"])
-        run.addCost("uReg", crocoddyl.CostModelResidual(
-            state, crocoddyl.ResidualModelControl(state, state.nv)), w["control"])
-        term.addCost("gripperPose", place, w["terminal"])
-        dam = lambda costs: crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs)  # noqa: E731
-        running = crocoddyl.IntegratedActionModelEuler(dam(run), cfg["dt"])
-        terminal = crocoddyl.IntegratedActionModelEuler(dam(term), 0.0)
-        return crocoddyl.ShootingProblem(x0p, [running] * cfg["horizon"], terminal)
+        return G.crocoddyl_reach(model, pm, frame=robot["frame"], x0=x0, target=target,
+                                 weights=cfg["weights"], horizon=cfg["horizon"], dt=cfg["dt"])
 
     g = np.zeros(pm.nv)
     g[iv] = np.asarray(gravity_torques(model, x0[:nv]))

@@ -108,6 +108,44 @@ def toolkit_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype=None, impl: str = "
     return dyn(*(jnp.asarray(x, dt) for x in _states(gt, q, qd, tau, qdd)))
 
 
+# -- Crocoddyl -------------------------------------------------------------------------------
+def crocoddyl_reach(model, pin_model, *, frame: str, x0, target, weights: dict, horizon: int,
+                    dt: float):
+    """Crocoddyl's ``arm_manipulation_fwddyn`` problem (a ``crocoddyl.ShootingProblem``) on
+    the Pinocchio model of ``model``'s URDF: running w_p·½‖log6(G_t⁻¹G)‖² + w_x·½‖x ⊖ x0‖² +
+    w_u·½‖u‖² (``weights`` placement, state, control) with ``IntegratedActionModelEuler``
+    (×dt), terminal w_T·½‖log6(…)‖² (``weights["terminal"]``); x0 (2·nv,) in ``model``'s
+    coordinates, target (3,) the frame's position (identity rotation). Needs
+    ``pip install crocoddyl==3.2.1 pin==4.0.0`` (Pinocchio 4.1 segfaults it); raises
+    ImportError without it."""
+    import crocoddyl
+    import pinocchio as pin
+
+    nv = model.nv
+    x0 = np.asarray(x0, np.float64)
+    _, _, iv = pinocchio_indices(model, pin_model)
+    v0 = np.zeros(pin_model.nv)
+    v0[iv] = x0[nv:]
+    x0p = np.concatenate([pinocchio_configuration(model, pin_model, x0[:nv]), v0])
+    state = crocoddyl.StateMultibody(pin_model)
+    actuation = crocoddyl.ActuationModelFull(state)
+    place = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelFramePlacement(
+        state, pin_model.getFrameId(frame), pin.SE3(np.eye(3), np.asarray(target, float)),
+        state.nv))
+    run, term = crocoddyl.CostModelSum(state), crocoddyl.CostModelSum(state)
+    run.addCost("gripperPose", place, weights["placement"])
+    run.addCost("xReg", crocoddyl.CostModelResidual(
+        state, crocoddyl.ResidualModelState(state, x0p, state.nv)), weights["state"])
+    run.addCost("uReg", crocoddyl.CostModelResidual(
+        state, crocoddyl.ResidualModelControl(state, state.nv)), weights["control"])
+    term.addCost("gripperPose", place, weights["terminal"])
+    dam = lambda costs: crocoddyl.DifferentialActionModelFreeFwdDynamics(  # noqa: E731
+        state, actuation, costs)
+    return crocoddyl.ShootingProblem(
+        x0p, [crocoddyl.IntegratedActionModelEuler(dam(run), dt)] * int(horizon),
+        crocoddyl.IntegratedActionModelEuler(dam(term), 0.0))
+
+
 # -- MuJoCo C --------------------------------------------------------------------------------
 def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None):
     """MuJoCo C ``mj_step`` rollouts via ``mujoco.rollout`` on ``nthread`` threads (default:

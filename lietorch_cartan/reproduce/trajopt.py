@@ -57,23 +57,8 @@ def _crocoddyl_cost(urdf: str, model, x0):
     except ImportError:
         return None
     pm = pin.buildModelFromUrdf(urdf)
-    x0p = np.concatenate([models.pinocchio_configuration(model, pm, x0[:model.nv]),
-                          np.zeros(pm.nv)])
-    state = crocoddyl.StateMultibody(pm)
-    act = crocoddyl.ActuationModelFull(state)
-    place = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelFramePlacement(
-        state, pm.getFrameId(FRAME), pin.SE3(np.eye(3), np.asarray(TARGET)), state.nv))
-    run, term = crocoddyl.CostModelSum(state), crocoddyl.CostModelSum(state)
-    run.addCost("place", place, WEIGHTS["placement"])
-    run.addCost("x", crocoddyl.CostModelResidual(
-        state, crocoddyl.ResidualModelState(state, x0p, state.nv)), WEIGHTS["state"])
-    run.addCost("u", crocoddyl.CostModelResidual(
-        state, crocoddyl.ResidualModelControl(state, state.nv)), WEIGHTS["control"])
-    term.addCost("place", place, WEIGHTS["terminal"])
-    dam = lambda c: crocoddyl.DifferentialActionModelFreeFwdDynamics(state, act, c)  # noqa: E731
-    problem = crocoddyl.ShootingProblem(
-        x0p, [crocoddyl.IntegratedActionModelEuler(dam(run), DT)] * HORIZON,
-        crocoddyl.IntegratedActionModelEuler(dam(term), 0.0))
+    problem = G.crocoddyl_reach(model, pm, frame=FRAME, x0=x0, target=TARGET, weights=WEIGHTS,
+                                horizon=HORIZON, dt=DT)
     s = crocoddyl.SolverFDDP(problem)
     s.th_stop = TOL
     s.solve([], [], MAX_ITER)
