@@ -850,7 +850,7 @@ def per_link_claims(p=SPATIAL, state=EXAMPLE) -> dict[str, float]:
     Relative to the largest component (|F| ≈ 1, |T| ≈ 0.1), a few dozen float64 operations
     on each route: 1e-13 ≈ 450 ε₆₄. (In Craig's example 𝕀 = 0, so eq. 28 reads 0 = 0 there;
     the spatial arm is where it says something.)"""
-    from ..kinematics._representation import get_representation
+    from ..kinematics import get_representation
     from ..dynamics.rnea import body_wrenches
     from ..models import from_mjcf
 
@@ -891,7 +891,7 @@ def eq34_claims(state=EXAMPLE) -> dict[str, float]:
     matrices (``_su2_ops``), against mᵢQᵢᵀÿᵢ with ÿᵢ the second derivative of the point
     masses' plane positions (Craig's arm, g = 0) by autodiff. O(1) values: 1e-13. Also eq. 29
     on the library's planar arm (``body_wrenches`` = the same autodiff)."""
-    from ..kinematics._representation import get_representation
+    from ..kinematics import get_representation
     from ..dynamics.rnea import body_wrenches
 
     hat, vee, br, _ = _su2_ops()
