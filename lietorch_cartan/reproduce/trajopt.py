@@ -179,7 +179,6 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
     plot(sol, model, x0, out_dir / "trajopt_reach.png")
     progress("Crocoddyl")
     croc = _crocoddyl_cost(urdf, model, x0)
-    ours = dict(default=(float(sol.cost), int(sol.iterations)))
     if croc is None:
         peer = ("Crocoddyl is not installed here, so only the example's printed cost is "
                 "compared; with `pip install crocoddyl==3.2.1 pin==4.0.0` (Pinocchio 4.1 "
@@ -187,7 +186,7 @@ def run(out_dir: pathlib.Path, progress: Callable[[str], None]) -> str:
                 "and checks both costs, and `experiments/trajopt.py` times both.")
     else:
         check("toolkit", "Crocoddyl's reach", "final cost ≤ 1.01 × Crocoddyl FDDP's (its "
-              "default start)", "optim.solve", "peer", ours["default"][0] / croc[0] - 1, 0.01)
+              "default start)", "optim.solve", "peer", float(sol.cost) / croc[0] - 1, 0.01)
         peer = (f"Crocoddyl FDDP on the same problem, same run: {croc[0]:.10f} "
                 f"({croc[1]} iterations).")
     table = "\n".join(f"| {r['simulator']} | {r['dt']:g} | {'K' if r['feedback'] else 'open'} | "
@@ -200,8 +199,8 @@ semi-implicit Euler), solved by `optim.solve` (box-DDP on the analytical derivat
 forward dynamics, tolerance d₁ < {TOL:g}):
 
 from Crocoddyl's default start (every state the neutral configuration at rest, zero torques:
-an infeasible guess, closed by multiple shooting) in {ours['default'][1]} iterations to the
-final cost {ours['default'][0]:.10f}; the example prints {PUBLISHED_COST}. {peer}
+an infeasible guess, closed by multiple shooting) in {int(sol.iterations)} iterations to the
+final cost {float(sol.cost):.10f}; the example prints {PUBLISHED_COST}. {peer}
 The gradient of the optimal cost with respect to the target (envelope theorem,
 `optim.cost_gradient`) agrees with central differences of re-solved costs to {grad_err:.1e}
 (relative).
