@@ -67,6 +67,7 @@ jax.config.update("jax_enable_x64", True)  # float64 and float32 are both benchm
 
 from lietorch_cartan import dynamics  # noqa: E402
 from lietorch_cartan.benchmark import bind, device_profile, machine, measure  # noqa: E402
+from lietorch_cartan.dynamics import kernel_cost, unrolled_function  # noqa: E402
 from lietorch_cartan.models import configuration, load_example_robot  # noqa: E402
 
 FLOOR = "jax-dispatch-floor"  # not a peer: the cost of any jitted call with these arguments
@@ -154,24 +155,12 @@ class AutoDiff:
     name = "jax-jacfwd"
 
     def __init__(self, model):
-        from lietorch_cartan.dynamics._fast import functions
-        from lietorch_cartan.dynamics._fast.engine import engine_for
-
-        eng = engine_for(model, dynamics.DEFAULT_GRAVITY, "xla")
-
-        def unrolled(program):
-            return lambda *xs: eng.run(program, *(x[None] for x in xs))[0][0]
-
         def reference(fn):
             return lambda q, v, x: getattr(dynamics, fn)(model, q, v, x, impl="reference")
 
-        self.fns = {
-            "rnea_derivatives": {
-                self.name: reference("rnea"),
-                f"{self.name}-unrolled": unrolled(functions.rnea_program(eng.gravity))},
-            "forward_dynamics_derivatives": {
-                self.name: reference("forward_dynamics"),
-                f"{self.name}-unrolled": unrolled(functions.forward_dynamics_program(eng.gravity))}}
+        self.fns = {f"{fn}_derivatives": {self.name: reference(fn),
+                                          f"{self.name}-unrolled": unrolled_function(model, fn)}
+                    for fn in ("rnea", "forward_dynamics")}
 
     def calls(self, fn, dtype, args):
         if fn not in self.fns:
@@ -356,30 +345,6 @@ def card_limits(min_seconds: float, device_time: bool = False) -> dict:
             "over": "device time" if device_time else "wall time"}
 
 
-def program_cost(fn: str, model, dtype) -> dict:
-    """Operations (after constant folding, sin/cos counted as their ~25 operations) and the
-    fewest bytes (inputs read once, outputs written once) per sample of our kernel."""
-    from lietorch_cartan.dynamics._fast import functions as k
-    from lietorch_cartan.dynamics._fast.codegen import kernel_source
-    from lietorch_cartan.dynamics._fast.tree import tree_from_model
-
-    g = (0.0, 0.0, -9.81)
-    fixed = 6 if model.topology.multi_dof else 0  # a free root's base: columns from M
-    prog = {"rnea": k.rnea_program(g), "mass_matrix": k.mass_matrix_program(),
-            "forward_dynamics": k.forward_dynamics_program(g),
-            "rnea_derivatives": k.rnea_jacobian_program(g, False, fixed),
-            "forward_dynamics_derivatives": k.forward_dynamics_jacobian_program(g, False, fixed)}[fn]
-    if model.topology.multi_dof:  # the kernels run the fixed-base chart (`dynamics.api`)
-        from lietorch_cartan.dynamics.api import _kernel_model
-
-        model = _kernel_model(model)
-    tree = tree_from_model(model)
-    src, count = kernel_source(prog, tree, dtype, "k")
-    trig = src.count("sin_v(t") + src.count("cos_v(t")
-    rows = sum(prog.in_rows(tree)) + sum(int(np.prod(s)) for s in prog.out_shapes(tree))
-    return {"ops": count + 25 * trig, "bytes": rows * np.dtype(dtype).itemsize}
-
-
 def compile_times(robot: str, batch: int) -> dict:
     """First-call times of jit(rnea) on the reference and on the kernels (empty
     kernel cache, each in a fresh process (so nothing is cached in memory either)."""
@@ -487,7 +452,7 @@ def run(cfg: dict, progress_file: pathlib.Path | None = None) -> dict:
         model = load_robot(robot)[0]
         for fn in cfg["functions"]:
             for dtype_name in cfg["dtypes"]:
-                costs[f"{robot}/{fn}/{dtype_name}"] = program_cost(fn, model, np.dtype(dtype_name))
+                costs[f"{robot}/{fn}/{dtype_name}"] = kernel_cost(model, fn, np.dtype(dtype_name))
     comp = [compile_times(r, 64) for r in cfg.get("compile_robots", [])]
     info["loadavg_end"] = os.getloadavg()
     return {"machine": info, "config": cfg, "rows": rows, "costs": costs, "compile": comp}

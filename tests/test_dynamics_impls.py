@@ -435,6 +435,27 @@ def load_experiment(name: str):
     return module
 
 
+def test_kernel_info():
+    """`unrolled_function` is the kernel's program under JAX's own AD: its values and
+    ``jacfwd`` equal the reference and the derivative kernels; `kernel_cost` counts bytes
+    per dtype; unknown functions are named."""
+    model = _random_tree(1)
+    q, qd, qdd = (x[0] for x in states(6, 1, 1))
+    for fn in ("rnea", "forward_dynamics"):
+        f = dynamics.unrolled_function(model, fn)
+        ref = getattr(dynamics, fn)(model, q, qd, qdd, impl="reference")
+        assert rel(f(q, qd, qdd), ref) < TOL
+        jac = jax.jacfwd(f, argnums=(0, 1))(q, qd, qdd)
+        exact = getattr(dynamics, f"{fn}_derivatives")(model, q, qd, qdd, impl="reference")
+        assert all(rel(a, b) < 1e-10 for a, b in zip(jac, exact))
+    c64, c32 = (dynamics.kernel_cost(model, "mass_matrix", d) for d in (np.float64, np.float32))
+    assert c64["ops"] == c32["ops"] > 0 and c64["bytes"] == 2 * c32["bytes"] == 8 * (6 + 36)
+    with pytest.raises(ValueError, match="'crba' unknown"):
+        dynamics.kernel_cost(model, "crba")
+    with pytest.raises(ValueError, match="'mass_matrix' unsupported"):
+        dynamics.unrolled_function(model, "mass_matrix")
+
+
 def test_benchmark_harness_smoke(tmp_path):
     """experiments/bench_dynamics.py end to end on a tiny configuration."""
     bench = load_experiment("bench_dynamics")
@@ -446,7 +467,8 @@ def test_benchmark_harness_smoke(tmp_path):
     impls = {(r["function"], r["impl"]) for r in res["rows"]}
     assert {("rnea", "ours-native"), ("rnea", "ours-native-vmap"), ("rnea", f"pinocchio-{os.cpu_count()}t"), ("rnea", "mujoco"),
             ("rnea_derivatives", "pinocchio"), ("rnea_derivatives", "jax-jacfwd"),
-            ("rnea", bench.FLOOR)} <= impls
+            ("rnea_derivatives", "jax-jacfwd-unrolled"), ("rnea", bench.FLOOR)} <= impls
+    assert res["costs"]["ur5/rnea/float64"]["bytes"] == 4 * 6 * 8  # q, qd, qdd in, tau out
     md = bench.markdown(res)
     assert "ours/mujoco" in md and "ur5 | rnea | float64 | 3" in md
     assert "ours/jax-jacfwd" in md and f"ours/{bench.FLOOR}" not in md  # the floor is no peer
