@@ -63,14 +63,8 @@ def _say(msg: str) -> None:
 
 
 def build_problem(model, cfg: dict, robot: dict) -> optim.Problem:
-    w = cfg["weights"]
-    place = optim.frame_placement(model, robot["frame"])
-    return optim.Problem(
-        model, cfg["horizon"], cfg["dt"],
-        running=[optim.Residual(place, w["placement"]),
-                 optim.Residual(optim.state_error(model=model), w["state"]),
-                 optim.Residual(optim.control_error(), w["control"])],
-        terminal=[optim.Residual(place, w["terminal"])])
+    return optim.reach_problem(model, robot["frame"], horizon=cfg["horizon"], dt=cfg["dt"],
+                               weights=cfg["weights"])
 
 
 EFFORTS = ("torque", "joint_acceleration", "frame_acceleration", "curve_tracking")

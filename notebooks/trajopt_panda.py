@@ -11,8 +11,8 @@
 #
 # The Franka Panda of `example-robot-data` (7 arm joints, 2 finger slides) starts at rest in
 # its SRDF `default` configuration and moves its `panda_hand_tcp` frame to a pose 20 cm
-# away (same orientation) in 0.5 s: Crocoddyl's reaching costs (`optim.frame_placement`:
-# the log of the SE(3) pose error; state and control regularisation), semi-implicit Euler
+# away (same orientation) in 0.5 s: Crocoddyl's reach (`optim.reach_problem`: the log of the
+# SE(3) pose error, `optim.frame_placement`; state and control regularisation), semi-implicit Euler
 # at dt = 10 ms, and Franka's torque limits (87 N·m on joints 1–4, 12 N·m on 5–7; 20 N on
 # the fingers) as the box, which the solution meets exactly. The torques are then played open loop in MuJoCo C from the same state.
 # `progress=True` shows the solver's iterations (a tqdm bar; silent under `jax.vmap`), and
@@ -44,12 +44,10 @@ start = frame_pose(panda, q0, FRAME)
 target = SE3(start.rotation, start.translation + jnp.array([0.1, 0.15, -0.08]))
 limit = np.array([87.0] * 4 + [12.0] * 3 + [20.0] * 2)
 
-place = optim.frame_placement(panda, FRAME)
-problem = optim.Problem(
-    panda, T, DT,
-    running=[optim.Residual(place, 1.0), optim.Residual(optim.state_error(), 0.1),
-             optim.Residual(optim.control_error(), 1e-3)],
-    terminal=[optim.Residual(place, 1e3)], u_lower=-limit, u_upper=limit)
+problem = optim.reach_problem(
+    panda, FRAME, horizon=T, dt=DT,
+    weights=dict(placement=1.0, state=0.1, control=1e-3, terminal=1e3),
+    u_lower=-limit, u_upper=limit)
 sol = optim.solve(problem, x0, dict(target=target, x_ref=x0), progress=True)
 print(f"converged {bool(sol.converged)} after {int(sol.iterations)} iterations, "
       f"cost {float(sol.cost):.6f}")

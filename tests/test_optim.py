@@ -229,6 +229,30 @@ def test_vmap_over_problems_matches_one_by_one(problem):
         assert np.all(np.abs(np.asarray(batched.u[i])) <= np.asarray(b))
 
 
+def test_reach_problem_is_crocoddyls_reach(arm):
+    """`optim.reach_problem`: the placement, state and control terms and the terminal
+    placement with their weights (the total cost of random trajectories equals the problem
+    written term by term), options passed to `Problem`, missing weights named."""
+    w = dict(placement=2.0, state=0.3, control=0.05, terminal=70.0)
+    reach = optim.reach_problem(arm, "tip", horizon=T, dt=DT, weights=w, gravity=GRAVITY,
+                                u_upper=5.0)
+    tip = optim.frame_placement(arm, "tip")
+    by_hand = optim.Problem(
+        arm, T, DT, gravity=GRAVITY,
+        running=[optim.Residual(tip, 2.0), optim.Residual(optim.state_error(model=arm), 0.3),
+                 optim.Residual(optim.control_error(), 0.05)],
+        terminal=[optim.Residual(tip, 70.0)])
+    rng = np.random.default_rng(3)
+    xs, us = rng.normal(size=(T + 1, 4)), rng.normal(size=(T, 2))
+    p = _params(*TARGET, X0)
+    assert reach.total_cost(xs, us, p) == pytest.approx(float(by_hand.total_cost(xs, us, p)),
+                                                        rel=1e-14)
+    assert np.all(reach.u_upper == 5.0) and reach.gravity == GRAVITY
+    with pytest.raises(ValueError, match=r"weights lack \['terminal'\]"):
+        optim.reach_problem(arm, "tip", horizon=T, dt=DT,
+                            weights=dict(placement=1, state=1, control=1))
+
+
 def test_bad_inputs_raise(arm, problem):
     tip = optim.frame_placement(arm, "tip")
     with pytest.raises(ValueError, match="integrator"):

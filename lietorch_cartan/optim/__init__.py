@@ -15,13 +15,14 @@ from lietorch_cartan.optim.mpc import ClosedLoop, mpc, shift
 from lietorch_cartan.optim.problem import (Cost, Equality, Inequality, PerStep, Problem,
                                            Residual, control_error, frame_acceleration,
                                            frame_placement, joint_acceleration,
-                                           position_limits, state_error,
+                                           position_limits, reach_problem, state_error,
                                            stationary_curve_path, velocity_limits)
 from lietorch_cartan.optim.sensitivity import control_sensitivity, cost_gradient
 
 __all__ = ["ClosedLoop", "ConstrainedLog", "ConstrainedSolution", "Cost", "DirectLog",
-           "DirectSolution", "Equality", "Inequality", "Log", "Multipliers", "PerStep", "Problem",
-           "Residual", "Solution", "box_qp", "control_error", "control_sensitivity",
-           "cost_gradient", "frame_acceleration", "frame_placement", "joint_acceleration",
-           "mpc", "position_limits", "shift", "solve", "solve_constrained", "solve_direct",
-           "spline_basis", "state_error", "stationary_curve_path", "velocity_limits"]
+           "DirectSolution", "Equality", "Inequality", "Log", "Multipliers", "PerStep",
+           "Problem", "Residual", "Solution", "box_qp", "control_error", "control_sensitivity",
+           "cost_gradient", "frame_acceleration", "frame_placement", "joint_acceleration", "mpc",
+           "position_limits", "reach_problem", "shift", "solve", "solve_constrained",
+           "solve_direct", "spline_basis", "state_error", "stationary_curve_path",
+           "velocity_limits"]

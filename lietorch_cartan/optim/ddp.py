@@ -186,34 +186,43 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
     k = Q_uu⁻¹Q_u, K = Q_uu⁻¹Q_ux without the QP."""
     fx, fu, (_, lx, lu, lxx, lux, luu), term = lin
     _, Vx, _, Vxx, _, _ = term
-    eye_x = jnp.eye(problem.nx, dtype=us.dtype)
-    eye_u = jnp.eye(problem.nu, dtype=us.dtype)
+    nx = problem.nx
+    eye_x = jnp.eye(nx, dtype=us.dtype)
+    # the stage models on z = (x, u): F = [Fₓ Fᵤ] (T, nx, nz), ℓ_z (T, nz), ℓ_zz + μ on uu
+    F = jnp.concatenate([fx, fu], axis=2)
+    lz = jnp.concatenate([lx, lu], axis=1)
+    lzz = jnp.concatenate([jnp.concatenate([lxx, jnp.swapaxes(lux, 1, 2)], axis=2),
+                           jnp.concatenate([lux, luu + reg * jnp.eye(problem.nu, dtype=us.dtype)],
+                                           axis=2)], axis=1)
     Vxx = Vxx + reg * eye_x
     Vx_T, Vxx_f_T = Vx, None
     if gaps is not None:
         Vxx_f_T = Vxx @ gaps[-1]
         Vx_T = Vx + Vxx_f_T  # at the rolled-out terminal state
 
-    def body(carry, z):
+    def body(carry, z):  # few, larger products: XLA:CPU's time here is per operation
         Vx, Vxx, lam = carry
-        fx, fu, lx, lu, lxx, lux, luu, u, f = z
-        grad, lam = lu + fu.T @ lam, lx + fx.T @ lam
-        Qx, Qu = lx + fx.T @ Vx, lu + fu.T @ Vx
-        Vxx_fx = Vxx @ fx
-        Qxx, Qux = lxx + fx.T @ Vxx_fx, lux + fu.T @ Vxx_fx
-        Quu = luu + fu.T @ Vxx @ fu + reg * eye_u
+        F, lz, lzz, u, f = z
+        g = lz[:, None] + F.T @ jnp.stack([Vx, lam], axis=1)  # (Q_z, ∂J/∂z)
+        Qz, lam, grad = g[:, 0], g[:nx, 1], g[nx:, 1]
+        Qzz = lzz + F.T @ (Vxx @ F)
+        Qx, Qu, Qxx, Qux, Quu = Qz[:nx], Qz[nx:], Qzz[:nx, :nx], Qzz[nx:, :nx], Qzz[nx:, nx:]
         if boxed:
             d, free, L = box_qp(Quu, Qu, lo - u, hi - u)
             k = -d
             K = jax.scipy.linalg.cho_solve((L, True), jnp.where(free[:, None], Qux, 0.0))
-        else:
-            L = jnp.linalg.cholesky(Quu)
-            k = jax.scipy.linalg.cho_solve((L, True), Qu)
-            K = jax.scipy.linalg.cho_solve((L, True), Qux)
-        Vx = Qx - K.T @ Qu - Qux.T @ k + K.T @ (Quu @ k)
-        Vxx = Qxx - K.T @ Qux - Qux.T @ K + K.T @ Quu @ K
+            Vx = Qx - K.T @ Qu - Qux.T @ k + K.T @ (Quu @ k)
+            Vxx = Qxx - K.T @ Qux - Qux.T @ K + K.T @ Quu @ K
+            d1, d2 = Qu @ k, -k @ Quu @ k
+        else:  # k = Q_uu⁻¹Q_u, K = Q_uu⁻¹Q_ux: V = Q_x − Q_uxᵀk, Vₓₓ = Q_xx − Q_uxᵀK
+            kK = jax.scipy.linalg.cho_solve((jnp.linalg.cholesky(Quu), True),
+                                            jnp.concatenate([Qu[:, None], Qux], axis=1))
+            k, K = kK[:, 0], kK[:, 1:]
+            V = jnp.concatenate([Qx[:, None], Qxx], axis=1) - Qux.T @ kK
+            Vx, Vxx = V[:, 0], V[:, 1:]
+            d1 = Qu @ k
+            d2 = -d1
         Vxx = 0.5 * (Vxx + Vxx.T) + reg * eye_x
-        d1, d2 = Qu @ k, -k @ Quu @ k
         if gaps is None:
             return (Vx, Vxx, lam), (k, K, d1, d2, grad)
         Vxx_f = Vxx @ f
@@ -222,7 +231,7 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
 
     f = None if gaps is None else gaps[:-1]
     _, (k, K, d1, d2, grad, *Vxx_f) = jax.lax.scan(
-        body, (Vx_T, Vxx, Vx), (fx, fu, lx, lu, lxx, lux, luu, us, f), reverse=True)
+        body, (Vx_T, Vxx, Vx), (F, lz, lzz, us, f), reverse=True)
     ok = jnp.all(jnp.isfinite(k)) & jnp.all(jnp.isfinite(K))
     d1 = jnp.sum(d1)
     if gaps is None:

@@ -185,22 +185,35 @@ def _sample_poses(curve, t):
     return jax.vmap(lambda s: curve(s)[0])(t)
 
 
+def _linear_residual(fn: Callable, block: str) -> Callable:
+    """``fn`` with its Jacobian [I 0] (``block`` "x") or [0 I] ("u") as
+    ``value_and_jacobian`` (the wrap of `difference` has derivative 1 almost everywhere)."""
+    def value_and_jacobian(x, u, p):
+        nx, nu = x.shape[0], u.shape[0]
+        n, before = (nx, 0) if block == "x" else (nu, nx)
+        J = jnp.eye(n, nx + nu, before, dtype=x.dtype)
+        return fn(x, u, p), J
+
+    fn.value_and_jacobian = value_and_jacobian
+    return fn
+
+
 def state_error(reference: str = "x_ref", model: Model | None = None) -> Callable:
     """Residual x − p[reference] (2·nv,), or with the ``model`` x ⊖ p[reference], the
     continuous joints' angle differences wrapped into [−π, π] (Crocoddyl's
     ``ResidualModelState``, whose continuous joints live on the circle; the cost is
     continuous where the wrap jumps)."""
     if model is None:
-        return lambda x, u, p: x - p[reference]
-    return lambda x, u, p: difference(model, x, p[reference])
+        return _linear_residual(lambda x, u, p: x - p[reference], "x")
+    return _linear_residual(lambda x, u, p: difference(model, x, p[reference]), "x")
 
 
 def control_error(reference: str | None = None) -> Callable:
     """Residual u − p[reference], or u when ``reference`` is None (Crocoddyl's
     ``ResidualModelControl``)."""
     if reference is None:
-        return lambda x, u, p: u
-    return lambda x, u, p: u - p[reference]
+        return _linear_residual(lambda x, u, p: u, "u")
+    return _linear_residual(lambda x, u, p: u - p[reference], "u")
 
 
 def joint_acceleration(model: Model, gravity=DEFAULT_GRAVITY) -> Callable:
@@ -355,6 +368,28 @@ class Problem:
         steps = jnp.arange(self.horizon)
         run = jax.vmap(self.running_cost, (0, 0, None, 0))(xs[:-1], us, p, steps)
         return jnp.sum(run) + self.terminal_cost(xs[-1], p)
+
+
+REACH_WEIGHTS = ("placement", "state", "control", "terminal")
+
+
+def reach_problem(model: Model, frame: str, *, horizon: int, dt: float, weights: dict,
+                  **options) -> Problem:
+    """Crocoddyl's ``arm_manipulation_fwddyn`` reach (the problem
+    `groundtruth.crocoddyl_reach` builds in Crocoddyl): running
+    w_p·½‖log(G_t⁻¹G)‖² + w_x·½‖x − x_ref‖² + w_u·½‖u‖² (×dt), terminal w_T·½‖log(G_t⁻¹G)‖²,
+    with ``weights`` keys placement, state, control, terminal, G the pose of ``frame``;
+    parameters ``target`` (SE3) and ``x_ref`` (2·nv,). ``options`` go to :class:`Problem`
+    (integrator, torque box, constraints)."""
+    missing = [k for k in REACH_WEIGHTS if k not in weights]
+    if missing:
+        raise ValueError(f"reach_problem: weights lack {missing} (needs {REACH_WEIGHTS})")
+    place = frame_placement(model, frame)
+    return Problem(model, horizon, dt,
+                   running=[Residual(place, weights["placement"]),
+                            Residual(state_error(model=model), weights["state"]),
+                            Residual(control_error(), weights["control"])],
+                   terminal=[Residual(place, weights["terminal"])], **options)
 
 
 def _constraint_values(terms, x, u, p):

@@ -32,16 +32,9 @@ FINE_DT = 1e-3
 
 
 def reach(model) -> optim.Problem:
-    """The example's problem: running w_p·½‖log(G_t⁻¹G)‖² + w_x·½‖x − x0‖² + w_u·½‖u‖²
-    (×dt), terminal w_T·½‖log(G_t⁻¹G)‖², semi-implicit Euler (Crocoddyl's
+    """The example's problem (`optim.reach_problem`, semi-implicit Euler as Crocoddyl's
     ``IntegratedActionModelEuler``)."""
-    place = optim.frame_placement(model, FRAME)
-    return optim.Problem(
-        model, HORIZON, DT,
-        running=[optim.Residual(place, WEIGHTS["placement"]),
-                 optim.Residual(optim.state_error(model=model), WEIGHTS["state"]),
-                 optim.Residual(optim.control_error(), WEIGHTS["control"])],
-        terminal=[optim.Residual(place, WEIGHTS["terminal"])])
+    return optim.reach_problem(model, FRAME, horizon=HORIZON, dt=DT, weights=WEIGHTS)
 
 
 def _params(target, x0):
