@@ -321,25 +321,10 @@ def run_crocoddyl(model, urdf: str, robot: dict, cfg: dict, x0, tgts, ours) -> d
         _say(f"crocoddyl not available ({e}); skipped")
         return None
     pm = pin.buildModelFromUrdf(urdf)
-    iq, nqj, iv = robots.pinocchio_indices(model, pm)
-    nv = model.nv
-
-    def to_pin(x):
-        q = np.zeros(pm.nq)
-        for j in range(nv):
-            if nqj[j] == 2:
-                q[iq[j]], q[iq[j] + 1] = np.cos(x[j]), np.sin(x[j])
-            else:
-                q[iq[j]] = x[j]
-        v = np.zeros(pm.nv)
-        v[iv] = x[nv:]
-        return np.concatenate([q, v])
-
-    def from_pin(x):
-        q = [np.arctan2(x[iq[j] + 1], x[iq[j]]) if nqj[j] == 2 else x[iq[j]] for j in range(nv)]
-        return np.concatenate([q, x[pm.nq:][iv]])
-
-    x0p = to_pin(np.asarray(x0))
+    to_pin = lambda x: G.pinocchio_state(model, pm, x)  # noqa: E731
+    from_pin = lambda x: G.state_from_pinocchio(model, pm, x)  # noqa: E731
+    x0p = to_pin(x0)
+    nv, iv = model.nv, robots.pinocchio_indices(model, pm)[2]
 
     def problem(target):
         return G.crocoddyl_reach(model, pm, frame=robot["frame"], x0=x0, target=target,

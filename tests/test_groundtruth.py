@@ -264,3 +264,34 @@ def test_compare_reports_nonfinite_samples_instead_of_folding_them_in(monkeypatc
     assert np.isfinite(r["final"]["toolkit_float64"]["q_max"])
     assert r["final"]["toolkit_float64"]["q_max"] <= 1e-12  # the other two samples
     assert "**1** (first: sample 1 at step 7)" in G.summary_table([r])
+
+
+@pytest.mark.parametrize("robot, frame", [("kinova", "j2s6s200_end_effector"),
+                                          ("solo12", "FR_FOOT")])
+def test_pinocchio_state_round_trip(robot, frame):
+    """`pinocchio_state` / `state_from_pinocchio` on continuous joints (Kinova: cos, sin) and
+    a free flyer (Solo-12: quaternion x, y, z, w): Pinocchio's kinematics of the converted
+    state puts the frame where ours does, and the inverse recovers x."""
+    import pinocchio as pin
+
+    from lietorch_cartan.kinematics import frame_pose
+    from lietorch_cartan.models import configuration, robots
+
+    floating = robot == "solo12"
+    model = robots.load_example_robot(robot, floating_base=floating)
+    urdf = str(robots.example_robot_urdf(robot))
+    pm = (pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer()) if floating
+          else pin.buildModelFromUrdf(urdf))
+    q = np.asarray(configuration.random_configuration(model, jax.random.PRNGKey(0)))
+    x = np.concatenate([q, np.random.default_rng(0).normal(size=model.nv)])
+    xp = G.pinocchio_state(model, pm, x)
+    assert xp.shape == (pm.nq + pm.nv,)
+    assert np.max(np.abs(G.state_from_pinocchio(model, pm, xp) - x)) < 1e-14
+    data = pm.createData()
+    pin.framesForwardKinematics(pm, data, xp[:pm.nq])
+    ref = data.oMf[pm.getFrameId(frame)]
+    ours = frame_pose(model, q, frame)
+    assert np.max(np.abs(np.asarray(ours.translation) - ref.translation)) < 1e-12
+    assert np.max(np.abs(np.asarray(ours.rotation.as_matrix()) - ref.rotation)) < 1e-12
+    with pytest.raises(ValueError, match="x must have shape"):
+        G.pinocchio_state(model, pm, x[:-1])

@@ -36,7 +36,7 @@ from mujoco import mjx
 from mujoco import rollout as mj_rollout_module
 
 from lietorch_cartan import dynamics
-from lietorch_cartan.models import configuration
+from lietorch_cartan.models import MULTI_DOF, configuration
 from lietorch_cartan.models.robots import (mujoco_dof_index, mujoco_qpos_index,
                                            pinocchio_configuration, pinocchio_indices)
 from lietorch_cartan.groundtruth.harness import GroundTruth
@@ -109,6 +109,34 @@ def toolkit_dynamics(gt: GroundTruth, q, qd, tau, qdd, dtype=None, impl: str = "
 
 
 # -- Crocoddyl -------------------------------------------------------------------------------
+def pinocchio_state(model, pin_model, x) -> np.ndarray:
+    """Pinocchio's state (q_pin, v_pin) (pin nq + nv,) of ``model``'s x = (q, q̇) (nq + nv,):
+    (cos, sin) for continuous joints, quaternions (x, y, z, w), velocities reordered
+    (`models.pinocchio_configuration`, `models.pinocchio_indices`)."""
+    x = np.asarray(x, np.float64)
+    if x.shape != (model.nq + model.nv,):
+        raise ValueError(f"x must have shape ({model.nq + model.nv},) (q, qd), got {x.shape}")
+    _, _, iv = pinocchio_indices(model, pin_model)
+    v = np.zeros(pin_model.nv)
+    v[iv] = x[model.nq:]
+    return np.concatenate([pinocchio_configuration(model, pin_model, x[:model.nq]), v])
+
+
+def state_from_pinocchio(model, pin_model, xp) -> np.ndarray:
+    """The inverse of `pinocchio_state`: ``model``'s x (nq + nv,) from Pinocchio's
+    (q_pin, v_pin) (continuous joints' angle atan2(sin, cos))."""
+    xp = np.asarray(xp, np.float64)
+    if xp.shape != (pin_model.nq + pin_model.nv,):
+        raise ValueError(f"xp must have shape ({pin_model.nq + pin_model.nv},), got {xp.shape}")
+    idx_q, nq_j, iv = pinocchio_indices(model, pin_model)
+    q = np.zeros(model.nq)
+    for (_, kind, _, qs), iq, n in zip(model.topology.joint_units, idx_q, nq_j):
+        y = xp[iq:iq + n]
+        q[qs] = (np.concatenate([y[:-4], y[-1:], y[-4:-1]]) if kind in MULTI_DOF  # xyzw → wxyz
+                 else np.arctan2(y[1], y[0]) if n == 2 else y[0])
+    return np.concatenate([q, xp[pin_model.nq:][iv]])
+
+
 def crocoddyl_reach(model, pin_model, *, frame: str, x0, target, weights: dict, horizon: int,
                     dt: float):
     """Crocoddyl's ``arm_manipulation_fwddyn`` problem (a ``crocoddyl.ShootingProblem``) on
@@ -121,12 +149,7 @@ def crocoddyl_reach(model, pin_model, *, frame: str, x0, target, weights: dict, 
     import crocoddyl
     import pinocchio as pin
 
-    nv = model.nv
-    x0 = np.asarray(x0, np.float64)
-    _, _, iv = pinocchio_indices(model, pin_model)
-    v0 = np.zeros(pin_model.nv)
-    v0[iv] = x0[nv:]
-    x0p = np.concatenate([pinocchio_configuration(model, pin_model, x0[:nv]), v0])
+    x0p = pinocchio_state(model, pin_model, x0)
     state = crocoddyl.StateMultibody(pin_model)
     actuation = crocoddyl.ActuationModelFull(state)
     place = crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelFramePlacement(
