@@ -602,3 +602,36 @@ def test_configuration_maps_take_leading_batch_axes(ball_robot):
     assert jq.shape == jv.shape == (2, 3, model.nv, model.nv)
     with pytest.raises(ValueError, match="integrate: batch shapes do not broadcast"):
         C.integrate(model, q, v[:, :2])
+
+
+def _dot_precisions(jaxpr) -> list:
+    """The precision of every dot_general in ``jaxpr`` and its sub-jaxprs."""
+    found = []
+    for eqn in jaxpr.eqns:
+        if eqn.primitive.name == "dot_general":
+            found.append(eqn.params["precision"])
+        for sub in jax.extend.core.jaxprs_in_params(eqn.params):
+            found += _dot_precisions(sub)
+    return found
+
+
+@pytest.mark.parametrize("impl", ["xla", "reference"])
+def test_products_around_the_kernels_ask_for_full_precision(ball_robot, impl):
+    """The matrix products of the dynamics (the ball joints' chart maps, the free root's
+    Jacobian corrections, the kernels' tangent maps, the CRBA's subtree sums, ABA's
+    adjoints) ask for HIGHEST precision: on a GPU a
+    float32 dot of default precision is TF32 (the H200 gave a ball tree's xla float32 mass
+    matrix 1.9e-4 off against 4.5e-8 on the CPU). Traced in float32, values and first
+    derivatives."""
+    model = ball_robot[0].astype(jnp.float32)
+    q = C.random_configuration(model, jax.random.PRNGKey(0))
+    v = jnp.ones(model.nv, jnp.float32)
+    calls = {"mass_matrix": lambda q, v: dynamics.mass_matrix(model, q, impl=impl),
+             "rnea": lambda q, v: dynamics.rnea(model, q, v, v, impl=impl),
+             "forward_dynamics": lambda q, v: dynamics.forward_dynamics(model, q, v, v, impl=impl)}
+    full = (jax.lax.Precision.HIGHEST, jax.lax.Precision.HIGHEST)
+    for name, f in calls.items():
+        for program in (f, lambda q, v, f=f: jax.jvp(f, (q, v), (q, v))):
+            found = _dot_precisions(jax.make_jaxpr(program)(q, v).jaxpr)
+            assert not [p for p in found if p != full], name
+            assert found or (impl, name) == ("reference", "rnea")  # the walk sees the dots

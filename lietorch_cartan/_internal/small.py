@@ -4,9 +4,15 @@
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 
 from lietorch_cartan.groups._quaternion import cross  # noqa: F401  (re-exported)
+
+# for the dot_generals that remain (matrix products around the kernels): float32 products in
+# full float32 on GPUs, whose default precision for float32 dots is TF32 (~1e-4 relative,
+# measured on an H200: the xla mass matrix of a ball-jointed tree 1.9e-4 off)
+HIGHEST = jax.lax.Precision.HIGHEST
 
 
 def matvec(A, x):

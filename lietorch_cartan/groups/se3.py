@@ -176,7 +176,7 @@ class SE3(LieGroup):
     def adjoint(self):
         """Ad (..., 6, 6) = [[R, 0], [t× R, R]] in (ω, v) order."""
         R = self.rotation.as_matrix()
-        TR = hat3(self.translation) @ R
+        TR = jnp.matmul(hat3(self.translation), R, precision=jax.lax.Precision.HIGHEST)
         return _blocks(R, jnp.zeros_like(TR), TR, jnp.broadcast_to(R, TR.shape))
 
     @jit_method

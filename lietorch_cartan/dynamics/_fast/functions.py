@@ -25,6 +25,7 @@ import jax
 import jax.numpy as jnp
 from jax.custom_derivatives import SymbolicZero
 
+from lietorch_cartan._internal.small import HIGHEST
 from lietorch_cartan.dynamics._fast import algorithms as alg
 from lietorch_cartan.dynamics._fast.dual import primal, seed, tangent
 from lietorch_cartan.dynamics._fast.engine import Engine
@@ -189,7 +190,7 @@ def functions(eng: Engine) -> dict:
     def regressor_times(primals, x, dpi):
         """Y(q, q̇, x) dπ with the primals' q, q̇ and gravity (N, n)."""
         Y = regressor(*primals[:2], x, *primals[4:])[0]
-        return jnp.einsum("sik,sk->si", Y, dpi)
+        return jnp.einsum("sik,sk->si", Y, dpi, precision=HIGHEST)
 
     def with_jacobians(program, jacobians, inertia_tangent, what, tangent_needs_jacobians):
         """f(q, qd, x[, π][, g]) = program's output, differentiated by the ``jacobians``
@@ -209,7 +210,7 @@ def functions(eng: Engine) -> dict:
                 y, *J = jacobians(*primals)
             else:
                 y, J = eng.run(program, *primals)[0], []
-            dy = [jnp.einsum("sij,sj->si", Ji, ti)
+            dy = [jnp.einsum("sij,sj->si", Ji, ti, precision=HIGHEST)
                   for Ji, ti, a in zip(J, tangents, active) if a]
             if pi and active[3]:
                 dy.append(inertia_tangent(primals, y, J, tangents[3]))
@@ -222,7 +223,8 @@ def functions(eng: Engine) -> dict:
                                lambda p, y, J, dpi: regressor_times(p, p[2], dpi), "rnea", False),
         "forward_dynamics": with_jacobians(
             forward_dynamics_program(g, pi), aba_jac,
-            lambda p, y, J, dpi: -jnp.einsum("sij,sj->si", J[2], regressor_times(p, y, dpi)),
+            lambda p, y, J, dpi: -jnp.einsum("sij,sj->si", J[2], regressor_times(p, y, dpi),
+                                    precision=HIGHEST),
             "forward_dynamics", True),
         "mass_matrix": kernel(mass_matrix_program(pi), "mass_matrix"),
         "rnea_jacobians": rnea_jac,
