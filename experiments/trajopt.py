@@ -227,12 +227,14 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     one = jax.block_until_ready(solve(x0, params(tgts[0])))
     first = time.perf_counter() - t
     one, t_one = _timed(lambda: solve(x0, params(tgts[0])), cfg["repeats"])
+    _say(f"one solve: first call {first:.1f} s, then {t_one * 1e3:.1f} ms; the batch of {len(tgts)}")
     batched = jax.vmap(solve, (None, 0))
     p_all = jax.vmap(params)(jnp.asarray(tgts))
     t = time.perf_counter()
     jax.block_until_ready(batched(x0, p_all))
     first_batch = time.perf_counter() - t
     many, t_batch = _timed(lambda: batched(x0, p_all), 1)
+    _say(f"batch: first call {first_batch:.1f} s, then {t_batch:.2f} s; the default guess")
     # Crocoddyl's default guess: every state the neutral one (q = 0, q̇ = 0), zero torques;
     # multiple shooting from its gaps (x_init[0] ≠ x0 too)
     T, nv = problem.horizon, problem.nu
