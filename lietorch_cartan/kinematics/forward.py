@@ -101,8 +101,13 @@ def _subspaces_and_poses(model: Model, q):
 @jax.jit
 def spatial_motion_subspaces(model: Model, q):
     """Joint motion subspaces in world coordinates, spatial convention (nb, 6): (u, p × u)
-    for a rotation about the world axis u through the body origin p, (0, u) for a slide."""
-    return _subspaces_and_poses(model, q)[0]
+    for a rotation about the world axis u through the body origin p, (0, u) for a slide
+    (the rotation-matrix sweep the CRBA is built on; `frame_jacobian` takes the quaternion
+    sweep, ~4× faster under vmap, which rounds differently)."""
+    rot_w, pos_w = body_poses(model, q, "so3")
+    s_ang, s_lin = motion_subspace(model, pos_w.dtype)
+    u_ang, u_lin = matvec(rot_w, s_ang), matvec(rot_w, s_lin)
+    return jnp.concatenate([u_ang, cross(pos_w, u_ang) + u_lin], axis=-1)
 
 
 @functools.partial(jax.jit, static_argnames=("frame", "velocity"))
