@@ -88,14 +88,18 @@ def frame_poses(model: Model, q) -> SE3:
                          model.frame_translation.astype(dtype))
 
 
+def _world_subspaces(model: Model, act, rotation, pos_w):
+    """(u, p × u) / (0, u) (nb, 6) of the bodies' joint axes rotated by ``act(rotation, ·)``."""
+    s_ang, s_lin = motion_subspace(model, pos_w.dtype)
+    u_ang, u_lin = act(rotation, s_ang), act(rotation, s_lin)
+    return jnp.concatenate([u_ang, cross(pos_w, u_ang) + u_lin], axis=-1)
+
+
 def _subspaces_and_poses(model: Model, q):
     """(spatial motion subspaces (nb, 6), body quaternions (nb, 4), positions (nb, 3)) from
     one quaternion sweep (measured ~4× faster than the matrix one under vmap on CPU)."""
     quat, pos_w = body_poses(model, q, "su2")
-    act = get_representation("su2").act
-    s_ang, s_lin = motion_subspace(model, pos_w.dtype)
-    u_ang, u_lin = act(quat, s_ang), act(quat, s_lin)
-    return jnp.concatenate([u_ang, cross(pos_w, u_ang) + u_lin], axis=-1), quat, pos_w
+    return _world_subspaces(model, get_representation("su2").act, quat, pos_w), quat, pos_w
 
 
 @jax.jit
@@ -104,10 +108,7 @@ def spatial_motion_subspaces(model: Model, q):
     for a rotation about the world axis u through the body origin p, (0, u) for a slide
     (the rotation-matrix sweep the CRBA is built on; `frame_jacobian` takes the quaternion
     sweep, ~4× faster under vmap, which rounds differently)."""
-    rot_w, pos_w = body_poses(model, q, "so3")
-    s_ang, s_lin = motion_subspace(model, pos_w.dtype)
-    u_ang, u_lin = matvec(rot_w, s_ang), matvec(rot_w, s_lin)
-    return jnp.concatenate([u_ang, cross(pos_w, u_ang) + u_lin], axis=-1)
+    return _world_subspaces(model, matvec, *body_poses(model, q, "so3"))
 
 
 @functools.partial(jax.jit, static_argnames=("frame", "velocity"))
