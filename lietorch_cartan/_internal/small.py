@@ -15,6 +15,11 @@ from lietorch_cartan.groups._quaternion import cross  # noqa: F401  (re-exported
 HIGHEST = jax.lax.Precision.HIGHEST
 
 
+def full_matmul(A, B):
+    """A B by ``jnp.matmul`` in full precision (`HIGHEST`), for the larger products."""
+    return jnp.matmul(A, B, precision=HIGHEST)
+
+
 def matvec(A, x):
     """A x for (..., m, n) A and (..., n) x."""
     return jnp.sum(A * x[..., None, :], axis=-1)

@@ -74,7 +74,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lietorch_cartan._internal.small import HIGHEST
+from lietorch_cartan._internal.small import full_matmul, matvec
 from lietorch_cartan.dynamics import aba as _aba
 from lietorch_cartan.dynamics import crba as _crba
 from lietorch_cartan.dynamics import rnea as _rnea
@@ -297,16 +297,6 @@ def _chart_gravity(model: Model, g):
     return _ZERO_GRAVITY if _free_root(model) else g
 
 
-def _mm(A, B):
-    """A B in full precision (`_internal.small.HIGHEST`)."""
-    return jnp.matmul(A, B, precision=HIGHEST)
-
-
-def _mv(A, x):
-    """A x (..., m) for A (..., m, n), x (..., n), in full precision."""
-    return _mm(A, x[..., None])[..., 0]
-
-
 def _xyz_angles(R):
     """(a, b, c) (..., 3) with R = Rx(a) Ry(b) Rz(c) (..., 3, 3), near the identity."""
     return jnp.stack([jnp.arctan2(-R[..., 1, 2], R[..., 2, 2]),
@@ -377,7 +367,7 @@ def _chart_state(model: Model, q, qd, g, batch) -> _Chart:
         thd = jnp.linalg.solve(E, qd[..., vs, None])[..., 0]
         qd = qd.at[..., vs].set(thd)
         # c = Ė θ̇, the time derivative of E along θ̇ applied to θ̇ (the spin products at θ = 0)
-        c = c.at[..., vs].set(jax.jvp(lambda th: _mv(_chain_jacobian(th), thd),
+        c = c.at[..., vs].set(jax.jvp(lambda th: matvec(_chain_jacobian(th), thd),
                                       (theta,), (thd,))[1])
         Es.append(E)
     return _Chart(qc, qd, jnp.concatenate(placements, -1), g, jnp.stack(Es, -3), c)
@@ -388,7 +378,7 @@ def _chain_map(model: Model, st: _Chart, x, inverse: bool, transpose: bool):
     def one(k, b):
         E = st.E[..., k, :, :]
         E = jnp.swapaxes(E, -1, -2) if transpose else E
-        return jnp.linalg.solve(E, b[..., None])[..., 0] if inverse else _mv(E, b)
+        return jnp.linalg.solve(E, b[..., None])[..., 0] if inverse else matvec(E, b)
 
     x = jnp.broadcast_to(x, st.c.shape)
     for k, (_, vs, _) in enumerate(_balls(model)):
@@ -445,8 +435,8 @@ def _floating_rnea_jacobians(model: Model, dq, dv, M, g_base, qd):
     """The chart's (∂τ/∂q, ∂τ/∂v) → the free-root model's: the base is translation
     invariant, and rotating it by δ turns Rᵀg by g_b × δ (a base acceleration −g_b), so
     ∂τ/∂δ = −M[:, :3] ĝ_b; the velocity products: ∂τ/∂v −= M ∂c/∂v."""
-    dq = dq.at[..., :3].set(0.0).at[..., 3:6].set(-_mm(M[..., :, :3], hat3(g_base)))
-    return dq, dv.at[..., :6].add(-_mm(M[..., :, :6], _base_products_jacobian(model, qd)))
+    dq = dq.at[..., :3].set(0.0).at[..., 3:6].set(-full_matmul(M[..., :, :3], hat3(g_base)))
+    return dq, dv.at[..., :6].add(-full_matmul(M[..., :, :6], _base_products_jacobian(model, qd)))
 
 
 @jax.jit
@@ -546,7 +536,7 @@ def mass_matrix(model: Model, q, *, impl: str = "auto"):
         T = jnp.broadcast_to(jnp.eye(model.nv, dtype=dtype), M.shape)  # θ̇ = T v: E⁻¹ blocks
         for k, (_, vs, _) in enumerate(_balls(model)):
             T = T.at[..., vs, vs].set(jnp.linalg.inv(st.E[..., k, :, :]))
-        return _mm(_mm(jnp.swapaxes(T, -1, -2), M), T)
+        return full_matmul(full_matmul(jnp.swapaxes(T, -1, -2), M), T)
 
     @kernel.defjvp
     def _jvp(primals, tangents):  # the kernels have no ∂M; the reference's, any order

@@ -19,7 +19,8 @@ import jax.numpy as jnp
 from lietorch_cartan.dynamics.rnea import DEFAULT_GRAVITY, gravity_vector
 from lietorch_cartan.groups.base import hat3
 from lietorch_cartan.kinematics.forward import body_poses, spatial_motion_subspaces
-from lietorch_cartan._internal.small import HIGHEST, cross, matmul, matvec, transpose
+from lietorch_cartan._internal.small import (HIGHEST, cross, full_matmul, matmul, matvec,
+                                           transpose)
 from lietorch_cartan.models.model import Model, check_vector, state_dtype
 
 
@@ -41,9 +42,8 @@ def composite_inertial_parameters(model: Model, q):
     support = jnp.asarray(model.topology.support)
     m, h, i_o = world_inertial_parameters(model, q)
     s = support.astype(m.dtype)
-    full = dict(precision=HIGHEST)  # on GPUs a float32 dot is TF32 by default
-    return (jnp.matmul(s, m, **full), jnp.matmul(s, h, **full),
-            jnp.einsum("jk,kab->jab", s, i_o, **full))
+    return (full_matmul(s, m), full_matmul(s, h),  # full precision: TF32 on GPUs otherwise
+            jnp.einsum("jk,kab->jab", s, i_o, precision=HIGHEST))
 
 
 def spatial_inertia(m, h, i_o):
@@ -61,7 +61,7 @@ def mass_matrix(model: Model, q):
     S = spatial_motion_subspaces(model, q)
     F = matvec(spatial_inertia(*composite_inertial_parameters(model, q)), S)
     upper = jnp.where(jnp.asarray(model.topology.support),
-                      jnp.matmul(S, F.T, precision=HIGHEST), 0.0)
+                      full_matmul(S, F.T), 0.0)
     return upper + upper.T - jnp.diag(jnp.diag(upper))
 
 
