@@ -6,8 +6,8 @@ Usage: python experiments/mjx_groundtruth.py [configs/mjx_groundtruth.yaml] [--q
 Float64 throughout except the float32 simulators (x64 is switched on here). Per robot and
 integrator: a batch of random initial states and torque sequences rolled out by every
 simulator (``groundtruth.compare``): per-step errors against MuJoCo C plotted on a log
-scale, with the one-ulp floor (MuJoCo against itself from a start moved by one ulp); q̈, M
-and inverse dynamics compared at the reference states. Then the full-size batch (1024 × 1000
+scale, with the one-ulp floor (MuJoCo against itself with one ulp of noise on q and q̇
+after every step); q̈, M and inverse dynamics compared at the reference states. Then the full-size batch (1024 × 1000
 in one call per side, each side timed: first call = compile + run, second call = run), a long
 horizon (where chaos sets in), the RK4 energy drift against dt, and gradients through the
 rollouts against finite differences and MJX. Device-agnostic: JAX runs on its default
@@ -150,8 +150,9 @@ def _gradient_table(results: list[dict]) -> str:
 def markdown(res: dict) -> str:
     parts = [f"# MJX / MuJoCo ground truth\n\nDevice: {res['device']}; jax {res['jax']}, "
              f"mujoco {res['mujoco']}. dt = {res['config']['dt']} s. Errors are max over the "
-             "batch and the joints; `mujoco_c_ulp` is MuJoCo C started one ulp away: the "
-             "floor float64 rounding alone reaches on these dynamics."
+             "batch and the joints; `mujoco_c_ulp` is MuJoCo C with one ulp of noise "
+             "on q and q̇ after every step: the floor float64 rounding alone reaches on "
+             "these dynamics."
              + (" Relative errors of q̈, M, inverse dynamics (ID) are at MuJoCo's states every "
                 f"{res['config']['dynamics_every']} steps." if res['config']['dynamics_every']
                 else "") + "\n"]

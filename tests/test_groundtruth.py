@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lietorch_cartan import groundtruth as G
+from lietorch_cartan.groundtruth import peers
 from lietorch_cartan.groundtruth.compare import QUANTITIES
 from lietorch_cartan.dynamics.rollout import rollout
 from lietorch_cartan.models import spatial_chain, to_mjcf
@@ -295,3 +296,21 @@ def test_pinocchio_state_round_trip(robot, frame):
     assert np.max(np.abs(np.asarray(ours.rotation.as_matrix()) - ref.rotation)) < 1e-12
     with pytest.raises(ValueError, match="x must have shape"):
         G.pinocchio_state(model, pm, x[:-1])
+
+
+def test_mujoco_rollouts_with_ulp_noise():
+    """``ulp_noise_seed``: every state after step k moved by exactly one ulp from the
+    noiseless step of the noisy state k−1 (so the noise is one ulp a step, not a drift),
+    reproducible by seed, and the first step is the noiseless one plus one ulp."""
+    gt = G.ground_truth("double_pendulum", dt=1e-3, integrator="semi_implicit_euler")
+    q0, qd0, tau = G.random_inputs(gt, 3, 20, seed=2)
+    q, qd = peers.mujoco_rollouts(gt, q0, qd0, tau)
+    qn, qdn = peers.mujoco_rollouts(gt, q0, qd0, tau, ulp_noise_seed=5)
+    again = peers.mujoco_rollouts(gt, q0, qd0, tau, ulp_noise_seed=5)
+    assert np.array_equal(qn, again[0]) and np.array_equal(qdn, again[1])
+    assert np.array_equal(qn[:, 0], q[:, 0])
+    for k in range(1, 21):  # one noiseless step from the noisy state k−1, then one ulp
+        step = peers.mujoco_rollouts(gt, qn[:, k - 1], qdn[:, k - 1], tau[:, k - 1:k])
+        for got, clean in ((qn[:, k], step[0][:, 1]), (qdn[:, k], step[1][:, 1])):
+            ulps = np.abs(got - clean) / np.spacing(np.maximum(np.abs(got), np.abs(clean)))
+            assert np.all((ulps > 0) & (ulps <= 1.0 + 1e-12)), (k, ulps)

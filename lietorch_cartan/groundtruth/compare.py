@@ -3,8 +3,9 @@
 ``compare(gt, q0, qd0, tau)`` rolls the same batch out with every requested simulator
 (``"toolkit_float64"``, ``"toolkit_float32"``, the fast path's ``"toolkit_fast_float64"``
 and ``"toolkit_fast_float32"``, ``"mujoco_c"``, ``"mjx_float64"``,
-``"mjx_float32"``, and ``"mujoco_c_ulp"``: MuJoCo C from q0 moved by one ulp, the rounding
-floor: how far float64 rounding alone drives two trajectories of these dynamics apart),
+``"mjx_float32"``, and ``"mujoco_c_ulp"``: MuJoCo C with q and q̇ moved by one ulp, up or
+down, after every step, the rounding floor: how far float64 rounding alone drives two
+implementations of these dynamics apart),
 times each (first call: compile + run; second call: run), and reports against the
 reference ``"mujoco_c"`` (MuJoCo C, float64):
 
@@ -98,8 +99,8 @@ def _run(gt: GroundTruth, sim: str, q0, qd0, tau, nthread):
     if sim == "mujoco_c":
         return timed(peers.mujoco_rollouts, gt, q0, qd0, tau, nthread, repeat=False)
     if sim == "mujoco_c_ulp":
-        return timed(peers.mujoco_rollouts, gt, np.nextafter(q0, np.inf), qd0, tau, nthread,
-                     repeat=False)
+        noisy = lambda *a: peers.mujoco_rollouts(*a, ulp_noise_seed=0)  # noqa: E731
+        return timed(noisy, gt, q0, qd0, tau, nthread, repeat=False)
     if sim.startswith("toolkit_"):
         dtype, impl = _toolkit(sim)
         return timed(lambda: tuple(np.asarray(x) for x in

@@ -170,9 +170,12 @@ def crocoddyl_reach(model, pin_model, *, frame: str, x0, target, weights: dict, 
 
 
 # -- MuJoCo C --------------------------------------------------------------------------------
-def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None):
+def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None,
+                    ulp_noise_seed: int | None = None):
     """MuJoCo C ``mj_step`` rollouts via ``mujoco.rollout`` on ``nthread`` threads (default:
-    all cores): (q, qd) (B, T+1, nv) float64."""
+    all cores): (q, qd) (B, T+1, nv) float64. ``ulp_noise_seed``: after every step each
+    qpos and qvel moves by one ulp up or down (seeded random signs), a model of the
+    rounding differences another implementation of the same step accumulates."""
     _one_dof_only(gt, "mujoco_rollouts")
     q0, qd0, tau = _batch_inputs(gt, q0, qd0, tau)
     m, idx = gt.mj_model, gt.dof_index
@@ -190,8 +193,18 @@ def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None):
     control[..., idx] = tau
     nthread = nthread or os.cpu_count() or 1
     datas = [mujoco.MjData(m) for _ in range(nthread)]
-    state, _ = mj_rollout_module.rollout(m, datas, state0, control,
-                                         control_spec=mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+    roll = functools.partial(mj_rollout_module.rollout, m, datas,
+                             control_spec=mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+    if ulp_noise_seed is None:
+        state, _ = roll(state0, control)
+    else:
+        rng, qv = np.random.default_rng(ulp_noise_seed), slice(qpos_at, qvel_at + m.nv)
+        state, s = np.empty(control.shape[:2] + (nstate,)), state0
+        for k in range(control.shape[1]):
+            s = roll(s, control[:, k:k + 1])[0][:, 0].copy()
+            up = rng.integers(0, 2, s[:, qv].shape).astype(bool)
+            s[:, qv] = np.where(up, np.nextafter(s[:, qv], np.inf), np.nextafter(s[:, qv], -np.inf))
+            state[:, k] = s
     q = np.concatenate([q0[:, None], state[..., qpos_at:qpos_at + m.nq][..., idx]], axis=1)
     qd = np.concatenate([qd0[:, None], state[..., qvel_at:qvel_at + m.nv][..., idx]], axis=1)
     return q, qd

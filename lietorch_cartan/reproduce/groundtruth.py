@@ -23,8 +23,8 @@ DT, STEPS = 1e-3, 1000
 
 
 def rollout_claims(results) -> None:
-    """Each toolkit simulator's final q error against MuJoCo C, over the gap a one-ulp change
-    of the start opens in MuJoCo itself: "the same size as float64 rounding" means within an
+    """Each toolkit simulator's final q error against MuJoCo C, over the gap one ulp of
+    noise on q and q̇ after every step opens in MuJoCo itself: "the same size as float64 rounding" means within an
     order of magnitude (≤ 10)."""
     for r in results:
         m, final = r["meta"], r["final"]
@@ -56,8 +56,9 @@ the toolkit's `dynamics.rollout` reproduces MuJoCo's `mj_step` (semi-implicit Eu
 velocity first, then position with the new velocity; RK4 with MuJoCo's tableau and order
 of operations) with every non-rigid-body term switched off on MuJoCo's side (contacts,
 limits, damping, springs, armature, friction loss). Torques are random (gravity
-compensation at the start plus white noise). `mujoco_c_ulp` is MuJoCo against itself from
-a start moved by one ulp: the gap float64 rounding alone opens on these dynamics; the
+compensation at the start plus white noise). `mujoco_c_ulp` is MuJoCo against itself with
+q and q̇ moved by one ulp (up or down at random) after every step: the gap float64 rounding
+alone opens between two implementations of these dynamics; the
 toolkit's gap is of the same size. `toolkit_fast_float64` is the fast path,
 `dynamics.rollout` on the kernels (the same integrators, `impl="auto"`).
 
