@@ -1,6 +1,18 @@
-"""Test set-up: float64 on (float32 is tested explicitly), example-robot-data paths."""
+"""Test set-up: compilers set for compile time, float64 on (float32 is tested explicitly),
+example-robot-data paths."""
 
-import jax
+import os
+
+# The suite's time is mostly compiling (2026-12-24, a CI worker: XLA:CPU 58 %, g++ for the
+# native kernels 8–16 %, tracing 6 %), so it compiles for compile time: LLVM -O0 inside XLA
+# (-25 % on the report's Selig section) and g++ -O1 (-26 %). Both round differently from the
+# defaults where products are contracted into FMAs (≤ 4e-13 on group operations, ≤ 3e-11
+# on Talos' forward-dynamics derivatives) and change nothing else; every tolerance of the
+# suite holds either way. A caller's own XLA_FLAGS / LIETORCH_CARTAN_NATIVE_OPT are kept.
+os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0")
+os.environ.setdefault("LIETORCH_CARTAN_NATIVE_OPT", "-O1")
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 

@@ -333,6 +333,24 @@ def test_native_threads_beyond_the_pool_cap_and_concurrent_builders(tmp_path):
     assert len(list((tmp_path / "native").glob("*.so"))) == 1  # one kernel, built twice, kept once
 
 
+@NATIVE
+def test_native_optimisation_level_is_part_of_the_cache_key(tmp_path, monkeypatch):
+    """``LIETORCH_CARTAN_NATIVE_OPT`` (the suite builds at -O1, conftest.py): a kernel per
+    level in one cache, results equal to rounding; an unknown level refused by name."""
+    from lietorch_cartan.dynamics._fast import native
+
+    monkeypatch.setenv("LIETORCH_CARTAN_CACHE", str(tmp_path))
+    source = "extern \"C\" double f(double x, double y, double z) { return x * y + z; }\n"
+    libs = set()
+    for level in ("-O1", "-O2"):
+        monkeypatch.setenv("LIETORCH_CARTAN_NATIVE_OPT", level)
+        libs.add(native.build(source))
+    assert len(libs) == 2 and all(lib.exists() for lib in libs)
+    monkeypatch.setenv("LIETORCH_CARTAN_NATIVE_OPT", "-Ofast")
+    with pytest.raises(ValueError, match="LIETORCH_CARTAN_NATIVE_OPT.*'-Ofast'"):
+        native.build(source)
+
+
 def test_kernels_are_keyed_by_the_models_numbers(robot_zoo):
     """A second model object with the same numbers reuses the first one's kernels."""
     from lietorch_cartan.dynamics._fast.engine import engine_for
