@@ -1,6 +1,6 @@
 # experiments/trajopt.py: Crocoddyl's arm_manipulation_fwddyn reach on the Kinova and the same
-# problem on the Panda, each with 256 random targets around the nominal one (one vmapped
-# call for the toolkit, sequential SolverFDDP solves for Crocoddyl, same process).
+# problem on the Panda, each with 256 random targets around the nominal one (vmapped solves
+# in chunks of batch_size for the toolkit, sequential SolverFDDP solves for Crocoddyl, same process).
 out_dir: results/trajopt_targets
 horizon: 100
 dt: 0.01
@@ -10,6 +10,10 @@ max_iter: 200
 validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)
 repeats: 3
 random_targets: {count: 255, radius: 0.1, seed: 0}   # + the nominal target: 256 problems
+batch_size: 16        # vmapped solves per chunk (2026-12-24, 2-core EPYC: Panda 75 s at 16,
+                      # 139 s at 64 and 137 s for all 256 in one vmap, whose slowest problem
+                      # runs 200 iterations against a mean of 50; Kinova 10.3–11.2 s at 8–32,
+                      # 9.3 s for all)
 robots:
   - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,
      reference: arm_up, target: [0.6, 0.2, 0.5]}

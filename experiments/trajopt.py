@@ -26,8 +26,10 @@ is optional: without it only the toolkit's numbers are written. As a check of th
 definition Crocoddyl also evaluates the toolkit's solution (cost and rollout).
 
 Writes ``trajopt.json`` and ``trajopt.md`` into ``out_dir``. Timings: wall clock, after a
-compile call; one solve = median of ``repeats``; the batch = one vmapped call for the
-toolkit and sequential solves for Crocoddyl.
+compile call; one solve = median of ``repeats``; the batch = one call for the toolkit
+(``jax.lax.map`` over chunks of the config's ``batch_size`` problems, each chunk a vmapped
+solve that stops when its own problems have converged; default: the whole batch in one
+chunk) and sequential solves for Crocoddyl.
 """
 
 from __future__ import annotations
@@ -228,12 +230,15 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     first = time.perf_counter() - t
     one, t_one = _timed(lambda: solve(x0, params(tgts[0])), cfg["repeats"])
     _say(f"one solve: first call {first:.1f} s, then {t_one * 1e3:.1f} ms; the batch of {len(tgts)}")
-    batched = jax.vmap(solve, (None, 0))
+    # chunks of batch_size problems, each a vmapped solve that stops when its own problems
+    # have converged (one straggler holds up its chunk, not the whole batch)
+    chunk = cfg.get("batch_size") or len(tgts)
+    batched = jax.jit(lambda p: jax.lax.map(lambda p: solve(x0, p), p, batch_size=chunk))
     p_all = jax.vmap(params)(jnp.asarray(tgts))
     t = time.perf_counter()
-    jax.block_until_ready(batched(x0, p_all))
+    jax.block_until_ready(batched(p_all))
     first_batch = time.perf_counter() - t
-    many, t_batch = _timed(lambda: batched(x0, p_all), 1)
+    many, t_batch = _timed(lambda: batched(p_all), 1)
     _say(f"batch: first call {first_batch:.1f} s, then {t_batch:.2f} s; the default guess")
     # Crocoddyl's default guess: every state the neutral one (q = 0, q̇ = 0), zero torques;
     # multiple shooting from its gaps (x_init[0] ≠ x0 too)
@@ -256,7 +261,7 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
                 batch=dict(cost=np.asarray(many.cost).tolist(),
                            iterations=np.asarray(many.iterations).tolist(),
                            converged=np.asarray(many.converged).tolist(),
-                           time_s=t_batch, first_call_s=first_batch),
+                           time_s=t_batch, first_call_s=first_batch, batch_size=chunk),
                 x=np.asarray(one.x), u=np.asarray(one.u),
                 plans=dict(x=np.asarray(many.x), u=np.asarray(many.u), K=np.asarray(many.K)))
 
@@ -485,7 +490,8 @@ def markdown(res: dict) -> str:
                       f"toolkit's solution at cost {c['cost_of_our_solution']:.10f}; its rollout "
                       f"of our torques differs from ours by {c['rollout_max_abs_diff']:.2e}."]
         n = len(o["batch"]["cost"])
-        lines += ["", f"Batch of {n} targets: toolkit (one vmapped call) "
+        lines += ["", f"Batch of {n} targets: toolkit (one call, vmapped solves in chunks of "
+                  f"{o['batch']['batch_size']}) "
                   f"{o['batch']['time_s']:.3f} s, {sum(o['batch']['converged'])}/{n} converged, "
                   f"{n / o['batch']['time_s']:.1f} problems/s"]
         if c is not None:

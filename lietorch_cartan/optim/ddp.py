@@ -37,7 +37,9 @@ the gaps are zero and no gap term is traced.
 
 Everything is one ``lax.while_loop``: ``jax.jit`` with the problem static, and ``jax.vmap``
 over (x0, params, u_init, x_init, u_lower, u_upper) gives per-problem ``converged`` and
-``iterations`` (a batch loops until all problems have stopped; stopped ones are frozen).
+``iterations`` (a batch loops until all problems have stopped; stopped ones are frozen:
+for many problems whose iteration counts differ, ``jax.lax.map(..., batch_size=k)`` of the
+vmappable solve lets each chunk of k stop at its own slowest problem).
 Each iteration also records (:class:`Log`) the gradient ∂J/∂u of the current trajectory by
 the adjoint recursion λ_T = ℓ_T,x, λₖ = ℓₓ + Fₓᵀλₖ₊₁, ∂J/∂uₖ = ℓᵤ + Fᵤᵀλₖ₊₁ on the same
 linearisation (with gaps: the gradient of the Lagrangian J + Σ λₖ₊₁ᵀ(F(xₖ, uₖ) − xₖ₊₁)),
