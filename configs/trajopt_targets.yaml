@@ -1,6 +1,7 @@
 # experiments/trajopt.py: Crocoddyl's arm_manipulation_fwddyn reach on the Kinova and the same
 # problem on the Panda, each with 256 random targets around the nominal one (vmapped solves
-# in chunks of batch_size for the toolkit, sequential SolverFDDP solves for Crocoddyl, same process).
+# in chunks of batch_size for the toolkit, sequential SolverFDDP solves for Crocoddyl, same
+# process).
 out_dir: results/trajopt_targets
 horizon: 100
 dt: 0.01

@@ -7,9 +7,9 @@ Float64 throughout except the float32 simulators (x64 is switched on here). Per 
 integrator: a batch of random initial states and torque sequences rolled out by every
 simulator (``groundtruth.compare``): per-step errors against MuJoCo C plotted on a log
 scale, with the one-ulp floor (MuJoCo against itself with one ulp of noise on q and q̇
-after every step); q̈, M and inverse dynamics compared at the reference states. Then the full-size batch (1024 × 1000
-in one call per side, each side timed: first call = compile + run, second call = run), a long
-horizon (where chaos sets in), the RK4 energy drift against dt, and gradients through the
+after every step); q̈, M and inverse dynamics compared at the reference states. Then the
+full-size batch (1024 × 1000 in one call per side, each side timed: first call = compile +
+run, second call = run), a long horizon (where chaos sets in), the RK4 energy drift against dt, and gradients through the
 rollouts against finite differences and MJX. Device-agnostic: JAX runs on its default
 device (the toolkit and MJX), MuJoCo C on ``nthread`` CPU threads. Writes
 ``mjx_groundtruth.json``, ``mjx_groundtruth.md`` and PNG figures into ``out_dir``.

@@ -24,8 +24,8 @@ DT, STEPS = 1e-3, 1000
 
 def rollout_claims(results) -> None:
     """Each toolkit simulator's final q error against MuJoCo C, over the gap one ulp of
-    noise on q and q̇ after every step opens in MuJoCo itself: "the same size as float64 rounding" means within an
-    order of magnitude (≤ 10)."""
+    noise on q and q̇ after every step opens in MuJoCo itself: "the same size as float64
+    rounding" means within an order of magnitude (≤ 10)."""
     for r in results:
         m, final = r["meta"], r["final"]
         for sim in (s for s in final if s.startswith("toolkit")):
