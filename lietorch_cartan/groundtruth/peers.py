@@ -203,7 +203,7 @@ def mujoco_rollouts(gt: GroundTruth, q0, qd0, tau, nthread: int | None = None,
         for k in range(control.shape[1]):
             s = roll(s, control[:, k:k + 1])[0][:, 0].copy()
             up = rng.integers(0, 2, s[:, qv].shape).astype(bool)
-            s[:, qv] = np.where(up, np.nextafter(s[:, qv], np.inf), np.nextafter(s[:, qv], -np.inf))
+            s[:, qv] = np.nextafter(s[:, qv], np.where(up, np.inf, -np.inf))
             state[:, k] = s
     q = np.concatenate([q0[:, None], state[..., qpos_at:qpos_at + m.nq][..., idx]], axis=1)
     qd = np.concatenate([qd0[:, None], state[..., qvel_at:qvel_at + m.nv][..., idx]], axis=1)
