@@ -20,20 +20,18 @@ from lietorch_cartan.groundtruth.harness import (MJ_INTEGRATORS, GroundTruth,
                                                  check_representable, craig_arm,
                                                  fair_mujoco_model, ground_truth)
 from lietorch_cartan.groundtruth.peers import (MJX_DTYPES, crocoddyl_reach, mjx_dynamics,
-                                               mjx_precision,
-                                               mjx_rollouts, mjx_trajectory, mujoco_dynamics,
-                                               mujoco_rollouts, pinocchio_dynamics,
-                                               pinocchio_state, put_mjx_model,
-                                               state_from_pinocchio,
+                                               mjx_precision, mjx_rollouts, mjx_trajectory,
+                                               mujoco_dynamics, mujoco_rollouts,
+                                               pinocchio_dynamics, pinocchio_state,
+                                               put_mjx_model, state_from_pinocchio,
                                                toolkit_dynamics, toolkit_rollouts)
 from lietorch_cartan.groundtruth.replay import REPLAY_SIMULATORS, replay
 from lietorch_cartan.groundtruth.studies import energy_drift, gradient_comparison
 
 __all__ = ["GroundTruth", "MJ_INTEGRATORS", "MJX_DTYPES", "REFERENCE", "SIMULATORS",
            "check_representable", "compare", "craig_arm", "crocoddyl_reach", "energy_drift",
-           "fair_mujoco_model",
-           "gradient_comparison", "ground_truth", "mjx_dynamics", "mjx_precision",
-           "mjx_rollouts", "mjx_trajectory", "mujoco_dynamics", "mujoco_rollouts",
+           "fair_mujoco_model", "gradient_comparison", "ground_truth", "mjx_dynamics",
+           "mjx_precision", "mjx_rollouts", "mjx_trajectory", "mujoco_dynamics", "mujoco_rollouts",
            "nonfinite_samples", "nonfinite_summary", "pinocchio_dynamics", "pinocchio_state",
            "per_step_max", "plot_errors", "put_mjx_model", "random_inputs", "replay",
            "REPLAY_SIMULATORS", "state_from_pinocchio", "summary_table",
