@@ -4,17 +4,31 @@ example-robot-data paths."""
 import os
 
 # The suite's time is mostly compiling (2026-12-24, a CI worker: XLA:CPU 58 %, g++ for the
-# native kernels 8–16 %, tracing 6 %), so it compiles for compile time: LLVM -O0 inside XLA
-# (-25 % on the report's Selig section) and g++ -O1 (-26 %). Both round differently from the
-# defaults where products are contracted into FMAs (≤ 4e-13 on group operations, ≤ 3e-11
-# on Talos' forward-dynamics derivatives) and change nothing else; every tolerance of the
-# suite holds either way. A caller's own XLA_FLAGS / LIETORCH_CARTAN_NATIVE_OPT are kept.
-os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0")
-os.environ.setdefault("LIETORCH_CARTAN_NATIVE_OPT", "-O1")
+# native kernels 8–16 %, tracing 6 %), so it compiles for compile time: LLVM -O0 inside XLA,
+# XLA:CPU's elemental emitters instead of its MLIR fusion emitters (30–45 % less time per
+# compilation, measured on group operations, the Panda's RNEA and forward-dynamics Jacobian,
+# and eager operations) and g++ -O0 (-12 % on test_floating.py against -O1). These round
+# differently from the defaults (FMA contraction, other polynomial evaluations: ≤ 4e-13 on
+# group operations, ≤ 3e-11 on Talos' forward-dynamics derivatives at -O1) and change nothing
+# else; every tolerance of the suite holds either way. A caller's own XLA_FLAGS /
+# LIETORCH_CARTAN_NATIVE_OPT are kept.
+os.environ.setdefault("XLA_FLAGS",
+                      "--xla_backend_optimization_level=0 --xla_cpu_use_fusion_emitters=false")
+os.environ.setdefault("LIETORCH_CARTAN_NATIVE_OPT", "-O0")
 
 import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
+# One on-disk cache of compiled programs for the run, shared by the xdist workers, so that a
+# program compiled by one worker, or again after ``jax.clear_caches`` below, is loaded rather
+# than recompiled. Kept under .pytest_cache (git-ignored); LIETORCH_CARTAN_TEST_JAX_CACHE=""
+# turns it off.
+_jax_cache = os.environ.get("LIETORCH_CARTAN_TEST_JAX_CACHE",
+                            os.path.join(os.path.dirname(__file__), "..", ".pytest_cache", "jax"))
+if _jax_cache:
+    jax.config.update("jax_compilation_cache_dir", os.path.abspath(_jax_cache))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 import functools  # noqa: E402

@@ -335,17 +335,17 @@ def test_native_threads_beyond_the_pool_cap_and_concurrent_builders(tmp_path):
 
 @NATIVE
 def test_native_optimisation_level_is_part_of_the_cache_key(tmp_path, monkeypatch):
-    """``LIETORCH_CARTAN_NATIVE_OPT`` (the suite builds at -O1, conftest.py): a kernel per
+    """``LIETORCH_CARTAN_NATIVE_OPT`` (the suite builds at -O0, conftest.py): a kernel per
     level in one cache, results equal to rounding; an unknown level refused by name."""
     from lietorch_cartan.dynamics._fast import native
 
     monkeypatch.setenv("LIETORCH_CARTAN_CACHE", str(tmp_path))
     source = "extern \"C\" double f(double x, double y, double z) { return x * y + z; }\n"
     libs = set()
-    for level in ("-O1", "-O2"):
+    for level in ("-O0", "-O1", "-O2"):
         monkeypatch.setenv("LIETORCH_CARTAN_NATIVE_OPT", level)
         libs.add(native.build(source))
-    assert len(libs) == 2 and all(lib.exists() for lib in libs)
+    assert len(libs) == 3 and all(lib.exists() for lib in libs)
     monkeypatch.setenv("LIETORCH_CARTAN_NATIVE_OPT", "-Ofast")
     with pytest.raises(ValueError, match="LIETORCH_CARTAN_NATIVE_OPT.*'-Ofast'"):
         native.build(source)

@@ -3,9 +3,10 @@
 The translation unit of `codegen.kernel_source` is compiled once per (program, model,
 gravity, dtype, compiler flags) into ``$LIETORCH_CARTAN_CACHE`` (default
 ``~/.cache/lietorch_cartan/native``) by ``$CXX`` (default ``g++``, ``-O2 -march=native``;
-``$LIETORCH_CARTAN_NATIVE_OPT`` = ``-O1`` builds ~25 % faster, as the test suite does; the
-results differ from ``-O2``'s at the rounding level, where g++ contracts other products
-into FMAs: 3e-11 at most on Talos' forward-dynamics derivatives)
+``$LIETORCH_CARTAN_NATIVE_OPT`` = ``-O1`` builds ~25 % faster, ``-O0`` faster still with
+slow kernels, as the test suite does; the results differ from ``-O2``'s at the rounding
+level, where g++ contracts other products into FMAs: 3e-11 at most on Talos'
+forward-dynamics derivatives at -O1)
 and registered with XLA as an FFI target. `available()` says whether a compiler works;
 the ``"auto"`` backend falls back to XLA without one.
 """
@@ -26,7 +27,7 @@ import numpy as np
 
 from lietorch_cartan.dynamics._fast.codegen import kernel_source
 
-OPT_LEVELS = ("-O1", "-O2", "-O3")
+OPT_LEVELS = ("-O0", "-O1", "-O2", "-O3")
 _registered: dict[str, ctypes.CDLL] = {}  # target name -> loaded library (kept alive)
 
 
@@ -101,9 +102,15 @@ def _target(program, tree, dtype: np.dtype) -> str:
         raise TypeError(f"the native backend computes in float32 or float64, got {dtype}")
     symbol = "lietorch_cartan_kernel"
     source, _ = kernel_source(program, tree, dtype, symbol)
-    digest = hashlib.sha256(source.encode()).hexdigest()[:24]
-    name = f"lietorch_cartan_{program.name}_{digest}"
-    if name not in _registered:  # an equal model loaded twice gives the same kernel
+    return register(source, symbol, program.name)
+
+
+def register(source: str, symbol: str, label: str) -> str:
+    """Build ``source`` (cached) and register its XLA FFI handler ``symbol`` on the CPU;
+    returns the target name, ``lietorch_cartan_<label>_<digest of source>`` (an equal
+    source, e.g. an equal model loaded twice, gives the same target and library)."""
+    name = f"lietorch_cartan_{label}_{hashlib.sha256(source.encode()).hexdigest()[:24]}"
+    if name not in _registered:
         lib = ctypes.CDLL(str(build(source)))
         jax.ffi.register_ffi_target(name, jax.ffi.pycapsule(getattr(lib, symbol)), platform="cpu")
         _registered[name] = lib
