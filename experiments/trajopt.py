@@ -53,7 +53,7 @@ import yaml  # noqa: E402
 from lietorch_cartan import curves  # noqa: E402
 from lietorch_cartan import groundtruth as G  # noqa: E402
 from lietorch_cartan import optim  # noqa: E402
-from lietorch_cartan.dynamics import gravity_torques  # noqa: E402
+from lietorch_cartan.dynamics import forward_dynamics_derivatives, gravity_torques  # noqa: E402
 from lietorch_cartan.groups import SE3, SO3  # noqa: E402
 from lietorch_cartan.kinematics import frame_pose  # noqa: E402
 from lietorch_cartan import models  # noqa: E402
@@ -251,7 +251,14 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     first_default = time.perf_counter() - t
     inf, t_inf = _timed(default, cfg["repeats"])
     n = int(inf.iterations)
-    return dict(nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
+    # a floor under every DDP iteration: the forward-dynamics derivatives at the T nodes
+    # (one batched call on the kernels), the part no solver of this family can skip
+    nv = problem.model.nv
+    nodes = jax.jit(lambda xs, us: forward_dynamics_derivatives(
+        problem.model, xs[:, :nv], xs[:, nv:], us, problem.gravity))
+    jax.block_until_ready(nodes(one.x[:-1], one.u))
+    _, t_nodes = _timed(lambda: nodes(one.x[:-1], one.u), 20)
+    return dict(derivatives_per_iteration_s=t_nodes, nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
                              converged=bool(one.converged), stop=float(one.stop),
                              time_s=t_one, first_call_s=first),
                 default_start=dict(cost=float(inf.cost), iterations=n,
@@ -434,7 +441,8 @@ def run(cfg: dict, quick: bool = False) -> dict:
         constrained = (run_constrained(model, urdf, cfg, robot, x0, tgts[0], ours["x"])
                        if "constrained" in cfg else None)
         entry = dict(robot=robot["name"],
-                     ours={k: ours[k] for k in ("nominal", "default_start", "batch")},
+                     ours={k: ours[k] for k in ("nominal", "default_start", "batch",
+                                                "derivatives_per_iteration_s")},
                      direct=direct, crocoddyl=croc, replay=mj, efforts=efforts,
                      constrained=constrained, load_average=list(os.getloadavg()))
         if croc is not None:
@@ -501,6 +509,15 @@ def markdown(res: dict) -> str:
                           f"(toolkit throughput ×{c['batch']['time_s'] / o['batch']['time_s']:.2f}); "
                           f"cost ratio toolkit/Crocoddyl median {cr['median']:.4f}, max "
                           f"{cr['max']:.4f}, {cr['within_1pct']}/{cr['n']} within 1 %.")
+        t_d, it = o["derivatives_per_iteration_s"], float(np.mean(o["batch"]["iterations"]))
+        bound = m["cpus"] / (t_d * it)
+        lines += ["", f"A floor: the forward-dynamics derivatives at the {res['config']['horizon']}"
+                  f" nodes take {t_d * 1e3:.3f} ms (one batched kernel call), every DDP iteration "
+                  f"needs them, and the batch's problems take {it:.1f} iterations on average: "
+                  f"at most {bound:.0f} problems/s on {m['cpus']} cores for any solver of this "
+                  "family on these kernels"
+                  + (f", ×{bound * c['batch']['time_s'] / n:.1f} Crocoddyl's throughput."
+                     if c is not None else ".")]
         k = r.get("constrained")
         if k is not None:
             status = "converged" if k["converged"] else "failed" if k["failed"] else "not converged"

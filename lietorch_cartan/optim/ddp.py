@@ -12,7 +12,8 @@ where the control step δu = −k − K δx solves the box QP
 min ½δuᵀQᵤᵤδu + Qᵤᵀδu, lb − u ≤ δu ≤ ub − u by projected Newton (Bertsekas 1982; Tassa
 et al. §III.B, Crocoddyl's BoxQP), K = Q_ff⁻¹ Qᵤₓ on the free rows and 0 on the clamped
 ones (without finite bounds: k = Q_uu⁻¹Qᵤ, K = Q_uu⁻¹Qᵤₓ, no QP), and V = Q(δx, −k − Kδx)
-(the general expressions, valid with clamped rows), V′ₓₓ + μI.
+(the general expressions, valid with clamped rows), V′ₓₓ + μI. Without a finite bound, on
+the CPU with a C++ compiler, the pass is one native kernel (:mod:`._riccati`).
 The forward pass rolls out the nonlinear step with uₖ ← clip(uₖ − αkₖ − Kₖ(x̂ₖ ⊖ xₖ)) for
 α = 1, ½, …, 2⁻⁹ and accepts the first α whose actual cost decrease is at least 0.1× the
 predicted α·d₁ + ½α²·d₂ (d₁ = Σ Qu·k, d₂ = −Σ kᵀQᵤᵤk). The regularisation μ follows
@@ -57,7 +58,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from lietorch_cartan.dynamics import gravity_torques
-from lietorch_cartan.optim import _dynamics, _progress
+from lietorch_cartan.optim import _dynamics, _progress, _riccati
 from lietorch_cartan.optim.problem import Problem, quadratic_model
 
 ALPHAS = tuple(0.5 ** i for i in range(10))
@@ -202,6 +203,11 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
         Vxx_f_T = Vxx @ gaps[-1]
         Vx_T = Vx + Vxx_f_T  # at the rolled-out terminal state
 
+    f = jnp.zeros_like(Vx_T, shape=(problem.horizon, nx)) if gaps is None else gaps[:-1]
+    if not boxed and _riccati.available(us.dtype, F.shape[-1]):  # one native kernel for the scan below
+        k, K, d1, d2, grad, Vxx_f = _riccati.backward(F, lz, lzz, Vx_T, Vxx, Vx, f, reg)
+        return _backward_totals(k, K, d1, d2, grad, Vxx_f, Vx_T, Vxx_f_T, gaps)
+
     def body(carry, z):  # few, larger products: XLA:CPU's time here is per operation
         Vx, Vxx, lam = carry
         F, lz, lzz, u, f = z
@@ -231,14 +237,20 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
         Vx = Vx + Vxx_f
         return (Vx, Vxx, lam), (k, K, d1 - Vx @ f, d2 + f @ Vxx_f, grad, Vxx_f)
 
-    f = None if gaps is None else gaps[:-1]
     _, (k, K, d1, d2, grad, *Vxx_f) = jax.lax.scan(
-        body, (Vx_T, Vxx, Vx), (F, lz, lzz, us, f), reverse=True)
+        body, (Vx_T, Vxx, Vx), (F, lz, lzz, us, None if gaps is None else f), reverse=True)
+    return _backward_totals(k, K, d1, d2, grad, Vxx_f[0] if Vxx_f else None, Vx_T, Vxx_f_T,
+                            gaps)
+
+
+def _backward_totals(k, K, d1, d2, grad, Vxx_f, Vx_T, Vxx_f_T, gaps):
+    """:func:`_backward`'s result from the per-node (k, K, d₁, d₂, ∂J/∂u, Vₓₓf̄) of the pass
+    and the terminal node's V′ₓ, V′ₓₓf̄_T."""
     ok = jnp.all(jnp.isfinite(k)) & jnp.all(jnp.isfinite(K))
     d1 = jnp.sum(d1)
     if gaps is None:
         return k, K, d1, jnp.sum(d2), None, ok, grad
-    Vxx_f = jnp.concatenate([Vxx_f[0], Vxx_f_T[None]])
+    Vxx_f = jnp.concatenate([Vxx_f, Vxx_f_T[None]])
     f_T = gaps[-1]
     return k, K, d1 - Vx_T @ f_T, jnp.sum(d2) + f_T @ Vxx_f_T, Vxx_f, ok, grad
 

@@ -1,0 +1,223 @@
+"""The DDP's Riccati backward pass without a control box, as one native (C++) kernel on the CPU.
+
+XLA:CPU runs the backward scan's small products one operation at a time (~10 µs a node for
+the Kinova's 12 × 18 stage matrices, most of it per-operation cost); this kernel runs the same
+recursion (`lietorch_cartan.optim.ddp` module docstring, without the box QP) in plain loops
+over compile-time sizes (one kernel per dtype, nx and nz, built at -O3 whatever
+``LIETORCH_CARTAN_NATIVE_OPT`` says), the problems of a batch split over XLA's thread pool.
+Measured (2-core EPYC, 2026-12-24): the Kinova's pass 0.22 ms for T = 100 against ~1–1.6 ms
+for the scan; its reach solve 1.6× faster. Per node, from the carry (V′ₓ, V′ₓₓ, λ′):
+
+    Q_z = ℓ_z + Fᵀ V′ₓ,  Q_zz = ℓ_zz + Fᵀ V′ₓₓ F,  [k K] = Q_uu⁻¹ [Q_u Q_ux] (Cholesky),
+    Vₓ = Qₓ − Q_uxᵀ k,  Vₓₓ = sym(Qₓₓ − Q_uxᵀ K) + μI,  d₁ = Q_u·k,  d₂ = −d₁,
+    gaps f̄: Vₓ += Vₓₓ f̄, d₁ −= Vₓ·f̄, d₂ += f̄ᵀVₓₓ f̄;  λ = ℓₓ + Fₓᵀλ′, ∂J/∂u = ℓᵤ + Fᵤᵀλ′.
+
+A Q_uu that is not positive definite gives NaN (as XLA's Cholesky), which the caller reads
+as a failed pass. First order only: the pass is not differentiated (the solvers' loops
+are not), and ``jax.vmap`` adds problems to the kernel's batch.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import numpy as np
+
+_SOURCE = r"""// lietorch_cartan.optim._riccati: the DDP backward pass without a box
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <thread>
+#include "xla/ffi/api/c_api.h"
+#pragma GCC optimize("O3")  // vectorise the loops below whatever the build's -O level
+typedef @T@ T;
+constexpr int64_t MAX_THREADS = 64;
+constexpr int64_t nx = @NX@, nz = @NZ@, nu = nz - nx, w = 1 + nx;  // this kernel's sizes
+
+struct Args {
+  const T *F, *lz, *lzz, *Vx_T, *Vxx_T, *lam_T, *gap, *reg;
+  T *k, *K, *d1, *d2, *grad, *Vxx_f;
+  int64_t T_, p0, p1;
+  std::atomic<int64_t>* pending;
+};
+
+static void problems(void* data) {
+  const Args& a = *(const Args*)data;
+  const int64_t H = a.T_;
+  // on the stack: ≤ 1.3 MB at the largest nz this kernel takes (MAX_NZ in Python)
+  T Vx[nx], Vxx[nx * nx], lam[nx], Vn[nx], Vxxn[nx * nx], lamn[nx], VF[nx * nz], Qz[nz], g2[nz],
+      Qzz[nz * nz], L[nu * nu], X[nu * w];
+  for (int64_t p = a.p0; p < a.p1; ++p) {
+    const T mu = a.reg[p];
+    for (int64_t i = 0; i < nx; ++i) { Vx[i] = a.Vx_T[p * nx + i]; lam[i] = a.lam_T[p * nx + i]; }
+    for (int64_t i = 0; i < nx * nx; ++i) Vxx[i] = a.Vxx_T[p * nx * nx + i];
+    for (int64_t t = H - 1; t >= 0; --t) {
+      const int64_t n = p * H + t;
+      const T* F = a.F + n * nx * nz;
+      const T* lz = a.lz + n * nz;
+      const T* lzz = a.lzz + n * nz * nz;
+      const T* f = a.gap + n * nx;
+      for (int64_t j = 0; j < nz; ++j) { Qz[j] = lz[j]; g2[j] = 0; }
+      for (int64_t i = 0; i < nx; ++i)
+        for (int64_t j = 0; j < nz; ++j) { Qz[j] += F[i * nz + j] * Vx[i]; g2[j] += F[i * nz + j] * lam[i]; }
+      for (int64_t i = 0; i < nx; ++i) {
+        T* row = &VF[i * nz];
+        for (int64_t j = 0; j < nz; ++j) row[j] = 0;
+        for (int64_t m = 0; m < nx; ++m) {
+          const T v = Vxx[i * nx + m];
+          for (int64_t j = 0; j < nz; ++j) row[j] += v * F[m * nz + j];
+        }
+      }
+      for (int64_t i = 0; i < nz * nz; ++i) Qzz[i] = lzz[i];
+      for (int64_t i = 0; i < nx; ++i)
+        for (int64_t r = 0; r < nz; ++r) {
+          const T v = F[i * nz + r];
+          for (int64_t c = 0; c < nz; ++c) Qzz[r * nz + c] += v * VF[i * nz + c];
+        }
+      // Cholesky Q_uu = L Lᵀ (lower); a non-positive pivot gives NaN
+      for (int64_t r = 0; r < nu; ++r)
+        for (int64_t c = 0; c <= r; ++c) {
+          T s = Qzz[(nx + r) * nz + nx + c];
+          for (int64_t m = 0; m < c; ++m) s -= L[r * nu + m] * L[c * nu + m];
+          L[r * nu + c] = r == c ? std::sqrt(s) : s / L[c * nu + c];
+        }
+      // X = [k K] = Q_uu⁻¹ [Q_u Q_ux]
+      for (int64_t r = 0; r < nu; ++r) {
+        X[r * w] = Qz[nx + r];
+        for (int64_t c = 0; c < nx; ++c) X[r * w + 1 + c] = Qzz[(nx + r) * nz + c];
+      }
+      for (int64_t r = 0; r < nu; ++r) {
+        for (int64_t m = 0; m < r; ++m)
+          for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[r * nu + m] * X[m * w + c];
+        for (int64_t c = 0; c < w; ++c) X[r * w + c] /= L[r * nu + r];
+      }
+      for (int64_t r = nu - 1; r >= 0; --r) {
+        for (int64_t m = r + 1; m < nu; ++m)
+          for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[m * nu + r] * X[m * w + c];
+        for (int64_t c = 0; c < w; ++c) X[r * w + c] /= L[r * nu + r];
+      }
+      T d1 = 0;
+      for (int64_t r = 0; r < nu; ++r) d1 += Qz[nx + r] * X[r * w];
+      for (int64_t i = 0; i < nx; ++i) {
+        Vn[i] = Qz[i];
+        lamn[i] = lz[i] + g2[i];
+        for (int64_t j = 0; j < nx; ++j) Vxxn[i * nx + j] = Qzz[i * nz + j];
+      }
+      for (int64_t r = 0; r < nu; ++r) {
+        const T* qux = &Qzz[(nx + r) * nz];
+        const T* x = &X[r * w];
+        for (int64_t i = 0; i < nx; ++i) {
+          Vn[i] -= qux[i] * x[0];
+          for (int64_t j = 0; j < nx; ++j) Vxxn[i * nx + j] -= qux[i] * x[1 + j];
+        }
+      }
+      T dv = 0, fVf = 0;
+      for (int64_t i = 0; i < nx; ++i) {
+        for (int64_t j = 0; j < nx; ++j)
+          Vxx[i * nx + j] = T(0.5) * (Vxxn[i * nx + j] + Vxxn[j * nx + i]) + (i == j ? mu : T(0));
+      }
+      T* Vxx_f = a.Vxx_f + n * nx;
+      for (int64_t i = 0; i < nx; ++i) {
+        T s = 0;
+        for (int64_t j = 0; j < nx; ++j) s += Vxx[i * nx + j] * f[j];
+        Vxx_f[i] = s;
+        Vx[i] = Vn[i] + s;
+        lam[i] = lamn[i];
+      }
+      for (int64_t i = 0; i < nx; ++i) { dv += Vx[i] * f[i]; fVf += f[i] * Vxx_f[i]; }
+      a.d1[n] = d1 - dv;
+      a.d2[n] = -d1 + fVf;
+      for (int64_t r = 0; r < nu; ++r) {
+        a.k[n * nu + r] = X[r * w];
+        a.grad[n * nu + r] = lz[nx + r] + g2[nx + r];
+        for (int64_t c = 0; c < nx; ++c) a.K[(n * nu + r) * nx + c] = X[r * w + 1 + c];
+      }
+    }
+  }
+  if (a.pending) a.pending->fetch_sub(1);
+}
+
+static const T* arg(XLA_FFI_CallFrame* cf, int k) { return (const T*)((XLA_FFI_Buffer*)cf->args.args[k])->data; }
+static T* ret(XLA_FFI_CallFrame* cf, int k) { return (T*)((XLA_FFI_Buffer*)cf->rets.rets[k])->data; }
+
+extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
+  if (cf->extension_start && cf->extension_start->type == XLA_FFI_Extension_Metadata) {
+    XLA_FFI_Metadata* md = ((XLA_FFI_Metadata_Extension*)cf->extension_start)->metadata;
+    md->api_version = XLA_FFI_Api_Version{XLA_FFI_Api_Version_STRUCT_SIZE, nullptr,
+                                          XLA_FFI_API_MAJOR, XLA_FFI_API_MINOR};
+    md->traits = 0;
+    md->state_type_id = XLA_FFI_UNKNOWN_TYPE_ID;
+    return nullptr;
+  }
+  if (cf->stage != XLA_FFI_ExecutionStage_EXECUTE) return nullptr;
+  const XLA_FFI_Buffer* F = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx, nz)
+  const int64_t r = F->rank, H = F->dims[r - 3];
+  int64_t B = 1;
+  for (int64_t d = 0; d < r - 3; ++d) B *= F->dims[d];
+  int64_t nt = 1;
+  XLA_FFI_ThreadPool_NumThreads_Args na{XLA_FFI_ThreadPool_NumThreads_Args_STRUCT_SIZE, nullptr, cf->ctx, &nt};
+  if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_NumThreads(&na)) {
+    XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
+    cf->api->XLA_FFI_Error_Destroy(&da);
+    nt = 1;
+  }
+  if (nt > MAX_THREADS) nt = MAX_THREADS;
+  if (nt > B) nt = B;
+  if (nt < 1) nt = 1;
+  std::atomic<int64_t> pending(nt - 1);
+  Args ranges[MAX_THREADS];
+  for (int64_t t = 0; t < nt; ++t)
+    ranges[t] = Args{arg(cf, 0), arg(cf, 1), arg(cf, 2), arg(cf, 3), arg(cf, 4), arg(cf, 5),
+                     arg(cf, 6), arg(cf, 7), ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3),
+                     ret(cf, 4), ret(cf, 5), H, B * t / nt, B * (t + 1) / nt,
+                     t ? &pending : nullptr};
+  for (int64_t t = 1; t < nt; ++t) {
+    XLA_FFI_ThreadPool_Schedule_Args sa{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr, cf->ctx,
+                                        problems, &ranges[t]};
+    if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_Schedule(&sa)) {
+      XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
+      cf->api->XLA_FFI_Error_Destroy(&da);
+      problems(&ranges[t]);
+    }
+  }
+  problems(&ranges[0]);
+  while (pending.load() > 0) std::this_thread::yield();
+  return nullptr;
+}
+"""
+
+
+MAX_NZ = 256  # nx + nu: the kernel's scratch lives on its thread's stack
+
+
+def available(dtype, nz: int) -> bool:
+    """Whether the native pass runs here: the CPU backend, a C++ compiler, float32/64 and
+    at most MAX_NZ state and control coordinates together."""
+    from lietorch_cartan.dynamics._fast import native
+
+    return (jax.default_backend() == "cpu" and native.available() and nz <= MAX_NZ
+            and np.dtype(dtype) in (np.float32, np.float64))
+
+
+@functools.cache
+def _target(dtype: np.dtype, nx: int, nz: int) -> str:
+    from lietorch_cartan.dynamics._fast import native
+
+    source = (_SOURCE.replace("@T@", "float" if dtype == np.float32 else "double")
+              .replace("@NX@", str(nx)).replace("@NZ@", str(nz)))
+    return native.register(source, "lietorch_cartan_riccati", "riccati")
+
+
+def backward(F, lz, lzz, Vx_T, Vxx_T, lam_T, gaps, reg):
+    """One problem's pass: F (T, nx, nz) the step Jacobians [Fₓ Fᵤ], ℓ_z (T, nz),
+    ℓ_zz (T, nz, nz) with μ on the uu block, the terminal V′ₓ (nx,) (at the rolled-out state),
+    V′ₓₓ + μI (nx, nx) and λ_T = ℓ_T,x (nx,), node k's gap f̄ₖ (T, nx) (zeros when feasible),
+    μ (); returns (k (T, nu), K (T, nu, nx), d₁ (T,), d₂ (T,), ∂J/∂u (T, nu), Vₓₓf̄ (T, nx)).
+    """
+    T, nx, nz = F.shape
+    nu, dtype = nz - nx, F.dtype
+    shapes = [jax.ShapeDtypeStruct(s, dtype) for s in
+              ((T, nu), (T, nu, nx), (T,), (T,), (T, nu), (T, nx))]
+    call = jax.ffi.ffi_call(_target(np.dtype(dtype), nx, nz), shapes, vmap_method="broadcast_all")
+    return tuple(call(F, lz, lzz, Vx_T, Vxx_T, lam_T, gaps, reg.astype(dtype)))

@@ -1,0 +1,89 @@
+"""The native Riccati backward pass against the XLA scan it replaces (random stage models,
+with and without gaps, float32 and float64, under jax.vmap), and its failure signal."""
+
+from types import SimpleNamespace
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from lietorch_cartan.dynamics._fast import native
+from lietorch_cartan.optim import _riccati, ddp
+
+pytestmark = pytest.mark.skipif(not native.available(), reason="needs a C++ compiler")
+T, NX, NU = 7, 6, 3
+
+
+def stage_models(seed, dtype, spd=True):
+    rng = np.random.default_rng(seed)
+
+    def sym(n, shift):
+        a = rng.normal(size=(n, n))
+        return a @ a.T / n + shift * np.eye(n)
+
+    fx = np.eye(NX) + 0.1 * rng.normal(size=(T, NX, NX))
+    fu = 0.1 * rng.normal(size=(T, NX, NU))
+    lx, lu = rng.normal(size=(T, NX)), rng.normal(size=(T, NU))
+    lxx = np.stack([sym(NX, 0.1) for _ in range(T)])
+    luu = np.stack([sym(NU, 0.5 if spd else -3.0) for _ in range(T)])
+    lux = 0.1 * rng.normal(size=(T, NU, NX))
+    Vx, Vxx = rng.normal(size=NX), sym(NX, 1.0)
+    gaps = 0.01 * rng.normal(size=(T + 1, NX))
+    cast = lambda a: jnp.asarray(a, dtype)  # noqa: E731
+    lin = (cast(fx), cast(fu), (None, *map(cast, (lx, lu, lxx, lux, luu))),
+           (None, cast(Vx), None, cast(Vxx), None, None))
+    return lin, cast(gaps)
+
+
+PROBLEM = SimpleNamespace(nx=NX, nu=NU, horizon=T)
+
+
+def backward(lin, gaps, reg, native_pass: bool, monkeypatch):
+    with monkeypatch.context() as m:
+        m.setattr(_riccati, "available", lambda dtype, nz: native_pass)
+        us = jnp.zeros((T, NU), lin[0].dtype)
+        return ddp._backward(PROBLEM, us, gaps, lin, reg, None, None, boxed=False)
+
+
+@pytest.mark.parametrize("dtype, tol", [(jnp.float64, 1e-12), (jnp.float32, 2e-5)])
+@pytest.mark.parametrize("with_gaps", [False, True])
+def test_native_pass_equals_the_xla_scan(dtype, tol, with_gaps, monkeypatch):
+    lin, gaps = stage_models(0, dtype)
+    gaps = gaps if with_gaps else None
+    reg = jnp.asarray(1e-3, dtype)
+    ours = backward(lin, gaps, reg, True, monkeypatch)
+    ref = backward(lin, gaps, reg, False, monkeypatch)
+    names = ("k", "K", "d1", "d2", "Vxx_f", "ok", "grad")
+    assert bool(ours[5]) and bool(ref[5])
+    for name, a, b in zip(names, ours, ref):
+        if b is None:
+            assert a is None, name
+            continue
+        assert a.dtype == b.dtype, name
+        scale = max(float(jnp.max(jnp.abs(b))), 1.0)
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), atol=tol * scale, rtol=0,
+                                   err_msg=name)
+
+
+def test_native_pass_under_vmap_equals_one_by_one(monkeypatch):
+    cases = [stage_models(seed, jnp.float64) for seed in range(3)]
+    lins = jax.tree.map(lambda *xs: jnp.stack(xs), *[c[0] for c in cases])
+    gaps = jnp.stack([c[1] for c in cases])
+    regs = jnp.asarray([1e-9, 1e-3, 1.0])
+    with monkeypatch.context() as m:
+        m.setattr(_riccati, "available", lambda dtype, nz: True)
+        batched = jax.jit(jax.vmap(lambda lin, g, r: ddp._backward(
+            PROBLEM, jnp.zeros((T, NU)), g, lin, r, None, None, boxed=False)))(lins, gaps, regs)
+        for b, (lin, g) in enumerate(cases):
+            one = ddp._backward(PROBLEM, jnp.zeros((T, NU)), g, lin, regs[b], None, None,
+                                boxed=False)
+            for a, c in zip(batched, one):
+                np.testing.assert_array_equal(np.asarray(a[b]), np.asarray(c))
+
+
+def test_native_pass_reports_an_indefinite_q_uu(monkeypatch):
+    lin, _ = stage_models(1, jnp.float64, spd=False)
+    ours = backward(lin, None, jnp.asarray(1e-9), True, monkeypatch)
+    ref = backward(lin, None, jnp.asarray(1e-9), False, monkeypatch)
+    assert not bool(ours[5]) and not bool(ref[5])
