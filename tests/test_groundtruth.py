@@ -162,6 +162,16 @@ def test_bad_arguments_raise():
         G.mjx_precision("float16")
 
 
+def test_mjx_float32_mode_is_ieee_float32():
+    """MJX's float32 mode runs its products at full precision (a float32 dot on a GPU is
+    TF32 otherwise: 4 of 1024 Panda rollouts non-finite on an H100, none at "highest")."""
+    before = jax.config.jax_default_matmul_precision
+    with G.mjx_precision("float32"):
+        assert not jax.config.jax_enable_x64
+        assert jax.config.jax_default_matmul_precision == "highest"
+    assert jax.config.jax_default_matmul_precision == before and jax.config.jax_enable_x64
+
+
 @pytest.mark.parametrize("robot, integrator", [("double_pendulum", "semi_implicit_euler"),
                                                ("planar_2link", "rk4")])
 def test_batched_rollouts_match_mujoco(robot, integrator):

@@ -315,7 +315,10 @@ def mujoco_dynamics(model, mj_model, *, q, qd, qdd, tau) -> dict[str, np.ndarray
 def mjx_precision(dtype: str):
     """Context in which MJX runs in ``dtype``: ``"float64"`` (requires ``jax_enable_x64``;
     a no-op) or ``"float32"`` (x64 off: MJX's float32 mode). Enter it once around
-    ``put_mjx_model`` and every call that uses the model (nesting is cheap)."""
+    ``put_mjx_model`` and every call that uses the model (nesting is cheap). float32 is
+    IEEE float32 throughout: products at ``jax.default_matmul_precision("highest")`` (on a
+    GPU a float32 dot is TF32 otherwise, and 4 of 1024 Panda rollouts went non-finite that
+    way on an H100, none at "highest"; README)."""
     if dtype not in MJX_DTYPES:
         raise ValueError(f"MJX dtype must be one of {MJX_DTYPES}, got {dtype!r}")
     if dtype == "float64":
@@ -339,7 +342,7 @@ def _float32_mode():
         jax.clear_caches()
     _FLOAT32_DEPTH[0] += 1
     try:
-        with jax.enable_x64(False):
+        with jax.enable_x64(False), jax.default_matmul_precision("highest"):
             yield
     finally:
         _FLOAT32_DEPTH[0] -= 1

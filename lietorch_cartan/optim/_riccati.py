@@ -45,7 +45,7 @@ struct Args {
 static void problems(void* data) {
   const Args& a = *(const Args*)data;
   const int64_t H = a.T_;
-  // on the stack: ≤ 1.3 MB at the largest nz this kernel takes (MAX_NZ in Python)
+  // on the stack: ≤ 0.6 MB in double at the largest nz this kernel takes (MAX_NZ in Python)
   T Vx[nx], Vxx[nx * nx], lam[nx], Vn[nx], Vxxn[nx * nx], lamn[nx], VF[nx * nz], Qz[nz], g2[nz],
       Qzz[nz * nz], L[nu * nu], X[nu * w];
   for (int64_t p = a.p0; p < a.p1; ++p) {
@@ -60,7 +60,10 @@ static void problems(void* data) {
       const T* f = a.gap + n * nx;
       for (int64_t j = 0; j < nz; ++j) { Qz[j] = lz[j]; g2[j] = 0; }
       for (int64_t i = 0; i < nx; ++i)
-        for (int64_t j = 0; j < nz; ++j) { Qz[j] += F[i * nz + j] * Vx[i]; g2[j] += F[i * nz + j] * lam[i]; }
+        for (int64_t j = 0; j < nz; ++j) {
+          Qz[j] += F[i * nz + j] * Vx[i];
+          g2[j] += F[i * nz + j] * lam[i];
+        }
       for (int64_t i = 0; i < nx; ++i) {
         T* row = &VF[i * nz];
         for (int64_t j = 0; j < nz; ++j) row[j] = 0;
@@ -138,8 +141,12 @@ static void problems(void* data) {
   if (a.pending) a.pending->fetch_sub(1);
 }
 
-static const T* arg(XLA_FFI_CallFrame* cf, int k) { return (const T*)((XLA_FFI_Buffer*)cf->args.args[k])->data; }
-static T* ret(XLA_FFI_CallFrame* cf, int k) { return (T*)((XLA_FFI_Buffer*)cf->rets.rets[k])->data; }
+static const T* arg(XLA_FFI_CallFrame* cf, int k) {
+  return (const T*)((XLA_FFI_Buffer*)cf->args.args[k])->data;
+}
+static T* ret(XLA_FFI_CallFrame* cf, int k) {
+  return (T*)((XLA_FFI_Buffer*)cf->rets.rets[k])->data;
+}
 
 extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
   if (cf->extension_start && cf->extension_start->type == XLA_FFI_Extension_Metadata) {
@@ -156,7 +163,8 @@ extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
   int64_t B = 1;
   for (int64_t d = 0; d < r - 3; ++d) B *= F->dims[d];
   int64_t nt = 1;
-  XLA_FFI_ThreadPool_NumThreads_Args na{XLA_FFI_ThreadPool_NumThreads_Args_STRUCT_SIZE, nullptr, cf->ctx, &nt};
+  XLA_FFI_ThreadPool_NumThreads_Args na{XLA_FFI_ThreadPool_NumThreads_Args_STRUCT_SIZE, nullptr,
+                                        cf->ctx, &nt};
   if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_NumThreads(&na)) {
     XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
     cf->api->XLA_FFI_Error_Destroy(&da);
@@ -173,8 +181,8 @@ extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
                      ret(cf, 4), ret(cf, 5), H, B * t / nt, B * (t + 1) / nt,
                      t ? &pending : nullptr};
   for (int64_t t = 1; t < nt; ++t) {
-    XLA_FFI_ThreadPool_Schedule_Args sa{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr, cf->ctx,
-                                        problems, &ranges[t]};
+    XLA_FFI_ThreadPool_Schedule_Args sa{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr,
+                                        cf->ctx, problems, &ranges[t]};
     if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_Schedule(&sa)) {
       XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
       cf->api->XLA_FFI_Error_Destroy(&da);
@@ -188,7 +196,7 @@ extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
 """
 
 
-MAX_NZ = 256  # nx + nu: the kernel's scratch lives on its thread's stack
+MAX_NZ = 128  # nx + nu (a 38-joint humanoid: 114): the kernel's scratch lives on its thread's stack
 
 
 def available(dtype, nz: int) -> bool:

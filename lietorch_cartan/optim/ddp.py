@@ -203,9 +203,11 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
         Vxx_f_T = Vxx @ gaps[-1]
         Vx_T = Vx + Vxx_f_T  # at the rolled-out terminal state
 
-    f = jnp.zeros_like(Vx_T, shape=(problem.horizon, nx)) if gaps is None else gaps[:-1]
-    if not boxed and _riccati.available(us.dtype, F.shape[-1]):  # one native kernel for the scan below
-        k, K, d1, d2, grad, Vxx_f = _riccati.backward(F, lz, lzz, Vx_T, Vxx, Vx, f, reg)
+    f = None if gaps is None else gaps[:-1]
+    if not boxed and _riccati.available(us.dtype, F.shape[-1]):  # the scan below, natively
+        zeros = jnp.zeros((problem.horizon, nx), us.dtype)
+        k, K, d1, d2, grad, Vxx_f = _riccati.backward(F, lz, lzz, Vx_T, Vxx, Vx,
+                                                      zeros if f is None else f, reg)
         return _backward_totals(k, K, d1, d2, grad, Vxx_f, Vx_T, Vxx_f_T, gaps)
 
     def body(carry, z):  # few, larger products: XLA:CPU's time here is per operation
@@ -238,7 +240,7 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
         return (Vx, Vxx, lam), (k, K, d1 - Vx @ f, d2 + f @ Vxx_f, grad, Vxx_f)
 
     _, (k, K, d1, d2, grad, *Vxx_f) = jax.lax.scan(
-        body, (Vx_T, Vxx, Vx), (F, lz, lzz, us, None if gaps is None else f), reverse=True)
+        body, (Vx_T, Vxx, Vx), (F, lz, lzz, us, f), reverse=True)
     return _backward_totals(k, K, d1, d2, grad, Vxx_f[0] if Vxx_f else None, Vx_T, Vxx_f_T,
                             gaps)
 
