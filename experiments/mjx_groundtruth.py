@@ -10,8 +10,9 @@ scale, with the one-ulp floor (MuJoCo against itself with one ulp of noise on q 
 after every step); q̈, M and inverse dynamics compared at the reference states. Then the
 full-size batch (1024 × 1000 in one call per side, each side timed: first call = compile +
 run, second call = run), a long horizon (where chaos sets in), the RK4 energy drift against
-dt, and gradients through the rollouts against finite differences and MJX. Device-agnostic: JAX runs on its default
-device (the toolkit and MJX), MuJoCo C on ``nthread`` CPU threads. Writes
+dt, and gradients through the rollouts against finite differences and MJX.
+Device-agnostic: JAX runs on its default device (the toolkit and MJX), MuJoCo C on
+``nthread`` CPU threads. Writes
 ``mjx_groundtruth.json``, ``mjx_groundtruth.md`` and PNG figures into ``out_dir``.
 """
 

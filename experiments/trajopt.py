@@ -258,7 +258,8 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
         problem.model, xs[:, :nv], xs[:, nv:], us, problem.gravity))
     jax.block_until_ready(nodes(one.x[:-1], one.u))
     _, t_nodes = _timed(lambda: nodes(one.x[:-1], one.u), 20)
-    return dict(derivatives_per_iteration_s=t_nodes, nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
+    return dict(derivatives_per_iteration_s=t_nodes,
+                nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
                              converged=bool(one.converged), stop=float(one.stop),
                              time_s=t_one, first_call_s=first),
                 default_start=dict(cost=float(inf.cost), iterations=n,

@@ -226,14 +226,14 @@ def test_direct_method_against_ddp_with_an_active_box(arm, joint, joint_solution
 
 
 def test_direct_method_is_vmappable(arm, joint):
-    goals = jnp.stack([GOAL, GOAL + jnp.array([0.2, 0.2, 0.0, 0.0])])
-    solve = lambda g: optim.solve_direct(joint, X0, dict(x_goal=g), _cold(arm),  # noqa: E731
-                                         u_lower=-BOUND, u_upper=BOUND, **LBFGS)
     """Each problem of the batch is solved as alone: converged at its own iteration count
     (its log ends there), its x the rollout of its u, its cost the solve alone's to 1e-8.
     Not bit for bit: L-BFGS in this flat valley takes another path when the batched
     program rounds differently (measured with XLA:CPU's legacy emitters: 1855 against 1386
     steps, u 0.02 apart, costs 5e-10 apart; 45.9 and 94.7 for the two goals)."""
+    goals = jnp.stack([GOAL, GOAL + jnp.array([0.2, 0.2, 0.0, 0.0])])
+    solve = lambda g: optim.solve_direct(joint, X0, dict(x_goal=g), _cold(arm),  # noqa: E731
+                                         u_lower=-BOUND, u_upper=BOUND, **LBFGS)
     batched = jax.vmap(solve)(goals)
     assert np.all(np.asarray(batched.converged))
     n = np.asarray(batched.iterations)

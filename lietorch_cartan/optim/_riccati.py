@@ -46,8 +46,8 @@ static void problems(void* data) {
   const Args& a = *(const Args*)data;
   const int64_t H = a.T_;
   // on the stack: ≤ 0.6 MB in double at the largest nz this kernel takes (MAX_NZ in Python)
-  T Vx[nx], Vxx[nx * nx], lam[nx], Vn[nx], Vxxn[nx * nx], lamn[nx], VF[nx * nz], Qz[nz], g2[nz],
-      Qzz[nz * nz], L[nu * nu], X[nu * w];
+  T Vx[nx], Vxx[nx * nx], lam[nx], Vxxn[nx * nx], VF[nx * nz], Qz[nz], g2[nz], Qzz[nz * nz],
+      L[nu * nu], X[nu * w];
   for (int64_t p = a.p0; p < a.p1; ++p) {
     const T mu = a.reg[p];
     for (int64_t i = 0; i < nx; ++i) { Vx[i] = a.Vx_T[p * nx + i]; lam[i] = a.lam_T[p * nx + i]; }
@@ -102,16 +102,16 @@ static void problems(void* data) {
       }
       T d1 = 0;
       for (int64_t r = 0; r < nu; ++r) d1 += Qz[nx + r] * X[r * w];
-      for (int64_t i = 0; i < nx; ++i) {
-        Vn[i] = Qz[i];
-        lamn[i] = lz[i] + g2[i];
+      for (int64_t i = 0; i < nx; ++i) {  // V′ₓ and λ′ are consumed: the carry is updated in place
+        Vx[i] = Qz[i];
+        lam[i] = lz[i] + g2[i];
         for (int64_t j = 0; j < nx; ++j) Vxxn[i * nx + j] = Qzz[i * nz + j];
       }
       for (int64_t r = 0; r < nu; ++r) {
         const T* qux = &Qzz[(nx + r) * nz];
         const T* x = &X[r * w];
         for (int64_t i = 0; i < nx; ++i) {
-          Vn[i] -= qux[i] * x[0];
+          Vx[i] -= qux[i] * x[0];
           for (int64_t j = 0; j < nx; ++j) Vxxn[i * nx + j] -= qux[i] * x[1 + j];
         }
       }
@@ -125,8 +125,7 @@ static void problems(void* data) {
         T s = 0;
         for (int64_t j = 0; j < nx; ++j) s += Vxx[i * nx + j] * f[j];
         Vxx_f[i] = s;
-        Vx[i] = Vn[i] + s;
-        lam[i] = lamn[i];
+        Vx[i] += s;
       }
       for (int64_t i = 0; i < nx; ++i) { dv += Vx[i] * f[i]; fVf += f[i] * Vxx_f[i]; }
       a.d1[n] = d1 - dv;
