@@ -30,6 +30,7 @@ _SOURCE = r"""// lietorch_cartan.optim._riccati: the DDP backward pass without a
 #include <cstdint>
 #include <thread>
 #include "xla/ffi/api/c_api.h"
+@FFI@
 #pragma GCC optimize("O3")  // vectorise the loops below whatever the build's -O level
 typedef @T@ T;
 constexpr int64_t MAX_THREADS = 64;
@@ -148,30 +149,12 @@ static T* ret(XLA_FFI_CallFrame* cf, int k) {
 }
 
 extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
-  if (cf->extension_start && cf->extension_start->type == XLA_FFI_Extension_Metadata) {
-    XLA_FFI_Metadata* md = ((XLA_FFI_Metadata_Extension*)cf->extension_start)->metadata;
-    md->api_version = XLA_FFI_Api_Version{XLA_FFI_Api_Version_STRUCT_SIZE, nullptr,
-                                          XLA_FFI_API_MAJOR, XLA_FFI_API_MINOR};
-    md->traits = 0;
-    md->state_type_id = XLA_FFI_UNKNOWN_TYPE_ID;
-    return nullptr;
-  }
-  if (cf->stage != XLA_FFI_ExecutionStage_EXECUTE) return nullptr;
+  if (!ffi_execute(cf)) return nullptr;
   const XLA_FFI_Buffer* F = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx, nz)
   const int64_t r = F->rank, H = F->dims[r - 3];
   int64_t B = 1;
   for (int64_t d = 0; d < r - 3; ++d) B *= F->dims[d];
-  int64_t nt = 1;
-  XLA_FFI_ThreadPool_NumThreads_Args na{XLA_FFI_ThreadPool_NumThreads_Args_STRUCT_SIZE, nullptr,
-                                        cf->ctx, &nt};
-  if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_NumThreads(&na)) {
-    XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
-    cf->api->XLA_FFI_Error_Destroy(&da);
-    nt = 1;
-  }
-  if (nt > MAX_THREADS) nt = MAX_THREADS;
-  if (nt > B) nt = B;
-  if (nt < 1) nt = 1;
+  const int64_t nt = ffi_threads(cf, B, MAX_THREADS);
   std::atomic<int64_t> pending(nt - 1);
   Args ranges[MAX_THREADS];
   for (int64_t t = 0; t < nt; ++t)
@@ -179,17 +162,7 @@ extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
                      arg(cf, 6), arg(cf, 7), ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3),
                      ret(cf, 4), ret(cf, 5), H, B * t / nt, B * (t + 1) / nt,
                      t ? &pending : nullptr};
-  for (int64_t t = 1; t < nt; ++t) {
-    XLA_FFI_ThreadPool_Schedule_Args sa{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr,
-                                        cf->ctx, problems, &ranges[t]};
-    if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_Schedule(&sa)) {
-      XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
-      cf->api->XLA_FFI_Error_Destroy(&da);
-      problems(&ranges[t]);
-    }
-  }
-  problems(&ranges[0]);
-  while (pending.load() > 0) std::this_thread::yield();
+  ffi_parallel(cf, problems, ranges, nt, pending);
   return nullptr;
 }
 """
@@ -212,7 +185,7 @@ def _target(dtype: np.dtype, nx: int, nz: int) -> str:
     from lietorch_cartan.dynamics._fast import native
 
     source = (_SOURCE.replace("@T@", "float" if dtype == np.float32 else "double")
-              .replace("@NX@", str(nx)).replace("@NZ@", str(nz)))
+              .replace("@NX@", str(nx)).replace("@NZ@", str(nz)).replace("@FFI@", native.FFI_HELPERS))
     return native.register(source, "lietorch_cartan_riccati", "riccati")
 
 

@@ -59,6 +59,7 @@ import numpy as np
 
 from lietorch_cartan.dynamics import gravity_torques
 from lietorch_cartan.optim import _dynamics, _progress, _riccati
+from lietorch_cartan.optim import _forward as _forward_native
 from lietorch_cartan.optim.problem import Problem, quadratic_model
 
 ALPHAS = tuple(0.5 ** i for i in range(10))
@@ -259,17 +260,24 @@ def _backward_totals(k, K, d1, d2, grad, Vxx_f, Vx_T, Vxx_f_T, gaps):
 
 def _forward(problem: Problem, x0, xs, us, gaps, k, K, alpha, obj: Objective, lo, hi):
     """(x̂ (T+1, nx), û (T, nu), their gaps (T+1, nx) (None when gaps is None: a
-    rollout), cost) of step α."""
-
-    def body(x_next, z):
-        x, u, k, K, f = z
-        x_new = x_next if f is None else x_next - (1 - alpha) * f
-        u_new = jnp.clip(u - alpha * k - K @ _dynamics.difference(problem.model, x_new, x), lo, hi)
-        nxt = _dynamics.step(problem, x_new, u_new)
-        return nxt, (x_new, u_new, nxt)
-
+    rollout), cost) of step α; on the CPU (fixed base, semi-implicit Euler) one native
+    kernel (:mod:`._forward`)."""
     f = None if gaps is None else gaps[:-1]
-    x_last, (x_new, u_new, nxt) = jax.lax.scan(body, x0, (xs[:-1], us, k, K, f))
+    if _forward_native.available(problem, us.dtype):
+        x_new, u_new, nxt = _forward_native.forward(
+            problem, x0, xs, us, k, K, jnp.zeros_like(xs[:-1]) if f is None else f, alpha,
+            lo, hi)
+        x_last = nxt[-1]
+    else:
+        def body(x_next, z):
+            x, u, k, K, f = z
+            x_new = x_next if f is None else x_next - (1 - alpha) * f
+            u_new = jnp.clip(u - alpha * k - K @ _dynamics.difference(problem.model, x_new, x),
+                             lo, hi)
+            nxt = _dynamics.step(problem, x_new, u_new)
+            return nxt, (x_new, u_new, nxt)
+
+        x_last, (x_new, u_new, nxt) = jax.lax.scan(body, x0, (xs[:-1], us, k, K, f))
     if gaps is None:
         x_new = jnp.concatenate([x_new, x_last[None]])
         return x_new, u_new, None, obj.cost(x_new, u_new)

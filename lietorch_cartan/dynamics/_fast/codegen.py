@@ -197,9 +197,14 @@ def _segments(lines: list[str], size: int) -> tuple[list[str], int]:
     return out, len(crossing)
 
 
-def kernel_source(program, tree, dtype, name: str) -> tuple[str, int]:
-    """The C++ translation unit of ``program`` (see `programs.Program`) on ``tree``, and its
-    statement count (a cost estimate)."""
+def block_source(program, tree, dtype, lanes: int | None = None
+                 ) -> tuple[str, int, list[int], list[int]]:
+    """The C++ of ``program`` on ``tree`` for one block of W samples, without a kernel
+    around it: typedefs ``T`` (the dtype), ``V`` (a vector of W lanes: ``lanes``, default
+    64 / sizeof(T), one AVX-512 register; 1 for one sample at the least latency),
+    ``ld``/``st``, ``sin_v``/``cos_v``, and ``block(in0…, out0…, B, b)`` on row-major
+    buffers (row r of input k at ``ink + r * B + b``); with its statement count and the
+    rows per input and per output."""
     e = Emitter(dtype)
     ins = [Rows(e, k, r) for k, r in enumerate(program.in_rows(tree))]
     outs = program.build(tree, *ins)
@@ -214,12 +219,36 @@ def kernel_source(program, tree, dtype, name: str) -> tuple[str, int]:
     args = ", ".join([f"const T* __restrict in{k}" for k in range(n_in)]
                      + [f"T* __restrict out{k}" for k in range(n_out)])
     names = ", ".join([f"in{k}" for k in range(n_in)] + [f"out{k}" for k in range(n_out)])
-    in_rows, out_rows = program.in_rows(tree), [len(o) for o in outs]
     segments, n_spill = _segments(_schedule(e.lines, stores), SEGMENT)
     seg_functions = "".join(
         f"\nstatic __attribute__((noinline)) void seg{k}({args}, int64_t B, int64_t b, "
         f"V* __restrict sp) {{\n  {seg}\n}}" for k, seg in enumerate(segments))
     seg_calls = " ".join(f"seg{k}({names}, B, b, sp);" for k in range(len(segments)))
+    width = 64 if lanes is None else lanes * e.dtype.itemsize
+    src = f"""typedef {ctype} T;
+typedef T V __attribute__((vector_size({width})));
+constexpr int W = {width} / sizeof(T);
+static inline V ld(const T* p) {{ V v; std::memcpy(&v, p, sizeof(V)); return v; }}
+static inline void st(T* p, V v) {{ std::memcpy(p, &v, sizeof(V)); }}
+{trig_source(dtype)}
+{seg_functions}
+static inline void block({args}, int64_t B, int64_t b) {{
+  static thread_local V* sp = nullptr;  // values live across segments
+  if (!sp) sp = (V*)aligned_alloc(64, sizeof(V) * {max(n_spill, 1)});
+  {seg_calls}
+}}
+"""
+    return src, e.count, program.in_rows(tree), [len(o) for o in outs]
+
+
+def kernel_source(program, tree, dtype, name: str) -> tuple[str, int]:
+    """The C++ translation unit of ``program`` (see `programs.Program`) on ``tree``, and its
+    statement count (a cost estimate)."""
+    block, count, in_rows, out_rows = block_source(program, tree, dtype)
+    n_in, n_out = len(in_rows), len(out_rows)
+    args = ", ".join([f"const T* __restrict in{k}" for k in range(n_in)]
+                     + [f"T* __restrict out{k}" for k in range(n_out)])
+    names = ", ".join([f"in{k}" for k in range(n_in)] + [f"out{k}" for k in range(n_out)])
     R_in = [max(r, 1) for r in in_rows]
     R_out = [max(r, 1) for r in out_rows]
     pack_in = "\n    ".join(
@@ -245,19 +274,8 @@ def kernel_source(program, tree, dtype, name: str) -> tuple[str, int]:
 #include <cstring>
 #include <thread>
 #include "xla/ffi/api/c_api.h"
-typedef {ctype} T;
-typedef T V __attribute__((vector_size(64)));
-constexpr int W = 64 / sizeof(T);
 constexpr int64_t MAX_THREADS = 64;
-static inline V ld(const T* p) {{ V v; std::memcpy(&v, p, sizeof(V)); return v; }}
-static inline void st(T* p, V v) {{ std::memcpy(p, &v, sizeof(V)); }}
-{trig_source(dtype)}
-{seg_functions}
-static inline void block({args}, int64_t B, int64_t b) {{
-  static thread_local V* sp = nullptr;  // values live across segments
-  if (!sp) sp = (V*)aligned_alloc(64, sizeof(V) * {max(n_spill, 1)});
-  {seg_calls}
-}}
+{block}
 // Samples are batch-major (sample s, row r at s * rows + r); each block of W samples is
 // packed row-major into per-thread buffers, computed, and unpacked (the tail: padded with
 // its last sample).
@@ -313,7 +331,7 @@ extern "C" XLA_FFI_Error* {name}(XLA_FFI_CallFrame* cf) {{
   if (forced > 0) nt = forced;
   if (nt > MAX_THREADS) nt = MAX_THREADS;
   if (nt > nblk) nt = nblk;
-  if (nt < 1 || nblk * W * {max(e.count, 1)} < min_work) nt = 1;
+  if (nt < 1 || nblk * W * {max(count, 1)} < min_work) nt = 1;
   std::atomic<int64_t> pending(nt - 1);
   Range ranges[MAX_THREADS];
   for (int64_t t = 0; t < nt; ++t) {{
@@ -335,4 +353,4 @@ extern "C" XLA_FFI_Error* {name}(XLA_FFI_CallFrame* cf) {{
   return nullptr;
 }}
 """
-    return src, e.count
+    return src, count

@@ -115,3 +115,49 @@ def register(source: str, symbol: str, label: str) -> str:
         jax.ffi.register_ffi_target(name, jax.ffi.pycapsule(getattr(lib, symbol)), platform="cpu")
         _registered[name] = lib
     return name
+
+
+FFI_HELPERS = r"""
+// XLA FFI on its C API: the metadata stage, and work split over XLA's intra-op pool.
+static bool ffi_execute(XLA_FFI_CallFrame* cf) {  // false: a metadata or non-execute stage
+  if (cf->extension_start && cf->extension_start->type == XLA_FFI_Extension_Metadata) {
+    XLA_FFI_Metadata* md = ((XLA_FFI_Metadata_Extension*)cf->extension_start)->metadata;
+    md->api_version = XLA_FFI_Api_Version{XLA_FFI_Api_Version_STRUCT_SIZE, nullptr,
+                                          XLA_FFI_API_MAJOR, XLA_FFI_API_MINOR};
+    md->traits = 0;
+    md->state_type_id = XLA_FFI_UNKNOWN_TYPE_ID;
+    return false;
+  }
+  return cf->stage == XLA_FFI_ExecutionStage_EXECUTE;
+}
+static int64_t ffi_threads(XLA_FFI_CallFrame* cf, int64_t work_items, int64_t most) {
+  int64_t nt = 1;
+  XLA_FFI_ThreadPool_NumThreads_Args na{XLA_FFI_ThreadPool_NumThreads_Args_STRUCT_SIZE, nullptr,
+                                        cf->ctx, &nt};
+  if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_NumThreads(&na)) {
+    XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
+    cf->api->XLA_FFI_Error_Destroy(&da);
+    nt = 1;
+  }
+  if (nt > most) nt = most;
+  if (nt > work_items) nt = work_items;
+  return nt < 1 ? 1 : nt;
+}
+// Runs fn(&parts[t]) for t < nt, t ≥ 1 on the pool (inline if it refuses), t = 0 here; each
+// part's fn decrements *pending (set to nt − 1 by the caller) when done, part 0 excepted.
+template <class Part>
+static void ffi_parallel(XLA_FFI_CallFrame* cf, void (*fn)(void*), Part* parts, int64_t nt,
+                         std::atomic<int64_t>& pending) {
+  for (int64_t t = 1; t < nt; ++t) {
+    XLA_FFI_ThreadPool_Schedule_Args sa{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr,
+                                        cf->ctx, fn, &parts[t]};
+    if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_Schedule(&sa)) {
+      XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
+      cf->api->XLA_FFI_Error_Destroy(&da);
+      fn(&parts[t]);
+    }
+  }
+  fn(&parts[0]);
+  while (pending.load() > 0) std::this_thread::yield();
+}
+"""
