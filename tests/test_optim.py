@@ -120,7 +120,7 @@ def test_frame_placement_jacobian_matches_autodiff():
         p = dict(target=target)
         want = jax.jacfwd(lambda z: residual(z[:x.size], z[x.size:], p))(jnp.concatenate([x, u]))
         r, J = residual.value_and_jacobian(x, u, p)
-        np.testing.assert_array_equal(r, residual(x, u, p))
+        np.testing.assert_allclose(r, residual(x, u, p), atol=1e-13, rtol=0)
         np.testing.assert_allclose(J, want, atol=1e-11)
 
 

@@ -47,7 +47,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from lietorch_cartan.dynamics import DEFAULT_GRAVITY, INTEGRATORS
-from lietorch_cartan.groups import SE3
+from lietorch_cartan.groups import SE3, SO3
 from lietorch_cartan.kinematics import frame_jacobian, frame_pose
 from lietorch_cartan.models.model import Model
 from lietorch_cartan.optim._dynamics import difference
@@ -132,6 +132,7 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
     ``p[target]``: Crocoddyl's ``ResidualModelFramePlacement`` (Pinocchio's log6 in (v, ω)
     order, same norm)."""
     frame_pose(model, jnp.zeros(model.nv), frame)  # raises on an unknown frame name
+    kernel = _frame_kernel(model, frame)
 
     def residual(x, u, p):
         pose = frame_pose(model, x[:model.nv], frame)
@@ -140,15 +141,54 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
     def value_and_jacobian(x, u, p):
         """(r, ∂r/∂(x, u) (6, nx + nu) = [J_r(r)⁻¹ J_b(q), 0]): G(q ⊕ δ) = G exp(J_b δ) with
         J_b the frame's body Jacobian, and log(E exp(ξ)) = r + J_r(r)⁻¹ξ + O(ξ²),
-        J_r(r) = J_l(−r)."""
-        r = residual(x, u, p)
-        Jb = frame_jacobian(model, x[:model.nv], frame, velocity="body")
+        J_r(r) = J_l(−r). Pose and J_b from one native kernel on the CPU where it applies
+        (`_frame_kernel`; not differentiable, as the solvers need it)."""
+        q = x[:model.nv]
+        if kernel is not None and jax.default_backend() == "cpu" and q.dtype in (
+                jnp.float32, jnp.float64):
+            pose, Jb = kernel(q)
+        else:
+            pose = frame_pose(model, q, frame)
+            Jb = frame_jacobian(model, q, frame, velocity="body")
+        r = (p[target].inverse() @ pose).log()
         dr = SE3.jacobian_left_inverse(-r) @ Jb
         return r, jnp.concatenate([dr, jnp.zeros((6, x.shape[0] + u.shape[0] - model.nv),
                                                  dr.dtype)], axis=1)
 
     residual.value_and_jacobian = value_and_jacobian
     return residual
+
+
+def _frame_kernel(model: Model, frame: str):
+    """q (nv,) -> (the frame's pose, an SE3; its body Jacobian (6, nv)) on one native
+    kernel (`dynamics._fast.functions.frame_program`: the rotation-matrix sweep, ~15× less
+    time than the XLA quaternion sweep of `frame_pose` + `frame_jacobian` at the 100
+    nodes of a reach), first order only; None without a C++ compiler, for a model with
+    free or spherical joints or traced geometry, or a frame on the root."""
+    from lietorch_cartan.dynamics import api
+    from lietorch_cartan.dynamics._fast import engine, functions, native
+    from lietorch_cartan.dynamics._fast.tree import _quat_to_matrix
+    from lietorch_cartan.kinematics.forward import _frame
+
+    if not native.available() or api._floating(model) or api._traced(model):
+        return None
+    body, rotation, translation = _frame(model, frame)
+    if body < 0:
+        return None
+    eng = engine.engine_for(model, DEFAULT_GRAVITY, "native")
+    A = np.asarray(eng.tree.bodies[body].frame)  # computation frame = joint frame · A
+    C = A.T @ _quat_to_matrix(np.asarray(rotation, np.float64))
+    c = A.T @ np.asarray(translation, np.float64)
+    program = functions.frame_program(eng.tree.n, body, tuple(map(tuple, C.tolist())),
+                                      tuple(c.tolist()))
+    run = functions._first_order_only(lambda q: eng.run(program, q), "native",
+                                      "the native frame kinematics")
+
+    def kinematics(q):
+        R, p, J = run(q[None])
+        return SE3(SO3._from_rotation_matrix(R[0].reshape(3, 3)), p[0]), J[0]
+
+    return kinematics
 
 
 def stationary_curve_path(curve, horizon: int, dt: float) -> PerStep:

@@ -406,3 +406,39 @@ def full_symmetric(tree: Tree, M: dict[tuple[int, int], Scalar]) -> list[list[Sc
     for (i, j), v in M.items():
         out[i][j] = out[j][i] = v
     return out
+
+
+def frame_kinematics(tree: Tree, q, body: int, rotation: Mat3, translation: Vec3):
+    """World pose (R (3 × 3), p) and body Jacobian (6 × n: (Rᵀω, Rᵀṗ) = J q̇, ω and the
+    origin's velocity ṗ in world axes) of a frame fixed on ``body``, placed by
+    (``rotation``, ``translation``) in that body's computation frame. Per body along the
+    way: Rᵢ = R_parent R'ᵢ Rz(qᵢ), pᵢ = p_parent + R_parent p'ᵢ (+ Rᵢ e_z qᵢ when
+    prismatic); a joint's column is (a, a × (p − pᵢ)) for a rotation about the world axis
+    a = Rᵢ e_z, (0, a) for a slide along it."""
+    joints = joint_states(tree, q)
+    chain = tree.ancestors(body)[::-1] + [body]
+    eye = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    R: dict[int, Mat3] = {}
+    p: dict[int, Vec3] = {}
+    for i in chain:
+        b, j = tree.bodies[i], joints[i]
+        Rp, pp = (R[b.parent], p[b.parent]) if b.parent >= 0 else (eye, s.ZERO3)
+        Ri = matmul3(Rp, b.R)
+        p[i] = s.add3(pp, s.matvec(Rp, b.p))
+        if b.kind == ROTATIONAL:
+            Ri = matmul3(Ri, rotz_matrix(j.c, j.sn))
+        else:
+            p[i] = s.add3(p[i], s.scale3(j.d, (Ri[0][2], Ri[1][2], Ri[2][2])))
+        R[i] = Ri
+    Rf = matmul3(R[body], rotation)
+    pf = s.add3(p[body], s.matvec(R[body], translation))
+    columns = []
+    for i in range(tree.n):
+        if i not in R:
+            columns.append((0.0,) * 6)
+            continue
+        a = (R[i][0][2], R[i][1][2], R[i][2][2])
+        w, v = (a, s.cross(a, s.sub3(pf, p[i]))) if tree.bodies[i].kind == ROTATIONAL else (
+            s.ZERO3, a)
+        columns.append(s.matTvec(Rf, w) + s.matTvec(Rf, v))
+    return Rf, pf, [[columns[i][r] for i in range(tree.n)] for r in range(6)]

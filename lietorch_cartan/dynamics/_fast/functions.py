@@ -20,6 +20,7 @@ A Jacobian J (N, n, n) has J[s, i, j] = ∂out_i/∂in_j of sample s (Pinocchio'
 from __future__ import annotations
 
 import functools
+import hashlib
 
 import jax
 import jax.numpy as jnp
@@ -148,6 +149,19 @@ def rnea_regressor_program(gravity) -> Program:
         return [[tangent(t, ("pi", k)) for t in tau for k in range(INERTIA_ROWS * tree.n)]]
 
     return _program("rnea_regressor", gravity, False, ((1, INERTIA_ROWS),), build)
+
+
+@functools.cache
+def frame_program(n: int, body: int, rotation: tuple, translation: tuple) -> Program:
+    """q (n,) -> the world pose (R row-major (9,), p (3,)) and the body Jacobian (6, n) of
+    a frame fixed on ``body`` of an n-body tree at (``rotation`` (3 × 3 floats),
+    ``translation`` (3,)) in that body's computation frame (`algorithms.frame_kinematics`)."""
+    def build(tree, q):
+        R, p, J = alg.frame_kinematics(tree, q, body, rotation, translation)
+        return [[x for r in R for x in r], list(p), [x for r in J for x in r]]
+
+    tag = hashlib.sha256(repr((n, body, rotation, translation)).encode()).hexdigest()[:12]
+    return Program(f"frame_{tag}", (1,), ((9,), (3,), (6, n)), build, fixed_outputs=True)
 
 
 def _first_order_only(f, backend: str, what: str):

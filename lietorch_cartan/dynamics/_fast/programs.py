@@ -44,6 +44,7 @@ class Program:
     build: Callable[..., list[list]]
     gravity_input: bool = False
     inertia_input: bool = False
+    fixed_outputs: bool = False  # ``outputs`` are plain shapes, not in units of n
 
     def in_rows(self, tree: Tree) -> list[int]:
         return ([k * tree.n for k in self.inputs]
@@ -52,6 +53,8 @@ class Program:
                 + ([3] if self.gravity_input else []))
 
     def out_shapes(self, tree: Tree) -> list[tuple[int, ...]]:
+        if self.fixed_outputs:
+            return [tuple(shape) for shape in self.outputs]
         return [tuple(k * tree.n for k in shape) for shape in self.outputs]
 
 
