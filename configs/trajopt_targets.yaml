@@ -9,7 +9,8 @@ weights: {placement: 1.0, state: 0.1, control: 0.1, terminal: 1000.0}
 tol: 1.0e-9
 max_iter: 200
 validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)
-repeats: 3
+repeats: 5             # calls per timing (and per alternating block against Crocoddyl)
+alternating_blocks: 6
 random_targets: {count: 255, radius: 0.1, seed: 0}   # + the nominal target: 256 problems
 batch_size: 16        # vmapped solves per chunk (2026-12-24, 2-core EPYC: Panda 75 s at 16,
                       # 139 s at 64 and 137 s for all 256 in one vmap, whose slowest problem

@@ -259,6 +259,7 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     jax.block_until_ready(nodes(one.x[:-1], one.u))
     _, t_nodes = _timed(lambda: nodes(one.x[:-1], one.u), 20)
     return dict(derivatives_per_iteration_s=t_nodes,
+                solve_nominal=lambda: solve(x0, params(tgts[0])),
                 nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
                              converged=bool(one.converged), stop=float(one.stop),
                              time_s=t_one, first_call_s=first),
@@ -369,6 +370,15 @@ def run_crocoddyl(model, urdf: str, robot: dict, cfg: dict, x0, tgts, ours) -> d
     s = runs[0][0]
     out["nominal"] = dict(cost=s.cost, iterations=s.iter, stop=s.stop,
                           time_s=float(np.median([r[1] for r in runs])))
+    # one solve each, timed in alternating blocks (this VM's speed drifts between blocks)
+    blocks, calls = cfg.get("alternating_blocks", 5), cfg["repeats"]
+    t_ours, t_croc = [], []
+    for _ in range(blocks):
+        t_ours += [_timed(ours["solve_nominal"], 1)[1] for _ in range(calls)]
+        t_croc += [solve(tgts[0])[1] for _ in range(calls)]
+    out["alternating"] = dict(blocks=blocks, calls=calls, ours_s=float(np.median(t_ours)),
+                              crocoddyl_s=float(np.median(t_croc)), ours_all=t_ours,
+                              crocoddyl_all=t_croc)
     # the problem definitions agree: Crocoddyl's cost and rollout of our solution
     p = problem(tgts[0])
     xs = [to_pin(x) for x in ours["x"]]
@@ -490,6 +500,12 @@ def markdown(res: dict) -> str:
                       else "not converged")
             lines.append(f"| {name} ({status}) | gravity torques | {d['iterations']} | "
                          f"{d['cost']:.6f} | {d['time_s']:.4f} |")
+        if c is not None:
+            a = c["alternating"]
+            lines += ["", f"One solve from the gravity torques, {a['blocks']} alternating blocks "
+                      f"of {a['calls']} calls each (medians): toolkit {a['ours_s'] * 1e3:.2f} ms, "
+                      f"Crocoddyl {a['crocoddyl_s'] * 1e3:.2f} ms, toolkit / Crocoddyl "
+                      f"{a['ours_s'] / a['crocoddyl_s']:.3f}."]
         lines += ["", "From the default (infeasible) start the gaps ‖f̄‖∞ per iteration: "
                   + ", ".join(f"{g:.3g}" for g in o["default_start"]["gap"][:4]) + " …"]
         if c is not None:

@@ -95,7 +95,9 @@ def test_native_forward_pass_under_vmap_equals_one_by_one(kinova, batch, monkeyp
     with monkeypatch.context() as m:
         m.setattr(_forward, "available", lambda problem, dtype: True)
         obj = ddp.objective(problem, params)
-        one = lambda K, a, hi: ddp._forward(problem, x0, xs, us, gaps, k, K, a, obj, -hi, hi)  # noqa: E731
+        def one(K, a, hi):
+            return ddp._forward(problem, x0, xs, us, gaps, k, K, a, obj, -hi, hi)
+
         batched = jax.jit(jax.vmap(one))(Ks, alphas, his)
         for b in range(batch):
             single = jax.jit(one)(Ks[b], alphas[b], his[b])

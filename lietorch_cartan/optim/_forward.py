@@ -84,7 +84,8 @@ __attribute__((optimize("fp-contract=off"))) static void group(const Args& a, in
         T s = 0;
         for (int64_t c = 0; c < nx; ++c) s += Kr[c] * dx[c];
         const T u = (a.us[n * nv + r] - al * a.k[n * nv + r]) - s;
-        tau[r * W + l] = a.uh[n * nv + r] = std::min(std::max(u, a.lo[p * nv + r]), a.hi[p * nv + r]);
+        tau[r * W + l] = a.uh[n * nv + r] =
+            std::min(std::max(u, a.lo[p * nv + r]), a.hi[p * nv + r]);
       }
       for (int64_t i = 0; i < nv; ++i) { q[i * W + l] = xh[i]; qd[i * W + l] = xh[nv + i]; }
       for (int64_t i = 0; i < nx; ++i) a.xh[n * nx + i] = xh[i];

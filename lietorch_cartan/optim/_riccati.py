@@ -37,7 +37,7 @@ constexpr int64_t MAX_THREADS = 64;
 constexpr int64_t nx = @NX@, nz = @NZ@, nu = nz - nx, w = 1 + nx;  // this kernel's sizes
 
 struct Args {
-  const T *F, *lz, *lzz, *Vx_T, *Vxx_T, *lam_T, *gap, *reg;
+  const T *fx, *fu, *lx, *lu, *lxx, *lux, *luu, *Vx_T, *Vxx_T, *lam_T, *gap, *reg;
   T *k, *K, *d1, *d2, *grad, *Vxx_f;
   int64_t T_, p0, p1;
   std::atomic<int64_t>* pending;
@@ -48,18 +48,30 @@ static void problems(void* data) {
   const int64_t H = a.T_;
   // on the stack: ≤ 0.6 MB in double at the largest nz this kernel takes (MAX_NZ in Python)
   T Vx[nx], Vxx[nx * nx], lam[nx], Vxxn[nx * nx], VF[nx * nz], Qz[nz], g2[nz], Qzz[nz * nz],
-      L[nu * nu], X[nu * w];
+      L[nu * nu], X[nu * w], F[nx * nz];
   for (int64_t p = a.p0; p < a.p1; ++p) {
     const T mu = a.reg[p];
     for (int64_t i = 0; i < nx; ++i) { Vx[i] = a.Vx_T[p * nx + i]; lam[i] = a.lam_T[p * nx + i]; }
     for (int64_t i = 0; i < nx * nx; ++i) Vxx[i] = a.Vxx_T[p * nx * nx + i];
     for (int64_t t = H - 1; t >= 0; --t) {
       const int64_t n = p * H + t;
-      const T* F = a.F + n * nx * nz;
-      const T* lz = a.lz + n * nz;
-      const T* lzz = a.lzz + n * nz * nz;
+      // the stage model on z = (x, u): F = [Fₓ Fᵤ], ℓ_z = (ℓₓ, ℓᵤ), Q_zz from ℓ_zz + μ on uu
+      const T *fx = a.fx + n * nx * nx, *fu = a.fu + n * nx * nu, *lux = a.lux + n * nu * nx;
+      for (int64_t i = 0; i < nx; ++i) {
+        for (int64_t j = 0; j < nx; ++j) F[i * nz + j] = fx[i * nx + j];
+        for (int64_t j = 0; j < nu; ++j) F[i * nz + nx + j] = fu[i * nu + j];
+      }
+      for (int64_t j = 0; j < nx; ++j) Qz[j] = a.lx[n * nx + j];
+      for (int64_t j = 0; j < nu; ++j) Qz[nx + j] = a.lu[n * nu + j];
+      for (int64_t r = 0; r < nx; ++r) {
+        for (int64_t c = 0; c < nx; ++c) Qzz[r * nz + c] = a.lxx[(n * nx + r) * nx + c];
+        for (int64_t c = 0; c < nu; ++c) Qzz[r * nz + nx + c] = lux[c * nx + r];
+      }
+      for (int64_t r = 0; r < nu; ++r)
+        for (int64_t c = 0; c < nu; ++c)
+          Qzz[(nx + r) * nz + nx + c] = a.luu[(n * nu + r) * nu + c] + (r == c ? mu : T(0));
       const T* f = a.gap + n * nx;
-      for (int64_t j = 0; j < nz; ++j) { Qz[j] = lz[j]; g2[j] = 0; }
+      for (int64_t j = 0; j < nz; ++j) g2[j] = 0;
       for (int64_t i = 0; i < nx; ++i)
         for (int64_t j = 0; j < nz; ++j) {
           Qz[j] += F[i * nz + j] * Vx[i];
@@ -73,12 +85,14 @@ static void problems(void* data) {
           for (int64_t j = 0; j < nz; ++j) row[j] += v * F[m * nz + j];
         }
       }
-      for (int64_t i = 0; i < nz * nz; ++i) Qzz[i] = lzz[i];
+      // Q_zz += Fᵀ V′ₓₓ F on and above the diagonal (ℓ_zz and V′ₓₓ are symmetric), mirrored
       for (int64_t i = 0; i < nx; ++i)
         for (int64_t r = 0; r < nz; ++r) {
           const T v = F[i * nz + r];
-          for (int64_t c = 0; c < nz; ++c) Qzz[r * nz + c] += v * VF[i * nz + c];
+          for (int64_t c = r; c < nz; ++c) Qzz[r * nz + c] += v * VF[i * nz + c];
         }
+      for (int64_t r = 1; r < nz; ++r)
+        for (int64_t c = 0; c < r; ++c) Qzz[r * nz + c] = Qzz[c * nz + r];
       // Cholesky Q_uu = L Lᵀ (lower); a non-positive pivot gives NaN
       for (int64_t r = 0; r < nu; ++r)
         for (int64_t c = 0; c <= r; ++c) {
@@ -105,7 +119,7 @@ static void problems(void* data) {
       for (int64_t r = 0; r < nu; ++r) d1 += Qz[nx + r] * X[r * w];
       for (int64_t i = 0; i < nx; ++i) {  // V′ₓ and λ′ are consumed: the carry is updated in place
         Vx[i] = Qz[i];
-        lam[i] = lz[i] + g2[i];
+        lam[i] = a.lx[n * nx + i] + g2[i];
         for (int64_t j = 0; j < nx; ++j) Vxxn[i * nx + j] = Qzz[i * nz + j];
       }
       for (int64_t r = 0; r < nu; ++r) {
@@ -133,7 +147,7 @@ static void problems(void* data) {
       a.d2[n] = -d1 + fVf;
       for (int64_t r = 0; r < nu; ++r) {
         a.k[n * nu + r] = X[r * w];
-        a.grad[n * nu + r] = lz[nx + r] + g2[nx + r];
+        a.grad[n * nu + r] = a.lu[n * nu + r] + g2[nx + r];
         for (int64_t c = 0; c < nx; ++c) a.K[(n * nu + r) * nx + c] = X[r * w + 1 + c];
       }
     }
@@ -150,18 +164,18 @@ static T* ret(XLA_FFI_CallFrame* cf, int k) {
 
 extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
   if (!ffi_execute(cf)) return nullptr;
-  const XLA_FFI_Buffer* F = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx, nz)
-  const int64_t r = F->rank, H = F->dims[r - 3];
+  const XLA_FFI_Buffer* fx = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx, nx)
+  const int64_t r = fx->rank, H = fx->dims[r - 3];
   int64_t B = 1;
-  for (int64_t d = 0; d < r - 3; ++d) B *= F->dims[d];
+  for (int64_t d = 0; d < r - 3; ++d) B *= fx->dims[d];
   const int64_t nt = ffi_threads(cf, B, MAX_THREADS);
   std::atomic<int64_t> pending(nt - 1);
   Args ranges[MAX_THREADS];
   for (int64_t t = 0; t < nt; ++t)
     ranges[t] = Args{arg(cf, 0), arg(cf, 1), arg(cf, 2), arg(cf, 3), arg(cf, 4), arg(cf, 5),
-                     arg(cf, 6), arg(cf, 7), ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3),
-                     ret(cf, 4), ret(cf, 5), H, B * t / nt, B * (t + 1) / nt,
-                     t ? &pending : nullptr};
+                     arg(cf, 6), arg(cf, 7), arg(cf, 8), arg(cf, 9), arg(cf, 10), arg(cf, 11),
+                     ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3), ret(cf, 4), ret(cf, 5), H,
+                     B * t / nt, B * (t + 1) / nt, t ? &pending : nullptr};
   ffi_parallel(cf, problems, ranges, nt, pending);
   return nullptr;
 }
@@ -185,19 +199,24 @@ def _target(dtype: np.dtype, nx: int, nz: int) -> str:
     from lietorch_cartan.dynamics._fast import native
 
     source = (_SOURCE.replace("@T@", "float" if dtype == np.float32 else "double")
-              .replace("@NX@", str(nx)).replace("@NZ@", str(nz)).replace("@FFI@", native.FFI_HELPERS))
+              .replace("@NX@", str(nx)).replace("@NZ@", str(nz))
+              .replace("@FFI@", native.FFI_HELPERS))
     return native.register(source, "lietorch_cartan_riccati", "riccati")
 
 
-def backward(F, lz, lzz, Vx_T, Vxx_T, lam_T, gaps, reg):
-    """One problem's pass: F (T, nx, nz) the step Jacobians [Fₓ Fᵤ], ℓ_z (T, nz),
-    ℓ_zz (T, nz, nz) with μ on the uu block, the terminal V′ₓ (nx,) (at the rolled-out state),
-    V′ₓₓ + μI (nx, nx) and λ_T = ℓ_T,x (nx,), node k's gap f̄ₖ (T, nx) (zeros when feasible),
-    μ (); returns (k (T, nu), K (T, nu, nx), d₁ (T,), d₂ (T,), ∂J/∂u (T, nu), Vₓₓf̄ (T, nx)).
+def backward(fx, fu, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps, reg):
+    """One problem's pass: the step Jacobians Fₓ (T, nx, nx), Fᵤ (T, nx, nu), the stage
+    costs' ℓₓ (T, nx), ℓᵤ (T, nu), ℓₓₓ (T, nx, nx), ℓᵤₓ (T, nu, nx), ℓᵤᵤ (T, nu, nu)
+    (symmetric; the kernel reads ℓ_zz on and above the diagonal), the terminal V′ₓ (nx,)
+    (at the rolled-out state), V′ₓₓ + μI (nx, nx) and λ_T = ℓ_T,x (nx,), node k's gap f̄ₖ
+    (T, nx) (zeros when feasible), μ () (added to Q_uu here); returns (k (T, nu),
+    K (T, nu, nx), d₁ (T,), d₂ (T,), ∂J/∂u (T, nu), Vₓₓf̄ (T, nx)).
     """
-    T, nx, nz = F.shape
-    nu, dtype = nz - nx, F.dtype
+    T, nx, nu = fu.shape
+    dtype = fx.dtype
     shapes = [jax.ShapeDtypeStruct(s, dtype) for s in
               ((T, nu), (T, nu, nx), (T,), (T,), (T, nu), (T, nx))]
-    call = jax.ffi.ffi_call(_target(np.dtype(dtype), nx, nz), shapes, vmap_method="broadcast_all")
-    return tuple(call(F, lz, lzz, Vx_T, Vxx_T, lam_T, gaps, reg.astype(dtype)))
+    call = jax.ffi.ffi_call(_target(np.dtype(dtype), nx, nx + nu), shapes,
+                            vmap_method="broadcast_all")
+    return tuple(call(fx, fu, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps,
+                      reg.astype(dtype)))

@@ -15,8 +15,9 @@ ones (without finite bounds: k = Q_uu⁻¹Qᵤ, K = Q_uu⁻¹Qᵤₓ, no QP), an
 (the general expressions, valid with clamped rows), V′ₓₓ + μI. Without a finite bound, on
 the CPU with a C++ compiler, the pass is one native kernel (:mod:`._riccati`).
 The forward pass rolls out the nonlinear step with uₖ ← clip(uₖ − αkₖ − Kₖ(x̂ₖ ⊖ xₖ)) for
-α = 1, ½, …, 2⁻⁹ and accepts the first α whose actual cost decrease is at least 0.1× the
-predicted α·d₁ + ½α²·d₂ (d₁ = Σ Qu·k, d₂ = −Σ kᵀQᵤᵤk). The regularisation μ follows
+α = 1, ½, …, 2⁻⁹ (on the CPU, for fixed-base models stepped by semi-implicit Euler, one
+native kernel, :mod:`._forward`) and accepts the first α whose actual cost decrease is at
+least 0.1× the predicted α·d₁ + ½α²·d₂ (d₁ = Σ Qu·k, d₂ = −Σ kᵀQᵤᵤk). The regularisation μ follows
 Crocoddyl's schedule (÷10 when α > ½, ×10 when α ≤ 0.01, failure at μ_max). Converged when
 d₁ < ``tol`` at the current, feasible trajectory (first-order optimality: with no active
 bound Qᵤ = ∂J/∂uₖ exactly).
@@ -192,12 +193,6 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
     _, Vx, _, Vxx, _, _ = term
     nx = problem.nx
     eye_x = jnp.eye(nx, dtype=us.dtype)
-    # the stage models on z = (x, u): F = [Fₓ Fᵤ] (T, nx, nz), ℓ_z (T, nz), ℓ_zz + μ on uu
-    F = jnp.concatenate([fx, fu], axis=2)
-    lz = jnp.concatenate([lx, lu], axis=1)
-    lzz = jnp.concatenate([jnp.concatenate([lxx, jnp.swapaxes(lux, 1, 2)], axis=2),
-                           jnp.concatenate([lux, luu + reg * jnp.eye(problem.nu, dtype=us.dtype)],
-                                           axis=2)], axis=1)
     Vxx = Vxx + reg * eye_x
     Vx_T, Vxx_f_T = Vx, None
     if gaps is not None:
@@ -205,11 +200,18 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
         Vx_T = Vx + Vxx_f_T  # at the rolled-out terminal state
 
     f = None if gaps is None else gaps[:-1]
-    if not boxed and _riccati.available(us.dtype, F.shape[-1]):  # the scan below, natively
+    if not boxed and _riccati.available(us.dtype, nx + problem.nu):  # the scan below, natively
         zeros = jnp.zeros((problem.horizon, nx), us.dtype)
-        k, K, d1, d2, grad, Vxx_f = _riccati.backward(F, lz, lzz, Vx_T, Vxx, Vx,
-                                                      zeros if f is None else f, reg)
+        k, K, d1, d2, grad, Vxx_f = _riccati.backward(fx, fu, lx, lu, lxx, lux, luu, Vx_T, Vxx,
+                                                      Vx, zeros if f is None else f, reg)
         return _backward_totals(k, K, d1, d2, grad, Vxx_f, Vx_T, Vxx_f_T, gaps)
+
+    # the stage models on z = (x, u): F = [Fₓ Fᵤ] (T, nx, nz), ℓ_z (T, nz), ℓ_zz + μ on uu
+    F = jnp.concatenate([fx, fu], axis=2)
+    lz = jnp.concatenate([lx, lu], axis=1)
+    lzz = jnp.concatenate([jnp.concatenate([lxx, jnp.swapaxes(lux, 1, 2)], axis=2),
+                           jnp.concatenate([lux, luu + reg * jnp.eye(problem.nu, dtype=us.dtype)],
+                                           axis=2)], axis=1)
 
     def body(carry, z):  # few, larger products: XLA:CPU's time here is per operation
         Vx, Vxx, lam = carry

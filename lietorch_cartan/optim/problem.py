@@ -74,7 +74,9 @@ def has_per_step(params) -> bool:
 class Residual:
     """Cost ½·weight·‖fn(x, u, p)‖²; its quadratic model is Gauss–Newton, with the value and
     Jacobian ``fn.value_and_jacobian(x, u, p)`` ((m,), (m, nx + nu)) where ``fn`` has one
-    (`frame_placement`), else by automatic differentiation (`quadratic_model`)."""
+    (`frame_placement`, `state_error`, `control_error`), else by automatic differentiation
+    (`quadratic_model`). A ``fn.jacobian_columns(nx, nu)`` = (a, b) says that the Jacobian
+    is zero outside columns a…b−1 (``fn.identity_jacobian``: the identity there)."""
     fn: Callable
     weight: float = 1.0
 
@@ -156,6 +158,7 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
                                                  dr.dtype)], axis=1)
 
     residual.value_and_jacobian = value_and_jacobian
+    residual.jacobian_columns = lambda nx, nu: (0, model.nv)
     return residual
 
 
@@ -235,6 +238,8 @@ def _linear_residual(fn: Callable, block: str) -> Callable:
         return fn(x, u, p), J
 
     fn.value_and_jacobian = value_and_jacobian
+    fn.jacobian_columns = lambda nx, nu: (0, nx) if block == "x" else (nx, nx + nu)
+    fn.identity_jacobian = True
     return fn
 
 
@@ -455,7 +460,9 @@ def quadratic_model(terms, x, u, p, scale):
     """scale·(ℓ, ℓₓ, ℓᵤ, ℓₓₓ, ℓᵤₓ, ℓᵤᵤ) of the terms at (x, u): Gauss–Newton for residuals,
     exact second derivatives for scalar costs. A residual's Jacobian is its own
     (``fn.value_and_jacobian``), else taken in reverse mode when it has fewer rows than (x, u) has
-    entries (measured 2.7× faster than forward mode for a pose residual), else forward."""
+    entries (measured 2.7× faster than forward mode for a pose residual), else forward; a
+    residual's ``jacobian_columns`` confine its products to those columns (an identity
+    Jacobian adds w·r and w alone)."""
     nx, nu = x.shape[0], u.shape[0]
     z = jnp.concatenate([x, u])
     split = lambda z: (z[:nx], z[nx:])
@@ -471,8 +478,14 @@ def quadratic_model(terms, x, u, p, scale):
                 r = f(z)
                 J = (jax.jacrev if r.size < z.size else jax.jacfwd)(f)(z)
             value += 0.5 * t.weight * jnp.sum(r * r)
-            grad += t.weight * (J.T @ r)
-            hess += t.weight * (J.T @ J)
+            a, b = getattr(t.fn, "jacobian_columns", lambda nx, nu: (0, nx + nu))(nx, nu)
+            if getattr(t.fn, "identity_jacobian", False):
+                grad = grad.at[a:b].add(t.weight * r)
+                hess = hess.at[jnp.arange(a, b), jnp.arange(a, b)].add(t.weight)
+            else:
+                J = J[:, a:b]
+                grad = grad.at[a:b].add(t.weight * (J.T @ r))
+                hess = hess.at[a:b, a:b].add(t.weight * (J.T @ J))
         else:
             f = lambda z, t=t: t.fn(*split(z), p)
             value += t.weight * f(z)
