@@ -10,6 +10,7 @@ import pytest
 
 from lietorch_cartan import models
 from lietorch_cartan.dynamics._fast import native
+from lietorch_cartan.groups import SE3
 from lietorch_cartan.kinematics import frame_jacobian, frame_pose
 from lietorch_cartan.models import robots
 from lietorch_cartan.optim import problem as P
@@ -48,3 +49,37 @@ def test_frame_kernel_is_first_order_only_and_left_out_where_it_does_not_apply()
     solo = robots.load_example_robot("solo12", floating_base=True)
     assert solo.topology.multi_dof and P._frame_kernel(solo, "FL_FOOT") is None
     assert P._frame_kernel(models.planar_2link(), "tip") is not None
+
+
+def test_placement_residual_value_from_the_kernel_derivatives_from_xla():
+    """`frame_placement`'s residual takes its value from the pose kernel and its derivatives
+    (any order) from the XLA residual: value, gradient and Hessian of ½‖r‖² in (x, target)
+    against the residual built on `frame_pose` alone."""
+    from lietorch_cartan.optim import frame_placement
+
+    kinova = robots.load_example_robot("kinova")
+    frame = "j2s6s200_end_effector"
+    residual = frame_placement(kinova, frame)
+    u = jnp.zeros(kinova.nv)
+
+    def xla(x, t):
+        pose = frame_pose(kinova, x[:kinova.nv], frame)
+        return (SE3.exp(t).inverse() @ pose).log()
+
+    def ours(x, t):
+        return residual(x, u, dict(target=SE3.exp(t)))
+
+    rng = np.random.default_rng(3)
+    x = jnp.asarray(rng.uniform(-2.0, 2.0, 2 * kinova.nv))
+    t = jnp.asarray(0.5 * rng.normal(size=6))
+    np.testing.assert_allclose(ours(x, t), xla(x, t), atol=1e-13, rtol=0)
+    assert "lietorch_cartan_frame_" in str(jax.make_jaxpr(ours)(x, t))  # the kernel's value
+    for f in (jax.jacrev, jax.jacfwd):
+        for argnum in (0, 1):
+            np.testing.assert_allclose(f(ours, argnum)(x, t), f(xla, argnum)(x, t), atol=1e-12)
+    half = lambda f: lambda x, t: 0.5 * jnp.sum(f(x, t) ** 2)  # noqa: E731
+    np.testing.assert_allclose(jax.hessian(half(ours))(x, t), jax.hessian(half(xla))(x, t),
+                               atol=1e-11)
+    batch = jnp.asarray(rng.uniform(-2.0, 2.0, (5, 2 * kinova.nv)))
+    np.testing.assert_allclose(jax.vmap(ours, (0, None))(batch, t),
+                               jax.vmap(xla, (0, None))(batch, t), atol=1e-13, rtol=0)

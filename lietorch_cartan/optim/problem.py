@@ -134,11 +134,26 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
     ``p[target]``: Crocoddyl's ``ResidualModelFramePlacement`` (Pinocchio's log6 in (v, ω)
     order, same norm)."""
     frame_pose(model, jnp.zeros(model.nv), frame)  # raises on an unknown frame name
-    kernel = _frame_kernel(model, frame)
+    kernel, pose_kernel = (_frame_kernel(model, frame, jacobian) for jacobian in (True, False))
 
-    def residual(x, u, p):
+    def native(q) -> bool:
+        return (kernel is not None and jax.default_backend() == "cpu"
+                and q.dtype in (jnp.float32, jnp.float64))
+
+    def xla_residual(x, u, p):
         pose = frame_pose(model, x[:model.nv], frame)
         return (p[target].inverse() @ pose).log()
+
+    @jax.custom_jvp
+    def residual(x, u, p):
+        """The value from the native pose kernel where it applies (the solvers' line
+        searches evaluate it), derivatives of any order from the XLA residual."""
+        q = x[:model.nv]
+        if not native(q):
+            return xla_residual(x, u, p)
+        return (p[target].inverse() @ pose_kernel(q)).log()
+
+    residual.defjvp(lambda primals, tangents: jax.jvp(xla_residual, primals, tangents))
 
     def value_and_jacobian(x, u, p):
         """(r, ∂r/∂(x, u) (6, nx + nu) = [J_r(r)⁻¹ J_b(q), 0]): G(q ⊕ δ) = G exp(J_b δ) with
@@ -146,8 +161,7 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
         J_r(r) = J_l(−r). Pose and J_b from one native kernel on the CPU where it applies
         (`_frame_kernel`; not differentiable, as the solvers need it)."""
         q = x[:model.nv]
-        if kernel is not None and jax.default_backend() == "cpu" and q.dtype in (
-                jnp.float32, jnp.float64):
+        if native(q):
             pose, Jb = kernel(q)
         else:
             pose = frame_pose(model, q, frame)
@@ -162,12 +176,13 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
     return residual
 
 
-def _frame_kernel(model: Model, frame: str):
-    """q (nv,) -> (the frame's pose, an SE3; its body Jacobian (6, nv)) on one native
-    kernel (`dynamics._fast.functions.frame_program`: the rotation-matrix sweep, ~15× less
-    time than the XLA quaternion sweep of `frame_pose` + `frame_jacobian` at the 100
-    nodes of a reach), first order only; None without a C++ compiler, for a model with
-    free or spherical joints or traced geometry, or a frame on the root."""
+def _frame_kernel(model: Model, frame: str, jacobian: bool = True):
+    """q (nv,) -> the frame's pose (an SE3) and, with ``jacobian``, its body Jacobian
+    (6, nv), on one native kernel (`dynamics._fast.functions.frame_program`: the
+    rotation-matrix sweep; pose and Jacobian at the 101 nodes of the Kinova reach 0.05 ms
+    against 0.10–0.19 ms for `frame_pose` + `frame_jacobian` in XLA), first order only;
+    None without a C++ compiler, for a model with free or spherical joints or traced
+    geometry, or a frame on the root."""
     from lietorch_cartan.dynamics import api
     from lietorch_cartan.dynamics._fast import engine, functions, native
     from lietorch_cartan.dynamics._fast.tree import _quat_to_matrix
@@ -183,13 +198,14 @@ def _frame_kernel(model: Model, frame: str):
     C = A.T @ _quat_to_matrix(np.asarray(rotation, np.float64))
     c = A.T @ np.asarray(translation, np.float64)
     program = functions.frame_program(eng.tree.n, body, tuple(map(tuple, C.tolist())),
-                                      tuple(c.tolist()))
+                                      tuple(c.tolist()), jacobian)
     run = functions._first_order_only(lambda q: eng.run(program, q), "native",
                                       "the native frame kinematics")
 
     def kinematics(q):
-        R, p, J = run(q[None])
-        return SE3(SO3._from_rotation_matrix(R[0].reshape(3, 3)), p[0]), J[0]
+        R, p, *J = run(q[None])
+        pose = SE3(SO3._from_rotation_matrix(R[0].reshape(3, 3)), p[0])
+        return (pose, J[0][0]) if jacobian else pose
 
     return kinematics
 

@@ -152,16 +152,20 @@ def rnea_regressor_program(gravity) -> Program:
 
 
 @functools.cache
-def frame_program(n: int, body: int, rotation: tuple, translation: tuple) -> Program:
-    """q (n,) -> the world pose (R row-major (9,), p (3,)) and the body Jacobian (6, n) of
-    a frame fixed on ``body`` of an n-body tree at (``rotation`` (3 × 3 floats),
-    ``translation`` (3,)) in that body's computation frame (`algorithms.frame_kinematics`)."""
+def frame_program(n: int, body: int, rotation: tuple, translation: tuple,
+                  jacobian: bool = True) -> Program:
+    """q (n,) -> the world pose (R row-major (9,), p (3,)) and, with ``jacobian``, the body
+    Jacobian (6, n) of a frame fixed on ``body`` of an n-body tree at (``rotation`` (3 × 3
+    floats), ``translation`` (3,)) in that body's computation frame
+    (`algorithms.frame_kinematics`)."""
     def build(tree, q):
         R, p, J = alg.frame_kinematics(tree, q, body, rotation, translation)
-        return [[x for r in R for x in r], list(p), [x for r in J for x in r]]
+        return [[x for r in R for x in r], list(p)] + ([[x for r in J for x in r]]
+                                                       if jacobian else [])
 
-    tag = hashlib.sha256(repr((n, body, rotation, translation)).encode()).hexdigest()[:12]
-    return Program(f"frame_{tag}", (1,), ((9,), (3,), (6, n)), build, fixed_outputs=True)
+    tag = hashlib.sha256(repr((n, body, rotation, translation, jacobian)).encode()).hexdigest()
+    return Program(f"frame_{tag[:12]}", (1,), ((9,), (3,)) + (((6, n),) if jacobian else ()),
+                   build, fixed_outputs=True)
 
 
 def _first_order_only(f, backend: str, what: str):
