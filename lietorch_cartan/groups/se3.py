@@ -20,6 +20,7 @@ from jaxtyping import Array, Float
 
 from . import _quaternion as Q
 from . import checks
+from lietorch_cartan._internal.small import matmul
 from lietorch_cartan._internal.series import Angle, closed_forms, half_angle, rodrigues_coefficients
 from .base import (
     LieGroup,
@@ -57,14 +58,14 @@ def se3_q_matrix(omega, v):
     t2 = jnp.sum(omega * omega, axis=-1)
     B, C2, C3 = rodrigues_coefficients(t2, ("B", "C2", "C3"))
     W, V = hat3(omega), hat3(v)
-    WV, VW = W @ V, V @ W
-    WVW = WV @ W
+    WV, VW = matmul(W, V), matmul(V, W)
+    WVW = matmul(WV, W)
     e = lambda x: x[..., None, None]  # noqa: E731
     return (
         0.5 * V
         + e(B) * (WV + VW + WVW)
-        + e(C2) * (W @ WV + VW @ W - 3.0 * WVW)
-        + e(C3) * (WVW @ W + W @ WVW)
+        + e(C2) * (matmul(W, WV) + matmul(VW, W) - 3.0 * WVW)
+        + e(C3) * (matmul(WVW, W) + matmul(W, WVW))
     )
 
 
@@ -239,4 +240,4 @@ class SE3(LieGroup):
         xi = cls._tangent(xi, "jacobian_left_inverse")
         omega, v = xi[..., :3], xi[..., 3:]
         Ji = so3_jacobian_left_inverse(omega)
-        return _blocks(Ji, jnp.zeros_like(Ji), -Ji @ se3_q_matrix(omega, v) @ Ji, Ji)
+        return _blocks(Ji, jnp.zeros_like(Ji), -matmul(matmul(Ji, se3_q_matrix(omega, v)), Ji), Ji)

@@ -19,6 +19,7 @@ from jaxtyping import Array, Float
 from . import _quaternion as Q
 from . import checks
 from lietorch_cartan._internal.series import rodrigues_coefficients
+from lietorch_cartan._internal.small import matmul
 from .base import (
     LieGroup,
     as_real,
@@ -74,7 +75,7 @@ def so3_jacobian_left_inverse(omega):
     """J_l(ω)⁻¹ = I − ½[ω]× + D [ω]×², D = (1 − (θ/2)cot(θ/2))/θ² (singular at θ = 2π)."""
     (D,) = rodrigues_coefficients(jnp.sum(omega * omega, axis=-1), ("D",))
     W = hat3(omega)
-    return _eye3(omega) - 0.5 * W + D[..., None, None] * (W @ W)
+    return _eye3(omega) - 0.5 * W + D[..., None, None] * matmul(W, W)
 
 
 class QuaternionGroup(LieGroup):
