@@ -10,7 +10,7 @@ tol: 1.0e-9
 max_iter: 200
 validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)
 repeats: 5            # calls per timing (and per alternating block against Crocoddyl)
-alternating_blocks: 6
+alternating_blocks: 20    # blocks of `repeats` solves, toolkit then Crocoddyl (this VM's speed drifts)
 random_targets: {count: 255, radius: 0.1, seed: 0}   # + the nominal target: 256 problems
 batch_size: 2         # vmapped solves per chunk, each chunk stopping at its slowest problem
                       # (2026-12-24 08:22 UTC, 2-core EPYC, 64 targets, with the native

@@ -155,7 +155,7 @@ def available(problem, dtype) -> bool:
 @functools.cache
 def _target(problem, dtype: np.dtype) -> str:
     from lietorch_cartan.dynamics._fast import native
-    from lietorch_cartan.dynamics._fast.codegen import block_source
+    from lietorch_cartan.dynamics._fast.codegen import FFI_HELPERS, block_source
     from lietorch_cartan.dynamics._fast.engine import engine_for
     from lietorch_cartan.dynamics._fast.functions import forward_dynamics_program
 
@@ -170,7 +170,7 @@ def _target(problem, dtype: np.dtype) -> str:
     types = np.asarray(model.topology.joint_types)
     lit = (lambda v: f"{float(np.float32(v))!r}f") if dtype == np.float32 else (
         lambda v: repr(float(v)))
-    source = (_SOURCE.replace("@FFI@", native.FFI_HELPERS).replace("@WIDE@", wide)
+    source = (_SOURCE.replace("@FFI@", FFI_HELPERS).replace("@WIDE@", wide)
               .replace("@NARROW@", narrow)
               .replace("@T@", "float" if dtype == np.float32 else "double")
               .replace("@NV@", str(model.nv)).replace("@DT@", lit(problem.dt))

@@ -197,10 +197,11 @@ def available(dtype, nz: int) -> bool:
 @functools.cache
 def _target(dtype: np.dtype, nx: int, nz: int) -> str:
     from lietorch_cartan.dynamics._fast import native
+    from lietorch_cartan.dynamics._fast.codegen import FFI_HELPERS
 
     source = (_SOURCE.replace("@T@", "float" if dtype == np.float32 else "double")
               .replace("@NX@", str(nx)).replace("@NZ@", str(nz))
-              .replace("@FFI@", native.FFI_HELPERS))
+              .replace("@FFI@", FFI_HELPERS))
     return native.register(source, "lietorch_cartan_riccati", "riccati")
 
 

@@ -495,13 +495,14 @@ def quadratic_model(terms, x, u, p, scale):
                 J = (jax.jacrev if r.size < z.size else jax.jacfwd)(f)(z)
             value += 0.5 * t.weight * jnp.sum(r * r)
             a, b = getattr(t.fn, "jacobian_columns", lambda nx, nu: (0, nx + nu))(nx, nu)
+            pad = (a, nx + nu - b)  # the columns' block placed in z = (x, u)
             if getattr(t.fn, "identity_jacobian", False):
-                grad = grad.at[a:b].add(t.weight * r)
-                hess = hess.at[jnp.arange(a, b), jnp.arange(a, b)].add(t.weight)
+                grad += jnp.pad(t.weight * r, pad)
+                hess += jnp.diag(jnp.pad(jnp.full(b - a, t.weight, x.dtype), pad))
             else:
                 J = J[:, a:b]
-                grad = grad.at[a:b].add(t.weight * (J.T @ r))
-                hess = hess.at[a:b, a:b].add(t.weight * (J.T @ J))
+                grad += jnp.pad(t.weight * (J.T @ r), pad)
+                hess += jnp.pad(t.weight * (J.T @ J), (pad, pad))
         else:
             f = lambda z, t=t: t.fn(*split(z), p)
             value += t.weight * f(z)
