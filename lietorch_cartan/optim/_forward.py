@@ -110,19 +110,13 @@ static void groups(void* data) {
   if (a.pending) a.pending->fetch_sub(1);
 }
 
-static const T* arg(XLA_FFI_CallFrame* cf, int k) {
-  return (const T*)((XLA_FFI_Buffer*)cf->args.args[k])->data;
-}
-static T* ret(XLA_FFI_CallFrame* cf, int k) {
-  return (T*)((XLA_FFI_Buffer*)cf->rets.rets[k])->data;
-}
+static const T* arg(XLA_FFI_CallFrame* cf, int k) { return ffi_arg<T>(cf, k); }
+static T* ret(XLA_FFI_CallFrame* cf, int k) { return ffi_ret<T>(cf, k); }
 
 extern "C" XLA_FFI_Error* lietorch_cartan_forward_pass(XLA_FFI_CallFrame* cf) {
   if (!ffi_execute(cf)) return nullptr;
   const XLA_FFI_Buffer* xs = (const XLA_FFI_Buffer*)cf->args.args[1];  // (..., T + 1, nx)
-  const int64_t r = xs->rank, H = xs->dims[r - 2] - 1;
-  int64_t P = 1;
-  for (int64_t d = 0; d < r - 2; ++d) P *= xs->dims[d];
+  const int64_t H = xs->dims[xs->rank - 2] - 1, P = ffi_batch(cf, 1, 2);
   const int64_t G = P / wide::W;  // full groups; the rest goes with the last part
   const int64_t nt = ffi_threads(cf, G, MAX_THREADS);
   std::atomic<int64_t> pending(nt - 1);

@@ -155,19 +155,13 @@ static void problems(void* data) {
   if (a.pending) a.pending->fetch_sub(1);
 }
 
-static const T* arg(XLA_FFI_CallFrame* cf, int k) {
-  return (const T*)((XLA_FFI_Buffer*)cf->args.args[k])->data;
-}
-static T* ret(XLA_FFI_CallFrame* cf, int k) {
-  return (T*)((XLA_FFI_Buffer*)cf->rets.rets[k])->data;
-}
+static const T* arg(XLA_FFI_CallFrame* cf, int k) { return ffi_arg<T>(cf, k); }
+static T* ret(XLA_FFI_CallFrame* cf, int k) { return ffi_ret<T>(cf, k); }
 
 extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
   if (!ffi_execute(cf)) return nullptr;
   const XLA_FFI_Buffer* fx = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx, nx)
-  const int64_t r = fx->rank, H = fx->dims[r - 3];
-  int64_t B = 1;
-  for (int64_t d = 0; d < r - 3; ++d) B *= fx->dims[d];
+  const int64_t H = fx->dims[fx->rank - 3], B = ffi_batch(cf, 0, 3);
   const int64_t nt = ffi_threads(cf, B, MAX_THREADS);
   std::atomic<int64_t> pending(nt - 1);
   Args ranges[MAX_THREADS];

@@ -223,6 +223,19 @@ static int64_t ffi_threads(XLA_FFI_CallFrame* cf, int64_t work_items, int64_t mo
   if (nt > work_items) nt = work_items;
   return nt < 1 ? 1 : nt;
 }
+template <class U> static const U* ffi_arg(XLA_FFI_CallFrame* cf, int k) {
+  return (const U*)((XLA_FFI_Buffer*)cf->args.args[k])->data;
+}
+template <class U> static U* ffi_ret(XLA_FFI_CallFrame* cf, int k) {
+  return (U*)((XLA_FFI_Buffer*)cf->rets.rets[k])->data;
+}
+// The product of argument k's dimensions but its last ``core`` (the problems of a batch).
+static int64_t ffi_batch(XLA_FFI_CallFrame* cf, int k, int core) {
+  const XLA_FFI_Buffer* b = (const XLA_FFI_Buffer*)cf->args.args[k];
+  int64_t n = 1;
+  for (int64_t d = 0; d < b->rank - core; ++d) n *= b->dims[d];
+  return n;
+}
 // Runs fn(&parts[t]) for t < nt, t ≥ 1 on the pool (inline if it refuses), t = 0 here; each
 // part's fn decrements *pending (set to nt − 1 by the caller) when done, part 0 excepted.
 template <class Part>
