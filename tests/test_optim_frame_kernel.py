@@ -83,3 +83,26 @@ def test_placement_residual_value_from_the_kernel_derivatives_from_xla():
     batch = jnp.asarray(rng.uniform(-2.0, 2.0, (5, 2 * kinova.nv)))
     np.testing.assert_allclose(jax.vmap(ours, (0, None))(batch, t),
                                jax.vmap(xla, (0, None))(batch, t), atol=1e-13, rtol=0)
+
+
+def test_placement_residual_off_the_cpu_is_the_xla_one(monkeypatch):
+    """Where the kernel does not run (another backend: the GPU's path), the residual and its
+    Gauss–Newton model are the XLA ones and agree with the kernel's to rounding."""
+    from lietorch_cartan.optim import frame_placement
+
+    kinova = robots.load_example_robot("kinova")
+    residual = frame_placement(kinova, "j2s6s200_end_effector")
+    rng = np.random.default_rng(4)
+    x = jnp.asarray(rng.uniform(-2.0, 2.0, 2 * kinova.nv))
+    u = jnp.zeros(kinova.nv)
+    p = dict(target=SE3.exp(jnp.asarray(0.5 * rng.normal(size=6))))
+    native_r, native_J = residual.value_and_jacobian(x, u, p)
+    native_v = residual(x, u, p)
+    monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
+    assert "lietorch_cartan_frame_" not in str(jax.make_jaxpr(residual)(x, u, p))
+    assert "lietorch_cartan_frame_" not in str(
+        jax.make_jaxpr(residual.value_and_jacobian)(x, u, p))
+    r, J = residual.value_and_jacobian(x, u, p)
+    np.testing.assert_allclose(r, native_r, atol=1e-13, rtol=0)
+    np.testing.assert_allclose(J, native_J, atol=1e-12, rtol=0)
+    np.testing.assert_allclose(residual(x, u, p), native_v, atol=1e-13, rtol=0)
