@@ -45,7 +45,6 @@ namespace narrow {
 @NARROW@
 }
 typedef @T@ T;
-constexpr int64_t MAX_THREADS = 64;
 constexpr int64_t nv = @NV@, nx = 2 * nv;
 constexpr bool circle[nv] = {@CIRCLE@};  // continuous joints: angle differences wrapped
 const T dt = @DT@;
@@ -118,14 +117,12 @@ extern "C" XLA_FFI_Error* lietorch_cartan_forward_pass(XLA_FFI_CallFrame* cf) {
   const XLA_FFI_Buffer* xs = (const XLA_FFI_Buffer*)cf->args.args[1];  // (..., T + 1, nx)
   const int64_t H = xs->dims[xs->rank - 2] - 1, P = ffi_batch(cf, 1, 2);
   const int64_t G = P / wide::W;  // full groups; the rest goes with the last part
-  const int64_t nt = ffi_threads(cf, G, MAX_THREADS);
-  std::atomic<int64_t> pending(nt - 1);
-  Args parts[MAX_THREADS];
-  for (int64_t t = 0; t < nt; ++t)
-    parts[t] = Args{arg(cf, 0), arg(cf, 1), arg(cf, 2), arg(cf, 3), arg(cf, 4), arg(cf, 5),
-                    arg(cf, 6), arg(cf, 7), arg(cf, 8), ret(cf, 0), ret(cf, 1), ret(cf, 2),
-                    H, P, G * t / nt, G * (t + 1) / nt, t ? &pending : nullptr};
-  ffi_parallel(cf, groups, parts, nt, pending);
+  ffi_split<Args>(cf, groups, G, ffi_threads(cf, G), [&](int64_t g0, int64_t g1,
+                                                        std::atomic<int64_t>* pending) {
+    return Args{arg(cf, 0), arg(cf, 1), arg(cf, 2), arg(cf, 3), arg(cf, 4), arg(cf, 5),
+                arg(cf, 6), arg(cf, 7), arg(cf, 8), ret(cf, 0), ret(cf, 1), ret(cf, 2),
+                H, P, g0, g1, pending};
+  });
   return nullptr;
 }
 """
@@ -149,7 +146,7 @@ def available(problem, dtype) -> bool:
 @functools.cache
 def _target(problem, dtype: np.dtype) -> str:
     from lietorch_cartan.dynamics._fast import native
-    from lietorch_cartan.dynamics._fast.codegen import FFI_HELPERS, block_source
+    from lietorch_cartan.dynamics._fast.codegen import FFI_HELPERS, Emitter, block_source
     from lietorch_cartan.dynamics._fast.engine import engine_for
     from lietorch_cartan.dynamics._fast.functions import forward_dynamics_program
 
@@ -162,8 +159,7 @@ def _target(problem, dtype: np.dtype) -> str:
     narrow = block_source(program, tree, dtype, lanes=1)[0]
     assert in_rows == [model.nv] * 3 and out_rows == [model.nv], (in_rows, out_rows)
     types = np.asarray(model.topology.joint_types)
-    lit = (lambda v: f"{float(np.float32(v))!r}f") if dtype == np.float32 else (
-        lambda v: repr(float(v)))
+    lit = Emitter(dtype).lit
     source = (_SOURCE.replace("@FFI@", FFI_HELPERS).replace("@WIDE@", wide)
               .replace("@NARROW@", narrow)
               .replace("@T@", "float" if dtype == np.float32 else "double")

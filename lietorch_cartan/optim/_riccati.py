@@ -33,7 +33,6 @@ _SOURCE = r"""// lietorch_cartan.optim._riccati: the DDP backward pass without a
 @FFI@
 #pragma GCC optimize("O3")  // vectorise the loops below whatever the build's -O level
 typedef @T@ T;
-constexpr int64_t MAX_THREADS = 64;
 constexpr int64_t nx = @NX@, nz = @NZ@, nu = nz - nx, w = 1 + nx;  // this kernel's sizes
 
 struct Args {
@@ -162,15 +161,13 @@ extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
   if (!ffi_execute(cf)) return nullptr;
   const XLA_FFI_Buffer* fx = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx, nx)
   const int64_t H = fx->dims[fx->rank - 3], B = ffi_batch(cf, 0, 3);
-  const int64_t nt = ffi_threads(cf, B, MAX_THREADS);
-  std::atomic<int64_t> pending(nt - 1);
-  Args ranges[MAX_THREADS];
-  for (int64_t t = 0; t < nt; ++t)
-    ranges[t] = Args{arg(cf, 0), arg(cf, 1), arg(cf, 2), arg(cf, 3), arg(cf, 4), arg(cf, 5),
-                     arg(cf, 6), arg(cf, 7), arg(cf, 8), arg(cf, 9), arg(cf, 10), arg(cf, 11),
-                     ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3), ret(cf, 4), ret(cf, 5), H,
-                     B * t / nt, B * (t + 1) / nt, t ? &pending : nullptr};
-  ffi_parallel(cf, problems, ranges, nt, pending);
+  ffi_split<Args>(cf, problems, B, ffi_threads(cf, B), [&](int64_t p0, int64_t p1,
+                                                          std::atomic<int64_t>* pending) {
+    return Args{arg(cf, 0), arg(cf, 1), arg(cf, 2), arg(cf, 3), arg(cf, 4), arg(cf, 5),
+                arg(cf, 6), arg(cf, 7), arg(cf, 8), arg(cf, 9), arg(cf, 10), arg(cf, 11),
+                ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3), ret(cf, 4), ret(cf, 5), H, p0,
+                p1, pending};
+  });
   return nullptr;
 }
 """

@@ -199,6 +199,7 @@ def _segments(lines: list[str], size: int) -> tuple[list[str], int]:
 
 FFI_HELPERS = r"""
 // XLA FFI on its C API: the metadata stage, and work split over XLA's intra-op pool.
+constexpr int64_t MAX_THREADS = 64;
 static bool ffi_execute(XLA_FFI_CallFrame* cf) {  // false: a metadata or non-execute stage
   if (cf->extension_start && cf->extension_start->type == XLA_FFI_Extension_Metadata) {
     XLA_FFI_Metadata* md = ((XLA_FFI_Metadata_Extension*)cf->extension_start)->metadata;
@@ -210,7 +211,7 @@ static bool ffi_execute(XLA_FFI_CallFrame* cf) {  // false: a metadata or non-ex
   }
   return cf->stage == XLA_FFI_ExecutionStage_EXECUTE;
 }
-static int64_t ffi_threads(XLA_FFI_CallFrame* cf, int64_t work_items, int64_t most) {
+static int64_t ffi_threads(XLA_FFI_CallFrame* cf, int64_t work_items) {
   int64_t nt = 1;
   XLA_FFI_ThreadPool_NumThreads_Args na{XLA_FFI_ThreadPool_NumThreads_Args_STRUCT_SIZE, nullptr,
                                         cf->ctx, &nt};
@@ -219,7 +220,7 @@ static int64_t ffi_threads(XLA_FFI_CallFrame* cf, int64_t work_items, int64_t mo
     cf->api->XLA_FFI_Error_Destroy(&da);
     nt = 1;
   }
-  if (nt > most) nt = most;
+  if (nt > MAX_THREADS) nt = MAX_THREADS;
   if (nt > work_items) nt = work_items;
   return nt < 1 ? 1 : nt;
 }
@@ -236,11 +237,16 @@ static int64_t ffi_batch(XLA_FFI_CallFrame* cf, int k, int core) {
   for (int64_t d = 0; d < b->rank - core; ++d) n *= b->dims[d];
   return n;
 }
-// Runs fn(&parts[t]) for t < nt, t ≥ 1 on the pool (inline if it refuses), t = 0 here; each
-// part's fn decrements *pending (set to nt − 1 by the caller) when done, part 0 excepted.
-template <class Part>
-static void ffi_parallel(XLA_FFI_CallFrame* cf, void (*fn)(void*), Part* parts, int64_t nt,
-                         std::atomic<int64_t>& pending) {
+// Splits ``items`` work items into nt parts, part t = make(items·t/nt, items·(t+1)/nt,
+// pending) (nullptr for part 0), and runs fn on each: parts 1… on the pool (inline if it
+// refuses), part 0 here; fn decrements *pending, when it has one, as it finishes.
+template <class Part, class Make>
+static void ffi_split(XLA_FFI_CallFrame* cf, void (*fn)(void*), int64_t items, int64_t nt,
+                      Make make) {
+  std::atomic<int64_t> pending(nt - 1);
+  Part parts[MAX_THREADS];
+  for (int64_t t = 0; t < nt; ++t)
+    parts[t] = make(items * t / nt, items * (t + 1) / nt, t ? &pending : nullptr);
   for (int64_t t = 1; t < nt; ++t) {
     XLA_FFI_ThreadPool_Schedule_Args sa{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr,
                                         cf->ctx, fn, &parts[t]};
@@ -335,7 +341,6 @@ def kernel_source(program, tree, dtype, name: str) -> tuple[str, int]:
 #include <thread>
 #include "xla/ffi/api/c_api.h"
 {FFI_HELPERS}
-constexpr int64_t MAX_THREADS = 64;
 {block}
 // Samples are batch-major (sample s, row r at s * rows + r); each block of W samples is
 // packed row-major into per-thread buffers, computed, and unpacked (the tail: padded with
@@ -375,14 +380,12 @@ extern "C" XLA_FFI_Error* {name}(XLA_FFI_CallFrame* cf) {{
   static const int64_t forced = env_int("LIETORCH_CARTAN_NATIVE_THREADS", 0);
   static const int64_t min_work = env_int("LIETORCH_CARTAN_NATIVE_MIN_WORK", 2000000);
   int64_t nt = forced > 0 ? std::min(std::min(forced, MAX_THREADS), std::max(nblk, int64_t(1)))
-                          : ffi_threads(cf, nblk, MAX_THREADS);
+                          : ffi_threads(cf, nblk);
   if (nblk * W * {max(count, 1)} < min_work) nt = 1;
-  std::atomic<int64_t> pending(nt - 1);
-  Range ranges[MAX_THREADS];
-  for (int64_t t = 0; t < nt; ++t) {{
-    ranges[t] = Range{{{names}, nblk * t / nt, nblk * (t + 1) / nt, t ? &pending : nullptr}};
-  }}
-  ffi_parallel(cf, blocks, ranges, nt, pending);
+  ffi_split<Range>(cf, blocks, nblk, nt, [&](int64_t k0, int64_t k1,
+                                             std::atomic<int64_t>* pending) {{
+    return Range{{{names}, k0, k1, pending}};
+  }});
   const int64_t b0 = nblk * W;
   if (B > b0) samples({names}, b0, (int)(B - b0));
   return nullptr;
