@@ -124,6 +124,47 @@ def test_frame_placement_jacobian_matches_autodiff():
         np.testing.assert_allclose(J, want, atol=1e-11)
 
 
+def test_quadratic_model_is_the_dense_gauss_newton_model():
+    """`problem.quadratic_model` (blocks confined to a residual's columns, small Gram
+    matrices unrolled, larger ones by a product) equals the dense Gauss–Newton model
+    Σ w (½|r|², Jᵀr, JᵀJ) with J by jax.jacfwd, plus the exact second derivatives of a
+    scalar cost: a pose residual (6 rows on the q columns), the state error (identity), a
+    20-row residual of (x, u) and a scalar cost, on a 4-joint random tree."""
+    from lietorch_cartan.groups import SE3
+    from lietorch_cartan.optim.problem import quadratic_model
+
+    model = models.random_tree(4, 3)
+    nv = model.nv
+    rng = np.random.default_rng(4)
+    mix = jnp.asarray(rng.normal(size=(20, 3 * nv)))
+    wide = lambda x, u, p: jnp.sin(mix @ jnp.concatenate([x, u]))  # noqa: E731
+    scalar = lambda x, u, p: jnp.sum(jnp.cos(x)) * jnp.sum(u ** 3)  # noqa: E731
+    terms = [optim.Residual(optim.frame_placement(model, model.topology.body_names[-1]), 2.0),
+             optim.Residual(optim.state_error(), 0.3), optim.Residual(wide, 0.7),
+             optim.Cost(scalar, 0.05)]
+    x = jnp.asarray(rng.normal(size=2 * nv))
+    u = jnp.asarray(rng.normal(size=nv))
+    p = dict(target=SE3.exp(jnp.asarray(rng.normal(size=6))), x_ref=x + 0.1)
+    z = jnp.concatenate([x, u])
+    value, grad, hess = 0.0, jnp.zeros(z.size), jnp.zeros((z.size, z.size))
+    for t in terms:
+        f = lambda z, t=t: t.fn(z[:x.size], z[x.size:], p)  # noqa: E731
+        if isinstance(t, optim.Residual):
+            r, J = f(z), jax.jacfwd(f)(z)
+            value += 0.5 * t.weight * r @ r
+            grad += t.weight * J.T @ r
+            hess += t.weight * J.T @ J
+        else:
+            value += t.weight * f(z)
+            grad += t.weight * jax.grad(f)(z)
+            hess += t.weight * jax.hessian(f)(z)
+    got = jax.jit(lambda x, u: quadratic_model(terms, x, u, p, 1.5))(x, u)
+    n = x.size
+    want = (value, grad[:n], grad[n:], hess[:n, :n], hess[n:, :n], hess[n:, n:])
+    for name, a, b in zip(("l", "lx", "lu", "lxx", "lux", "luu"), got, want):
+        np.testing.assert_allclose(a, 1.5 * b, rtol=1e-12, atol=1e-12, err_msg=name)
+
+
 def test_acceleration_residuals_against_autodiff_of_the_motion(arm):
     """joint_acceleration is forward dynamics; frame_acceleration is d/dt of the tip's
     spatial velocity V = vee(Ġ G⁻¹) along q(t) = q + tq̇ + ½t²q̈ (autodiff of frame_pose)."""

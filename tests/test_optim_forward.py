@@ -12,7 +12,7 @@ from lietorch_cartan import optim
 from lietorch_cartan.dynamics._fast import native
 from lietorch_cartan.groups import SE3, SO3
 from lietorch_cartan.models import robots
-from lietorch_cartan.optim import _forward, ddp
+from lietorch_cartan.optim import _dynamics, _forward, ddp
 
 pytestmark = pytest.mark.skipif(not native.available(), reason="needs a C++ compiler")
 T = 12
@@ -104,6 +104,30 @@ def test_native_forward_pass_under_vmap_equals_one_by_one(kinova, batch, monkeyp
             for name, x, y in zip(("x", "u", "gaps", "cost"), batched, single):
                 np.testing.assert_allclose(np.asarray(x[b]), np.asarray(y), rtol=1e-13,
                                            atol=1e-13, err_msg=f"{name}, problem {b}")
+
+
+@pytest.mark.parametrize("dtype, tol", [(jnp.float64, 1e-12), (jnp.float32, 2e-4)])
+def test_native_rollout_equals_the_scan(kinova, dtype, tol):
+    """The solve's initial rollout (`_forward.rollout`: the pass at α = 1 with zero gains)
+    is `_dynamics.rollout`'s scan, under jax.vmap too, and ``solve`` starts from it."""
+    kinova = kinova.astype(dtype)
+    problem = _problem(kinova)
+    _, x0, _, us, *_ = _case(kinova, 3, dtype)
+    ref = jax.jit(lambda x0, us: _dynamics.rollout(problem, x0, us))(x0, us)
+    ours = jax.jit(lambda x0, us: _forward.rollout(problem, x0, us))(x0, us)
+    assert ours.dtype == ref.dtype and ours.shape == (T + 1, 2 * kinova.nv)
+    assert float(jnp.max(jnp.abs(ref[1:] - x0))) > 0.1  # the controls move the arm
+    scale = max(float(jnp.max(jnp.abs(ref))), 1.0)
+    np.testing.assert_allclose(np.asarray(ours), np.asarray(ref), atol=tol * scale, rtol=0)
+    us5 = us + 0.05 * jnp.arange(5, dtype=dtype)[:, None, None]
+    batched = jax.jit(jax.vmap(lambda u: _forward.rollout(problem, x0, u)))(us5)
+    for b in range(5):
+        one = _dynamics.rollout(problem, x0, us5[b])
+        np.testing.assert_allclose(np.asarray(batched[b]), np.asarray(one),
+                                   atol=tol * max(float(jnp.max(jnp.abs(one))), 1.0), rtol=0)
+    start = ddp._initial_states(problem, x0, us, None)
+    assert start[1] is None
+    np.testing.assert_array_equal(np.asarray(start[0]), np.asarray(ours))
 
 
 def test_native_forward_pass_applies_to_fixed_base_euler_only(kinova):

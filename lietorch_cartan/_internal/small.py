@@ -37,3 +37,14 @@ def matmul(A, B):
 
 def transpose(A):
     return jnp.swapaxes(A, -1, -2)
+
+
+def unrolled_matmul(A, B):
+    """A B for (..., m, k) A and (..., k, n) B as k elementwise multiply-adds, no reduction:
+    XLA:CPU fuses these into one loop, where it hands the reductions of `matmul` at these
+    sizes to YNNPACK fusions (~70–150 µs for the Kinova reach's 100 stage models, 2026-12-24)
+    and runs the ``dot_general``s of ``@`` as ~45 µs batched dots. For small k."""
+    out = A[..., :, 0, None] * B[..., None, 0, :]
+    for i in range(1, A.shape[-1]):
+        out = out + A[..., :, i, None] * B[..., None, i, :]
+    return out

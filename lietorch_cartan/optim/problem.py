@@ -46,6 +46,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from lietorch_cartan._internal import small
 from lietorch_cartan.dynamics import DEFAULT_GRAVITY, INTEGRATORS
 from lietorch_cartan.groups import SE3, SO3
 from lietorch_cartan.kinematics import frame_jacobian, frame_pose
@@ -167,7 +168,7 @@ def frame_placement(model: Model, frame: str, target: str = "target") -> Callabl
             pose = frame_pose(model, q, frame)
             Jb = frame_jacobian(model, q, frame, velocity="body")
         r = (p[target].inverse() @ pose).log()
-        dr = SE3.jacobian_left_inverse(-r) @ Jb
+        dr = small.unrolled_matmul(SE3.jacobian_left_inverse(-r), Jb)
         return r, jnp.concatenate([dr, jnp.zeros((6, x.shape[0] + u.shape[0] - model.nv),
                                                  dr.dtype)], axis=1)
 
@@ -472,6 +473,14 @@ def _cost(terms, x, u, p):
     return total
 
 
+def _gram(J):
+    """JᵀJ of a residual's Jacobian (m, n): unrolled over the m rows for the small ones
+    (`small.unrolled_matmul`), a full-precision product beyond."""
+    if J.shape[0] <= 12:
+        return small.unrolled_matmul(J.T, J)
+    return small.full_matmul(J.T, J)
+
+
 def quadratic_model(terms, x, u, p, scale):
     """scale·(ℓ, ℓₓ, ℓᵤ, ℓₓₓ, ℓᵤₓ, ℓᵤᵤ) of the terms at (x, u): Gauss–Newton for residuals,
     exact second derivatives for scalar costs. A residual's Jacobian is its own
@@ -501,8 +510,8 @@ def quadratic_model(terms, x, u, p, scale):
                 hess += jnp.diag(jnp.pad(jnp.full(b - a, t.weight, x.dtype), pad))
             else:
                 J = J[:, a:b]
-                grad += jnp.pad(t.weight * (J.T @ r), pad)
-                hess += jnp.pad(t.weight * (J.T @ J), (pad, pad))
+                grad += jnp.pad(t.weight * small.unrolled_matmul(r[None], J)[0], pad)
+                hess += jnp.pad(t.weight * _gram(J), (pad, pad))
         else:
             f = lambda z, t=t: t.fn(*split(z), p)
             value += t.weight * f(z)
