@@ -126,10 +126,11 @@ def test_frame_placement_jacobian_matches_autodiff():
 
 def test_quadratic_model_is_the_dense_gauss_newton_model():
     """`problem.quadratic_model` (blocks confined to a residual's columns, small Gram
-    matrices unrolled, larger ones by a product) equals the dense Gauss–Newton model
-    Σ w (½|r|², Jᵀr, JᵀJ) with J by jax.jacfwd, plus the exact second derivatives of a
-    scalar cost: a pose residual (6 rows on the q columns), the state error (identity), a
-    20-row residual of (x, u) and a scalar cost, on a 4-joint random tree."""
+    matrices unrolled, larger ones by a product, each padded into its block) equals the
+    dense Gauss–Newton model Σ w (½|r|², Jᵀr, JᵀJ) with J by jax.jacfwd, plus the exact
+    second derivatives of a scalar cost: a pose residual (6 rows on the q columns), the
+    state and control errors (identities on x and on u), a 20-row residual of (x, u) and a
+    scalar cost, on a 4-joint random tree."""
     from lietorch_cartan.groups import SE3
     from lietorch_cartan.optim.problem import quadratic_model
 
@@ -140,7 +141,8 @@ def test_quadratic_model_is_the_dense_gauss_newton_model():
     wide = lambda x, u, p: jnp.sin(mix @ jnp.concatenate([x, u]))  # noqa: E731
     scalar = lambda x, u, p: jnp.sum(jnp.cos(x)) * jnp.sum(u ** 3)  # noqa: E731
     terms = [optim.Residual(optim.frame_placement(model, model.topology.body_names[-1]), 2.0),
-             optim.Residual(optim.state_error(), 0.3), optim.Residual(wide, 0.7),
+             optim.Residual(optim.state_error(), 0.3), optim.Residual(optim.control_error(), 0.2),
+             optim.Residual(wide, 0.7),
              optim.Cost(scalar, 0.05)]
     x = jnp.asarray(rng.normal(size=2 * nv))
     u = jnp.asarray(rng.normal(size=nv))
