@@ -51,6 +51,7 @@ from lietorch_cartan.dynamics import DEFAULT_GRAVITY, INTEGRATORS
 from lietorch_cartan.groups import SE3, SO3
 from lietorch_cartan.kinematics import frame_jacobian, frame_pose
 from lietorch_cartan.models.model import Model
+from lietorch_cartan.optim import _gauss_newton
 from lietorch_cartan.optim._dynamics import difference
 
 
@@ -473,22 +474,15 @@ def _cost(terms, x, u, p):
     return total
 
 
-def _product(A, B):
-    """AᵀB of two Jacobian blocks (m, n₁), (m, n₂): unrolled over the m residual rows for
-    small ones (`small.unrolled_matmul`), a full-precision product beyond."""
-    if A.shape[0] <= 12:
-        return small.unrolled_matmul(A.T, B)
-    return small.full_matmul(A.T, B)
-
-
 def quadratic_model(terms, x, u, p, scale):
     """scale·(ℓ, ℓₓ, ℓᵤ, ℓₓₓ, ℓᵤₓ, ℓᵤᵤ) of the terms at (x, u): Gauss–Newton for residuals,
     exact second derivatives for scalar costs. A residual's Jacobian is its own
     (``fn.value_and_jacobian``), else taken in reverse mode when it has fewer rows than (x, u) has
     entries (measured 2.7× faster than forward mode for a pose residual), else forward; a
-    residual's ``jacobian_columns`` confine its products to those columns (an identity
-    Jacobian adds w·r and w alone), each block padded into ℓₓₓ, ℓᵤₓ, ℓᵤᵤ directly (no
-    (nx + nu)² matrix to slice: the Kinova reach's stage models ~10 % faster, 2026-12-24)."""
+    residual's ``jacobian_columns`` confine its products (`._gauss_newton.products`) to
+    those columns (an identity Jacobian adds w·r and w alone), each block padded into ℓₓₓ,
+    ℓᵤₓ, ℓᵤᵤ directly (no (nx + nu)² matrix to slice: the Kinova reach's stage models ~10 %
+    faster, 2026-12-24)."""
     nx, nu = x.shape[0], u.shape[0]
     z = jnp.concatenate([x, u])
     split = lambda z: (z[:nx], z[nx:])
@@ -514,15 +508,14 @@ def quadratic_model(terms, x, u, p, scale):
                 hxx += jnp.diag(jnp.pad(w[:xs[1] - xs[0]], px))
                 huu += jnp.diag(jnp.pad(w[xs[1] - xs[0]:], pu))
                 continue
-            Jx, Ju = J[:, xs[0]:xs[1]], J[:, nx + us[0]:nx + us[1]]
-            if Jx.shape[1]:
-                gx += jnp.pad(t.weight * small.unrolled_matmul(r[None], Jx)[0], px)
-                hxx += jnp.pad(t.weight * _product(Jx, Jx), (px, px))
-            if Ju.shape[1]:
-                gu += jnp.pad(t.weight * small.unrolled_matmul(r[None], Ju)[0], pu)
-                huu += jnp.pad(t.weight * _product(Ju, Ju), (pu, pu))
-                if Jx.shape[1]:
-                    hux += jnp.pad(t.weight * _product(Ju, Jx), (pu, px))
+            g, H = _gauss_newton.products(J[:, a:b], r)  # on the block's columns
+            g, H = t.weight * g, t.weight * H
+            mx = xs[1] - xs[0]  # the block's first mx columns are in x, the rest in u
+            gx += jnp.pad(g[:mx], px)
+            gu += jnp.pad(g[mx:], pu)
+            hxx += jnp.pad(H[:mx, :mx], (px, px))
+            hux += jnp.pad(H[mx:, :mx], (pu, px))
+            huu += jnp.pad(H[mx:, mx:], (pu, pu))
         else:
             f = lambda z, t=t: t.fn(*split(z), p)
             value += t.weight * f(z)
