@@ -225,10 +225,13 @@ def _timed(fn, repeats: int):
 def run_ours(problem, x0, tgts, cfg) -> dict:
     solve = lambda x0, p: optim.solve(problem, x0, p, max_iter=cfg["max_iter"], tol=cfg["tol"])  # noqa: E731
     params = lambda t: dict(target=SE3(SO3.identity(), jnp.asarray(t)), x_ref=x0)  # noqa: E731
+    # the target built once, outside the timed solves, as Crocoddyl's problem is (its eager
+    # SE3 construction alone took ~0.3 ms)
+    nominal = params(tgts[0])
     t = time.perf_counter()
-    one = jax.block_until_ready(solve(x0, params(tgts[0])))
+    one = jax.block_until_ready(solve(x0, nominal))
     first = time.perf_counter() - t
-    one, t_one = _timed(lambda: solve(x0, params(tgts[0])), cfg["repeats"])
+    one, t_one = _timed(lambda: solve(x0, nominal), cfg["repeats"])
     _say(f"one solve: first call {first:.1f} s, then {t_one * 1e3:.1f} ms; the batch of {len(tgts)}")
     # chunks of batch_size problems, each a vmapped solve that stops when its own problems
     # have converged (one straggler holds up its chunk, not the whole batch)
@@ -243,8 +246,9 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     # Crocoddyl's default guess: every state the neutral one (q = 0, q̇ = 0), zero torques;
     # multiple shooting from its gaps (x_init[0] ≠ x0 too)
     T, nv = problem.horizon, problem.nu
+    u_zero, x_neutral = jnp.zeros((T, nv)), jnp.zeros((T + 1, 2 * nv))
     default = lambda: optim.solve(  # noqa: E731
-        problem, x0, params(tgts[0]), jnp.zeros((T, nv)), jnp.zeros((T + 1, 2 * nv)),
+        problem, x0, nominal, u_zero, x_neutral,
         max_iter=cfg["max_iter"], tol=cfg["tol"])
     t = time.perf_counter()
     jax.block_until_ready(default())
@@ -259,7 +263,7 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     jax.block_until_ready(nodes(one.x[:-1], one.u))
     _, t_nodes = _timed(lambda: nodes(one.x[:-1], one.u), 20)
     return dict(derivatives_per_iteration_s=t_nodes,
-                solve_nominal=lambda: solve(x0, params(tgts[0])),
+                solve_nominal=lambda: solve(x0, nominal),
                 nominal=dict(cost=float(one.cost), iterations=int(one.iterations),
                              converged=bool(one.converged), stop=float(one.stop),
                              time_s=t_one, first_call_s=first),

@@ -16,6 +16,7 @@ from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from . import checks
@@ -102,8 +103,10 @@ class SE2(LieGroup):
     @classmethod
     def identity(cls, batch_shape=(), dtype=jnp.float64):
         dtype = default_dtype(dtype)
-        z = jnp.zeros(tuple(batch_shape) + (2,), dtype)
-        return cls(z.at[..., 0].set(1.0), z)
+        z = np.zeros(tuple(batch_shape) + (2,))  # numpy: an eager scatter costs ~0.7 ms
+        c = z.copy()
+        c[..., 0] = 1.0
+        return cls(jnp.asarray(c, dtype), jnp.asarray(z, dtype))
 
     @jit_classmethod
     def exp(cls, xi):

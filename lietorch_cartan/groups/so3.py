@@ -14,6 +14,7 @@ from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from . import _quaternion as Q
@@ -98,8 +99,9 @@ class QuaternionGroup(LieGroup):
 
     @classmethod
     def identity(cls, batch_shape=(), dtype=jnp.float64):
-        q = jnp.zeros(tuple(batch_shape) + (4,), default_dtype(dtype))
-        return cls(q.at[..., 0].set(1.0))
+        q = np.zeros(tuple(batch_shape) + (4,))  # numpy: an eager scatter costs ~0.7 ms
+        q[..., 0] = 1.0
+        return cls(jnp.asarray(q, default_dtype(dtype)))
 
     @jit_classmethod
     def exp(cls, xi):
