@@ -506,10 +506,16 @@ def markdown(res: dict) -> str:
                          f"{d['cost']:.6f} | {d['time_s']:.4f} |")
         if c is not None:
             a = c["alternating"]
+            blocks = [np.median(np.reshape(a[k], (a["blocks"], -1)), axis=1)
+                      for k in ("ours_all", "crocoddyl_all")]
+            ratios = blocks[0] / blocks[1]
+            fastest = min(a["ours_all"]), min(a["crocoddyl_all"])
             lines += ["", f"One solve from the gravity torques, {a['blocks']} alternating blocks "
                       f"of {a['calls']} calls each (medians): toolkit {a['ours_s'] * 1e3:.2f} ms, "
                       f"Crocoddyl {a['crocoddyl_s'] * 1e3:.2f} ms, toolkit / Crocoddyl "
-                      f"{a['ours_s'] / a['crocoddyl_s']:.3f}."]
+                      f"{a['ours_s'] / a['crocoddyl_s']:.3f} (per block {ratios.min():.3f}–"
+                      f"{ratios.max():.3f}); the fastest calls {fastest[0] * 1e3:.2f} and "
+                      f"{fastest[1] * 1e3:.2f} ms ({fastest[0] / fastest[1]:.3f})."]
         lines += ["", "From the default (infeasible) start the gaps ‖f̄‖∞ per iteration: "
                   + ", ".join(f"{g:.3g}" for g in o["default_start"]["gap"][:4]) + " …"]
         if c is not None:
