@@ -26,10 +26,10 @@ is optional: without it only the toolkit's numbers are written. As a check of th
 definition Crocoddyl also evaluates the toolkit's solution (cost and rollout).
 
 Writes ``trajopt.json`` and ``trajopt.md`` into ``out_dir``. Timings: wall clock, after a
-compile call; one solve = median of ``repeats``; the batch = one call for the toolkit
-(``jax.lax.map`` over chunks of the config's ``batch_size`` problems, each chunk a vmapped
-solve that stops when its own problems have converged; default: the whole batch in one
-chunk) and sequential solves for Crocoddyl.
+compile call; one solve = median of ``repeats``; the batch = one call of
+``optim.solve_batch`` for the toolkit (on the CPU its problems one at a time in a thread per
+core, the config's ``workers``, default all; on a GPU one vmapped call) and sequential solves
+for Crocoddyl.
 """
 
 from __future__ import annotations
@@ -233,11 +233,10 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     first = time.perf_counter() - t
     one, t_one = _timed(lambda: solve(x0, nominal), cfg["repeats"])
     _say(f"one solve: first call {first:.1f} s, then {t_one * 1e3:.1f} ms; the batch of {len(tgts)}")
-    # chunks of batch_size problems, each a vmapped solve that stops when its own problems
-    # have converged (one straggler holds up its chunk, not the whole batch)
-    chunk = cfg.get("batch_size") or len(tgts)
-    batched = jax.jit(lambda p: jax.lax.map(lambda p: solve(x0, p), p, batch_size=chunk))
     p_all = jax.vmap(params)(jnp.asarray(tgts))
+    workers = cfg.get("workers")
+    batched = lambda p: optim.solve_batch(problem, x0, p, workers=workers,  # noqa: E731
+                                          max_iter=cfg["max_iter"], tol=cfg["tol"])
     t = time.perf_counter()
     jax.block_until_ready(batched(p_all))
     first_batch = time.perf_counter() - t
@@ -274,7 +273,9 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
                 batch=dict(cost=np.asarray(many.cost).tolist(),
                            iterations=np.asarray(many.iterations).tolist(),
                            converged=np.asarray(many.converged).tolist(),
-                           time_s=t_batch, first_call_s=first_batch, batch_size=chunk),
+                           time_s=t_batch, first_call_s=first_batch,
+                           workers=((workers or os.cpu_count()) if jax.default_backend() == "cpu"
+                                    else None)),
                 x=np.asarray(one.x), u=np.asarray(one.u),
                 plans=dict(x=np.asarray(many.x), u=np.asarray(many.u), K=np.asarray(many.K)))
 
@@ -525,8 +526,9 @@ def markdown(res: dict) -> str:
                       f"toolkit's solution at cost {c['cost_of_our_solution']:.10f}; its rollout "
                       f"of our torques differs from ours by {c['rollout_max_abs_diff']:.2e}."]
         n = len(o["batch"]["cost"])
-        lines += ["", f"Batch of {n} targets: toolkit (one call, vmapped solves in chunks of "
-                  f"{o['batch']['batch_size']}) "
+        how = (f"{o['batch']['workers']} worker threads" if o["batch"].get("workers")
+               else "one vmapped call")
+        lines += ["", f"Batch of {n} targets: toolkit (one `optim.solve_batch` call: {how}) "
                   f"{o['batch']['time_s']:.3f} s, {sum(o['batch']['converged'])}/{n} converged, "
                   f"{n / o['batch']['time_s']:.1f} problems/s"]
         if c is not None:

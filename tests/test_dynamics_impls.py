@@ -333,6 +333,41 @@ def test_native_threads_beyond_the_pool_cap_and_concurrent_builders(tmp_path):
     assert len(list((tmp_path / "native").glob("*.so"))) == 1  # one kernel, built twice, kept once
 
 
+_CONCURRENT = """
+import jax, jax.numpy as jnp, numpy as np
+jax.config.update("jax_enable_x64", True)
+from lietorch_cartan import models, optim
+from lietorch_cartan.kinematics import frame_pose
+arm = models.random_tree(5, 5)
+tip = optim.frame_placement(arm, arm.topology.body_names[-1])
+problem = optim.Problem(arm, 30, 0.02, running=[optim.Residual(tip, 1.0),
+    optim.Residual(optim.state_error(), 0.1), optim.Residual(optim.control_error(), 0.01)],
+    terminal=[optim.Residual(tip, 100.0)])
+x0 = jnp.zeros(10)
+qs = 0.5 * jnp.asarray(np.random.default_rng(0).normal(size=(8, 5)))
+params = jax.vmap(lambda q: dict(target=frame_pose(arm, q, arm.topology.body_names[-1]),
+                                 x_ref=x0))(qs)
+out = optim.solve_batch(problem, x0, params, workers=2, max_iter=50)
+one = optim.solve(problem, x0, jax.tree.map(lambda a: a[5], params), max_iter=50)
+print(abs(float(out.cost[5] - one.cost)), int(out.iterations[5] - one.iterations))
+"""
+
+
+@NATIVE
+def test_native_threaded_kernels_run_concurrently_without_deadlock():
+    """Two programs at once (`optim.solve_batch`'s two worker threads), every kernel call
+    split over XLA's pool: each call's own thread runs the parts no pool thread has started.
+    Before, a kernel waited for its offered parts while the pool's threads all waited on
+    theirs: this child hung (2026-12-24)."""
+    env = {**os.environ, "LIETORCH_CARTAN_NATIVE_THREADS": "2",
+           "LIETORCH_CARTAN_NATIVE_MIN_WORK": "1"}
+    p = subprocess.run([sys.executable, "-c", _CONCURRENT], env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-2000:]
+    cost_gap, iteration_gap = p.stdout.split()[-2:]
+    assert float(cost_gap) < 1e-10 and int(iteration_gap) == 0
+
+
 @NATIVE
 def test_native_optimisation_level_is_part_of_the_cache_key(tmp_path, monkeypatch):
     """``LIETORCH_CARTAN_NATIVE_OPT`` (the suite builds at -O0, conftest.py): a kernel per

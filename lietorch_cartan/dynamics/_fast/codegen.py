@@ -238,26 +238,55 @@ static int64_t ffi_batch(XLA_FFI_CallFrame* cf, int k, int core) {
   return n;
 }
 // Splits ``items`` work items into nt parts, part t = make(items·t/nt, items·(t+1)/nt,
-// pending) (nullptr for part 0), and runs fn on each: parts 1… on the pool (inline if it
-// refuses), part 0 here; fn decrements *pending, when it has one, as it finishes.
+// pending) (nullptr for part 0), and runs fn on each: parts 1… are offered to the pool, part 0
+// runs here, then this thread runs every offered part that no pool thread has started (a
+// claim flag per part), and waits only for parts already running. So a pool whose threads
+// are all busy (two programs executing at once, each in such a wait) cannot deadlock it.
+// The parts and flags live on the heap until the last offered task has looked at them; fn
+// decrements *pending, when it has one, as it finishes.
+template <class Part> struct SplitState {
+  std::atomic<int64_t> pending{0}, refs{0};
+  std::atomic<bool> claimed[MAX_THREADS];
+  Part parts[MAX_THREADS];
+  void (*fn)(void*);
+};
+template <class Part> struct SplitTask { SplitState<Part>* state; int64_t t; };
+template <class Part> static void split_release(SplitState<Part>* s) {
+  if (s->refs.fetch_sub(1) == 1) delete s;
+}
+template <class Part> static void split_task(void* data) {
+  SplitTask<Part>* task = (SplitTask<Part>*)data;
+  SplitState<Part>* s = task->state;
+  if (!s->claimed[task->t].exchange(true)) s->fn(&s->parts[task->t]);
+  split_release(s);
+  delete task;
+}
 template <class Part, class Make>
 static void ffi_split(XLA_FFI_CallFrame* cf, void (*fn)(void*), int64_t items, int64_t nt,
                       Make make) {
-  std::atomic<int64_t> pending(nt - 1);
-  Part parts[MAX_THREADS];
-  for (int64_t t = 0; t < nt; ++t)
-    parts[t] = make(items * t / nt, items * (t + 1) / nt, t ? &pending : nullptr);
+  SplitState<Part>* s = new SplitState<Part>;
+  s->fn = fn;
+  s->pending.store(nt - 1);
+  s->refs.store(nt);  // this thread and the nt − 1 offered tasks
+  for (int64_t t = 0; t < nt; ++t) {
+    s->parts[t] = make(items * t / nt, items * (t + 1) / nt, t ? &s->pending : nullptr);
+    s->claimed[t].store(t == 0);
+  }
   for (int64_t t = 1; t < nt; ++t) {
+    SplitTask<Part>* task = new SplitTask<Part>{s, t};
     XLA_FFI_ThreadPool_Schedule_Args sa{XLA_FFI_ThreadPool_Schedule_Args_STRUCT_SIZE, nullptr,
-                                        cf->ctx, fn, &parts[t]};
+                                        cf->ctx, split_task<Part>, task};
     if (XLA_FFI_Error* err = cf->api->XLA_FFI_ThreadPool_Schedule(&sa)) {
       XLA_FFI_Error_Destroy_Args da{XLA_FFI_Error_Destroy_Args_STRUCT_SIZE, nullptr, err};
       cf->api->XLA_FFI_Error_Destroy(&da);
-      fn(&parts[t]);
+      split_task<Part>(task);  // the pool refused it: run it here
     }
   }
-  fn(&parts[0]);
-  while (pending.load() > 0) std::this_thread::yield();
+  fn(&s->parts[0]);
+  for (int64_t t = 1; t < nt; ++t)
+    if (!s->claimed[t].exchange(true)) fn(&s->parts[t]);
+  while (s->pending.load() > 0) std::this_thread::yield();
+  split_release(s);
 }
 """
 
