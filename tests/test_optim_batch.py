@@ -68,6 +68,8 @@ def test_solve_batch_warm_starts_and_the_vmapped_path(setup, monkeypatch):
     singles = [optim.solve(problem, x0, _one(params, i), u_init[i], x_init[i])
                for i in range(B)]
     _check(out, singles)
+    shared = optim.solve_batch(problem, x0, params, u_init[1], x_init[1], workers=2)
+    _check(jax.tree.map(lambda a: a[1:2], shared), singles[1:2])  # one guess for all
     monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
     _check(optim.solve_batch(problem, x0, params, u_init, x_init), singles)
 
@@ -82,3 +84,5 @@ def test_solve_batch_refuses_bad_batches(setup):
         optim.solve_batch(problem, x0, dict(params, x_ref=jnp.zeros((B + 1, 4))))
     with pytest.raises(ValueError, match="x0 has 3 problems, params 5"):
         optim.solve_batch(problem, jnp.zeros((3, 4)), params)
+    with pytest.raises(ValueError, match=r"x0 must be \(nx,\) or \(B, nx\), got shape \(\)"):
+        optim.solve_batch(problem, 0.0, params)

@@ -186,9 +186,10 @@ def forward(problem, x0, xs, us, k, K, gaps, alpha, lo, hi):
 def rollout(problem, x0, us):
     """States (T+1, nx) from x0 (nx,) under us (T, nu) (`._dynamics.rollout`): the pass
     with zero gains and gaps at α = 1, where x̂ₖ and ûₖ are xₖ and uₖ exactly."""
-    T, nx = us.shape[0], x0.shape[0]
+    (T, nu), nx = us.shape, x0.shape[0]
     zeros = jnp.zeros((T + 1, nx), x0.dtype)
-    inf = jnp.full(us.shape[1:], jnp.inf, x0.dtype)
-    nxt = forward(problem, x0, zeros, us, jnp.zeros_like(us), jnp.zeros((T, us.shape[1], nx), x0.dtype),
-                  zeros[:-1], 1.0, -inf, inf)[2]
+    inf = jnp.full(nu, jnp.inf, x0.dtype)
+    gains = jnp.zeros((T, nu, nx), x0.dtype)
+    nxt = forward(problem, x0, zeros, us, jnp.zeros_like(us), gains, zeros[:-1], 1.0, -inf,
+                  inf)[2]
     return jnp.concatenate([x0[None], nxt])

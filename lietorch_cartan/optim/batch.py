@@ -39,8 +39,8 @@ def _solve_all(problem: Problem, batch: dict, options: tuple, mapped: bool) -> S
 def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_lower=None,
                 u_upper=None, workers: int | None = None, **options) -> Solution:
     """Solve B problems: ``params`` a pytree whose leaves have the leading batch axis B,
-    x0 (nx,) shared or (B, nx), u_init (B, T, nu), x_init (B, T+1, nx), u_lower / u_upper
-    (nu,) shared or (B, nu) (each as in :func:`~.ddp.solve`), ``options`` the solve's
+    x0 (nx,), u_init (T, nu), x_init (T+1, nx), u_lower / u_upper (nu,) each shared or
+    with the batch axis first (each as in :func:`~.ddp.solve`), ``options`` the solve's
     (max_iter, tol, reg_init, reg_min, reg_max, reg_factor, accept). Returns the
     :class:`~.ddp.Solution` with the batch axis first, problem i's equal to
     ``solve(problem, x0[i], params[i], …)`` to rounding. On the CPU the batch runs in
@@ -60,9 +60,11 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
         raise ValueError("solve_batch: params' leaves disagree on the batch size: "
                          f"{sorted({jnp.shape(a)[0] for a in leaves})}")
     x0 = jnp.asarray(x0)
+    if x0.ndim not in (1, 2):
+        raise ValueError(f"solve_batch: x0 must be (nx,) or (B, nx), got shape {x0.shape}")
     batch = dict(x0=jnp.broadcast_to(x0, (B,) + x0.shape[-1:]) if x0.ndim == 1 else x0,
                  params=params)
-    for name, value, shared_ndim in (("u_init", u_init, None), ("x_init", x_init, None),
+    for name, value, shared_ndim in (("u_init", u_init, 2), ("x_init", x_init, 2),
                                      ("u_lower", u_lower, 1), ("u_upper", u_upper, 1)):
         if value is None:
             continue

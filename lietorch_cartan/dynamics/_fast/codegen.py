@@ -264,6 +264,11 @@ template <class Part> static void split_task(void* data) {
 template <class Part, class Make>
 static void ffi_split(XLA_FFI_CallFrame* cf, void (*fn)(void*), int64_t items, int64_t nt,
                       Make make) {
+  if (nt <= 1) {  // one part: here, nothing shared
+    Part part = make(0, items, nullptr);
+    fn(&part);
+    return;
+  }
   SplitState<Part>* s = new SplitState<Part>;
   s->fn = fn;
   s->pending.store(nt - 1);
