@@ -54,6 +54,7 @@ from lietorch_cartan import curves  # noqa: E402
 from lietorch_cartan import groundtruth as G  # noqa: E402
 from lietorch_cartan import optim  # noqa: E402
 from lietorch_cartan.dynamics import forward_dynamics_derivatives, gravity_torques  # noqa: E402
+from lietorch_cartan.optim.batch import available_cpus  # noqa: E402
 from lietorch_cartan.groups import SE3, SO3  # noqa: E402
 from lietorch_cartan.kinematics import frame_pose  # noqa: E402
 from lietorch_cartan import models  # noqa: E402
@@ -234,7 +235,7 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     one, t_one = _timed(lambda: solve(x0, nominal), cfg["repeats"])
     _say(f"one solve: first call {first:.1f} s, then {t_one * 1e3:.1f} ms; the batch of {len(tgts)}")
     p_all = jax.vmap(params)(jnp.asarray(tgts))
-    workers = cfg.get("workers")
+    workers, on_cpu = cfg.get("workers"), jax.default_backend() == "cpu"
     batched = lambda p: optim.solve_batch(problem, x0, p, workers=workers,  # noqa: E731
                                           max_iter=cfg["max_iter"], tol=cfg["tol"])
     t = time.perf_counter()
@@ -274,8 +275,7 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
                            iterations=np.asarray(many.iterations).tolist(),
                            converged=np.asarray(many.converged).tolist(),
                            time_s=t_batch, first_call_s=first_batch,
-                           workers=((workers or os.cpu_count()) if jax.default_backend() == "cpu"
-                                    else None)),
+                           workers=(workers or available_cpus()) if on_cpu else None),
                 x=np.asarray(one.x), u=np.asarray(one.u),
                 plans=dict(x=np.asarray(many.x), u=np.asarray(many.u), K=np.asarray(many.K)))
 

@@ -36,6 +36,13 @@ def _solve_all(problem: Problem, batch: dict, options: tuple, mapped: bool) -> S
     return jax.lax.map(one, batch) if mapped else jax.vmap(one)(batch)
 
 
+def available_cpus() -> int:
+    """The CPUs this process may run on (its affinity mask where the OS has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_lower=None,
                 u_upper=None, workers: int | None = None, **options) -> Solution:
     """Solve B problems: ``params`` a pytree whose leaves have the leading batch axis B,
@@ -44,7 +51,7 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
     (max_iter, tol, reg_init, reg_min, reg_max, reg_factor, accept). Returns the
     :class:`~.ddp.Solution` with the batch axis first, problem i's equal to
     ``solve(problem, x0[i], params[i], …)`` to rounding. On the CPU the batch runs in
-    ``workers`` threads (default: the CPU count, at most B), each solving a contiguous part
+    ``workers`` threads (default: the CPUs it may run on, at most B), each solving a contiguous part
     one problem at a time (module docstring); elsewhere as one ``jax.vmap``. A host-level
     runner: call it, do not ``jax.jit`` or ``jax.vmap`` it (``jax.vmap(optim.solve)`` is
     the traceable batch)."""
@@ -79,7 +86,7 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
     opts = tuple(sorted(options.items()))
     if jax.default_backend() != "cpu":
         return _solve_all(problem, batch, opts, mapped=False)
-    workers = max(1, min(int(workers or os.cpu_count() or 1), B))
+    workers = max(1, min(int(workers or available_cpus()), B))
     size = -(-B // workers)  # equal parts (the last padded with its last problem): one program
     padded = jax.tree.map(lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], size * workers - B,
                                                                    axis=0)]), batch)
