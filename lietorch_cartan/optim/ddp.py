@@ -318,7 +318,7 @@ def _initial_states(problem: Problem, x0, us, x_init):
     f̄ₖ₊₁ = F(x_initₖ, uₖ) ⊖ x_initₖ₊₁ (:func:`~._dynamics.difference`)."""
     shape = (problem.horizon + 1, problem.nx)
     if x_init is None:
-        if _forward_native.available(problem, us.dtype):  # 2 ms of the Kinova's 16 as a scan
+        if _forward_native.available(problem, us.dtype):  # the scan: 100 steps of small thunks
             return _forward_native.rollout(problem, x0, us), None
         return _dynamics.rollout(problem, x0, us), None
     xs = jnp.asarray(x_init, x0.dtype)
