@@ -481,8 +481,8 @@ def quadratic_model(terms, x, u, p, scale):
     entries (measured 2.7× faster than forward mode for a pose residual), else forward; a
     residual's ``jacobian_columns`` confine its products (`._gauss_newton.products`) to
     those columns (an identity Jacobian adds w·r and w alone), each block padded into ℓₓₓ,
-    ℓᵤₓ, ℓᵤᵤ directly (no (nx + nu)² matrix to slice: the Kinova reach's stage models ~10 %
-    faster, 2026-12-24)."""
+    ℓᵤₓ, ℓᵤᵤ directly (no (nx + nu)² matrix to slice: the Kinova and Panda reach solves
+    ×0.95, 2026-12-24)."""
     nx, nu = x.shape[0], u.shape[0]
     z = jnp.concatenate([x, u])
     split = lambda z: (z[:nx], z[nx:])
