@@ -146,7 +146,7 @@ def available(problem, dtype) -> bool:
 @functools.cache
 def _target(problem, dtype: np.dtype) -> str:
     from lietorch_cartan.dynamics._fast import native
-    from lietorch_cartan.dynamics._fast.codegen import FFI_HELPERS, Emitter, block_source
+    from lietorch_cartan.dynamics._fast.codegen import Emitter, block_source, fill_template
     from lietorch_cartan.dynamics._fast.engine import engine_for
     from lietorch_cartan.dynamics._fast.functions import forward_dynamics_program
 
@@ -160,13 +160,9 @@ def _target(problem, dtype: np.dtype) -> str:
     assert in_rows == [model.nv] * 3 and out_rows == [model.nv], (in_rows, out_rows)
     types = np.asarray(model.topology.joint_types)
     lit = Emitter(dtype).lit
-    source = (_SOURCE.replace("@FFI@", FFI_HELPERS).replace("@WIDE@", wide)
-              .replace("@NARROW@", narrow)
-              .replace("@T@", "float" if dtype == np.float32 else "double")
-              .replace("@NV@", str(model.nv)).replace("@DT@", lit(problem.dt))
-              .replace("@TWOPI@", lit(2 * math.pi))
-              .replace("@CIRCLE@", ", ".join("true" if t == "continuous" else "false"
-                                             for t in types)))
+    circle = ", ".join("true" if t == "continuous" else "false" for t in types)
+    source = fill_template(_SOURCE, dtype, WIDE=wide, NARROW=narrow, NV=model.nv,
+                           DT=lit(problem.dt), TWOPI=lit(2 * math.pi), CIRCLE=circle)
     return native.register(source, "lietorch_cartan_forward_pass", "forward_pass")
 
 

@@ -79,11 +79,9 @@ def _xla_products(J, r):
 @functools.cache
 def _target(dtype: np.dtype, m: int, n: int) -> str:
     from lietorch_cartan.dynamics._fast import native
-    from lietorch_cartan.dynamics._fast.codegen import FFI_HELPERS
+    from lietorch_cartan.dynamics._fast.codegen import fill_template
 
-    source = (_SOURCE.replace("@FFI@", FFI_HELPERS).replace("@M@", str(m))
-              .replace("@N@", str(n))
-              .replace("@T@", "float" if dtype == np.float32 else "double"))
+    source = fill_template(_SOURCE, dtype, M=m, N=n)
     return native.register(source, "lietorch_cartan_gauss_newton", "gauss_newton")
 
 

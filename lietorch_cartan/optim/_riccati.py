@@ -188,11 +188,9 @@ def available(dtype, nz: int) -> bool:
 @functools.cache
 def _target(dtype: np.dtype, nx: int, nz: int) -> str:
     from lietorch_cartan.dynamics._fast import native
-    from lietorch_cartan.dynamics._fast.codegen import FFI_HELPERS
+    from lietorch_cartan.dynamics._fast.codegen import fill_template
 
-    source = (_SOURCE.replace("@T@", "float" if dtype == np.float32 else "double")
-              .replace("@NX@", str(nx)).replace("@NZ@", str(nz))
-              .replace("@FFI@", FFI_HELPERS))
+    source = fill_template(_SOURCE, dtype, NX=nx, NZ=nz)
     return native.register(source, "lietorch_cartan_riccati", "riccati")
 
 

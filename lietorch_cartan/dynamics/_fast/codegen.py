@@ -296,6 +296,20 @@ static void ffi_split(XLA_FFI_CallFrame* cf, void (*fn)(void*), int64_t items, i
 """
 
 
+def c_type(dtype) -> str:
+    """The C++ type of a float32 / float64 dtype."""
+    return "float" if np.dtype(dtype) == np.float32 else "double"
+
+
+def fill_template(template: str, dtype, **fields) -> str:
+    """A hand-written kernel's source: ``template`` with @FFI@ the shared FFI prelude
+    (`FFI_HELPERS`), @T@ the C++ type of ``dtype`` and each @NAME@ the ``fields`` value."""
+    out = template.replace("@FFI@", FFI_HELPERS).replace("@T@", c_type(dtype))
+    for name, value in fields.items():
+        out = out.replace(f"@{name}@", str(value))
+    return out
+
+
 def block_source(program, tree, dtype, lanes: int | None = None
                  ) -> tuple[str, int, list[int], list[int]]:
     """The C++ of ``program`` on ``tree`` for one block of W samples, without a kernel
@@ -314,7 +328,7 @@ def block_source(program, tree, dtype, lanes: int | None = None
             order = [i * shape[1] + j for j in range(shape[1]) for i in range(shape[0])]
         stores += [e.store(k, r, rows[r]) for r in order]
     n_in, n_out = len(ins), len(outs)
-    ctype = "float" if e.dtype == np.float32 else "double"
+    ctype = c_type(e.dtype)
     args = ", ".join([f"const T* __restrict in{k}" for k in range(n_in)]
                      + [f"T* __restrict out{k}" for k in range(n_out)])
     names = ", ".join([f"in{k}" for k in range(n_in)] + [f"out{k}" for k in range(n_out)])
