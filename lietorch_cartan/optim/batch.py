@@ -78,11 +78,9 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
         value = jnp.asarray(value)
         batch[name] = (jnp.broadcast_to(value, (B,) + value.shape)
                        if value.ndim == shared_ndim else value)
-    for name, value in batch.items():
-        for a in jax.tree.leaves(value):
-            if jnp.shape(a)[0] != B:
-                raise ValueError(f"solve_batch: {name} has {jnp.shape(a)[0]} problems, "
-                                 f"params {B}")
+    for name, value in batch.items():  # params' leaves were checked above
+        if name != "params" and value.shape[0] != B:
+            raise ValueError(f"solve_batch: {name} has {value.shape[0]} problems, params {B}")
     opts = tuple(sorted(options.items()))
     if jax.default_backend() != "cpu":
         return _solve_all(problem, batch, opts, mapped=False)
