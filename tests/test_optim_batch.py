@@ -1,6 +1,7 @@
 """optim.solve_batch: each problem's solution is its own solve's, whatever the worker split
 (parts padded to equal size), with shared or per-problem x0, warm starts and torque boxes,
-on the CPU's threads and as the one vmapped call of other backends; bad batches refused."""
+on the CPU's threads and on the vmapped rounds of other backends (narrowed as problems
+stop); bad batches refused."""
 
 import jax
 import jax.numpy as jnp
@@ -9,6 +10,7 @@ import pytest
 
 from lietorch_cartan import models, optim
 from lietorch_cartan.kinematics import frame_pose
+from lietorch_cartan.optim import batch as batch_module
 
 GRAVITY = (0.0, -9.81, 0.0)
 B = 5
@@ -72,6 +74,42 @@ def test_solve_batch_warm_starts_and_the_vmapped_path(setup, monkeypatch):
     _check(jax.tree.map(lambda a: a[1:2], shared), singles[1:2])  # one guess for all
     monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
     _check(optim.solve_batch(problem, x0, params, u_init, x_init), singles)
+
+
+def test_rounds_narrow_the_batch_and_keep_each_problems_solve(setup, monkeypatch):
+    """The vmapped path in rounds (other backends'): resumed from the DDP's state every
+    2 iterations and narrowed to the problems still running (halved while ≥ 2 lanes: 12, 6, 3),
+    each problem's solution and log are its own solve's, from an infeasible start with a
+    torque box, one of them running to max_iter unconverged (the straggler)."""
+    problem, x0, _ = setup
+    n = 12
+    angles = jnp.stack([jnp.linspace(0.3, 2.9, n), jnp.linspace(0.9, -1.2, n)], axis=1)
+    arm = problem.model
+    params = jax.vmap(lambda q: dict(target=frame_pose(arm, q, "tip"), x_ref=x0))(angles)
+    x_init = x0 + 0.2 * jnp.sin(jnp.arange(n * (problem.horizon + 1.0))).reshape(n, -1, 1)
+    hi = jnp.array([30.0, 10.0])
+    batch = dict(x0=jnp.broadcast_to(x0, (n, 4)), params=params, x_init=x_init,
+                 u_lower=jnp.broadcast_to(-hi, (n, 2)), u_upper=jnp.broadcast_to(hi, (n, 2)))
+    widths = []
+    iterate = batch_module._iterate_all
+
+    def recording(problem, lanes, states, until, options):
+        widths.append(len(states["cost"]))
+        return iterate(problem, lanes, states, until, options)
+
+    monkeypatch.setattr(batch_module, "_iterate_all", recording)
+    monkeypatch.setattr(jax, "default_backend", lambda: "gpu")  # the XLA passes, as there
+    out = batch_module._solve_in_rounds(problem, batch, (("max_iter", 60),), round_iterations=2,
+                                        shrink=2, min_width=2)
+    singles = [optim.solve(problem, x0, _one(params, i), x_init=x_init[i], u_lower=-hi,
+                           u_upper=hi, max_iter=60) for i in range(n)]
+    its = [int(s.iterations) for s in singles]
+    assert sum(bool(s.converged) for s in singles) == n - 1 and max(its) == 60 > 4 * min(its)
+    assert widths[0] == n and min(widths) == 3 and widths == sorted(widths, reverse=True)  # 12, 6, 3
+    _check(out, singles)
+    for i, s in enumerate(singles):
+        np.testing.assert_allclose(out.log.cost[i], s.log.cost, rtol=1e-12, equal_nan=True)
+        np.testing.assert_array_equal(out.log.step[i], s.log.step)
 
 
 def test_solve_batch_refuses_bad_batches(setup):

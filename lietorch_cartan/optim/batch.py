@@ -1,9 +1,15 @@
 """Many problems at once: :func:`solve_batch`, the batch runner for :func:`~.ddp.solve`.
 
-On a GPU a batch is one ``jax.vmap`` of the solve (every lane runs until the slowest has
-stopped). On the CPU the DDP iteration is a chain of small, latency-bound steps (native
-kernels and a few hundred XLA thunks for the reach problems), so a vmapped batch keeps
-about one core busy: the Kinova reach's 32 targets ran at 58–78 problems/s as vmapped
+On a GPU a batch is a ``jax.vmap`` of the solve, whose lanes all iterate until the slowest
+has stopped, and an iteration's time grows with the lanes: the Panda reach took 18.4 ms an
+iteration for 512 problems, 84.6 ms for 4096 (H200, float64, 2026-12-24). So the batch
+runs in rounds of ``ROUND_ITERATIONS`` iterations from the DDP's resumable state
+(:func:`~.ddp._iterate`), and once at most 1/``SHRINK`` of its lanes still run (and that
+is ``MIN_WIDTH`` lanes or more), those continue alone in a batch that much narrower (the
+stopped ones padding it, frozen): one more compiled program per width.
+
+On the CPU the DDP iteration is a chain of small, latency-bound steps (native kernels and a
+few hundred XLA thunks for the reach problems), so a vmapped batch keeps about one core busy: the Kinova reach's 32 targets ran at 58–78 problems/s as vmapped
 chunks of 2 against 145 problems/s as two threads each solving its half one problem at a
 time (2-core EPYC, 2026-12-24). :func:`solve_batch` does the latter: the batch split into
 contiguous parts, one per worker thread, each part solved by ``jax.lax.map`` of the solve
@@ -13,27 +19,108 @@ contiguous parts, one per worker thread, each part solved by ``jax.lax.map`` of 
 from __future__ import annotations
 
 import functools
+import inspect
 import os
 from concurrent.futures import ThreadPoolExecutor
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
+from lietorch_cartan.optim import ddp
 from lietorch_cartan.optim.ddp import Solution, solve
 from lietorch_cartan.optim.problem import Problem
 
 _OPTIONS = ("max_iter", "tol", "reg_init", "reg_min", "reg_max", "reg_factor", "accept")
+_DEFAULTS = {name: inspect.signature(solve).parameters[name].default for name in _OPTIONS}
+ROUND_ITERATIONS = 10  # between the host's looks at which problems still run
+SHRINK = 4
+MIN_WIDTH = 256
 
 
-@functools.partial(jax.jit, static_argnames=("problem", "options", "mapped"))
-def _solve_all(problem: Problem, batch: dict, options: tuple, mapped: bool) -> Solution:
-    """The solve of every problem of ``batch`` (leading axis): ``jax.lax.map`` (one at a
-    time) when ``mapped``, else ``jax.vmap``."""
+@functools.partial(jax.jit, static_argnames=("problem", "options"))
+def _solve_each(problem: Problem, batch: dict, options: tuple) -> Solution:
+    """The solve of every problem of ``batch`` (leading axis), one at a time
+    (``jax.lax.map``)."""
     def one(b):
         return solve(problem, b["x0"], b["params"], b.get("u_init"), b.get("x_init"),
                      u_lower=b.get("u_lower"), u_upper=b.get("u_upper"), **dict(options))
 
-    return jax.lax.map(one, batch) if mapped else jax.vmap(one)(batch)
+    return jax.lax.map(one, batch)
+
+
+def _checked(problem: Problem, b: dict):
+    """(x0, lo, hi, boxed, the initial (xs, gaps, us)) of one problem of a batch."""
+    x0, us, lo, hi, boxed = ddp._start(problem, b["x0"], b.get("u_init"), b.get("u_lower"),
+                                       b.get("u_upper"))
+    return x0, lo, hi, boxed, (*ddp._initial_states(problem, x0, us, b.get("x_init")), us)
+
+
+@functools.partial(jax.jit, static_argnames=("problem", "options"))
+def _start_all(problem: Problem, batch: dict, options: tuple) -> dict:
+    """The DDP states (:func:`~.ddp._state`) of every problem of ``batch`` before their
+    first iteration."""
+    o = {**_DEFAULTS, **dict(options)}
+
+    def one(b):
+        _, _, _, _, (xs, gaps, us) = _checked(problem, b)
+        s = ddp._state(ddp.objective(problem, b["params"]), xs, us, gaps, o["max_iter"],
+                       o["reg_init"])
+        return dict(s, it=jnp.asarray(s["it"]))
+
+    return jax.vmap(one)(batch)
+
+
+@functools.partial(jax.jit, static_argnames=("problem", "options"), donate_argnames=("states",))
+def _iterate_all(problem: Problem, batch: dict, states: dict, until, options: tuple) -> dict:
+    """Every problem of ``batch`` iterated from ``states`` until it stops or reaches
+    iteration ``until``."""
+    o = {**_DEFAULTS, **dict(options)}
+
+    def one(b, s):
+        x0, lo, hi, boxed, _ = _checked(problem, b)
+        return ddp._iterate(problem, ddp.objective(problem, b["params"]), x0, lo, hi, boxed, s,
+                            until, tol=o["tol"], reg_min=o["reg_min"], reg_max=o["reg_max"],
+                            reg_factor=o["reg_factor"], accept=o["accept"])
+
+    return jax.vmap(one)(batch, states)
+
+
+_take = jax.jit(lambda tree, rows: jax.tree.map(lambda a: a[rows], tree))
+_put = jax.jit(lambda tree, rows, part: jax.tree.map(lambda a, b: a.at[rows].set(b), tree, part),
+               donate_argnums=0)
+_solutions = jax.jit(jax.vmap(lambda s: ddp._solution(s)[0]))
+
+
+def _solve_in_rounds(problem: Problem, batch: dict, options: tuple, *,
+                     round_iterations: int = ROUND_ITERATIONS, shrink: int = SHRINK,
+                     min_width: int = MIN_WIDTH) -> Solution:
+    """The vmapped solve of ``batch`` in rounds, narrowed as its problems stop (module
+    docstring); problem i's result is its own solve's."""
+    max_iter = {**_DEFAULTS, **dict(options)}["max_iter"]
+    states = _start_all(problem, batch, options)
+    width = len(states["cost"])
+    rows = np.arange(width)  # the problem in each lane
+    lanes, lane_states, every = batch, states, None
+    until = 0
+    while until < max_iter:
+        until = min(until + round_iterations, max_iter)
+        lane_states = _iterate_all(problem, lanes, lane_states, until, options)
+        running = ~np.asarray(lane_states["converged"] | lane_states["failed"])
+        running_rows = np.unique(rows[running])
+        if not len(running_rows):
+            break
+        narrower = width
+        while narrower // shrink >= min_width and len(running_rows) <= narrower // shrink:
+            narrower //= shrink
+        if narrower < width:  # the running problems alone, padded with a stopped one
+            every = lane_states if every is None else _put(every, rows, lane_states)
+            stopped = rows[~running][0]
+            rows = np.concatenate([running_rows,
+                                   np.full(narrower - len(running_rows), stopped)])
+            lanes, lane_states, width = _take(batch, rows), _take(every, rows), narrower
+    every = lane_states if every is None else _put(every, rows, lane_states)
+    return _solutions(every)
 
 
 def available_cpus() -> int:
@@ -51,8 +138,9 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
     (max_iter, tol, reg_init, reg_min, reg_max, reg_factor, accept). Returns the
     :class:`~.ddp.Solution` with the batch axis first, problem i's equal to
     ``solve(problem, x0[i], params[i], …)`` to rounding. On the CPU the batch runs in
-    ``workers`` threads (default: the CPUs it may run on, at most B), each solving a contiguous part
-    one problem at a time (module docstring); elsewhere as one ``jax.vmap``. A host-level
+    ``workers`` threads (default: the CPUs it may run on, at most B), each solving a
+    contiguous part one problem at a time; elsewhere vmapped, in rounds that narrow the
+    batch to the problems still running (module docstring). A host-level
     runner: call it, do not ``jax.jit`` or ``jax.vmap`` it (``jax.vmap(optim.solve)`` is
     the traceable batch)."""
     unknown = sorted(set(options) - set(_OPTIONS))
@@ -83,13 +171,13 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
             raise ValueError(f"solve_batch: {name} has {value.shape[0]} problems, params {B}")
     opts = tuple(sorted(options.items()))
     if jax.default_backend() != "cpu":
-        return _solve_all(problem, batch, opts, mapped=False)
+        return _solve_in_rounds(problem, batch, opts)
     workers = max(1, min(int(workers or available_cpus()), B))
     size = -(-B // workers)  # equal parts (the last padded with its last problem): one program
     padded = jax.tree.map(lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], size * workers - B,
                                                                    axis=0)]), batch)
     parts = [jax.tree.map(lambda a: a[w * size:(w + 1) * size], padded) for w in range(workers)]
-    run = lambda part: jax.block_until_ready(_solve_all(problem, part, opts, mapped=True))  # noqa: E731
+    run = lambda part: jax.block_until_ready(_solve_each(problem, part, opts))  # noqa: E731
     if workers == 1:
         outs = [run(parts[0])]
     else:

@@ -39,9 +39,10 @@ the gaps are zero and no gap term is traced.
 
 Everything is one ``lax.while_loop``: ``jax.jit`` with the problem static, and ``jax.vmap``
 over (x0, params, u_init, x_init, u_lower, u_upper) gives per-problem ``converged`` and
-``iterations`` (a batch loops until all problems have stopped; stopped ones are frozen:
-for many problems whose iteration counts differ, ``jax.lax.map(..., batch_size=k)`` of the
-vmappable solve lets each chunk of k stop at its own slowest problem).
+``iterations`` (a batch loops until all problems have stopped; stopped ones are frozen).
+The loop's state is resumable (:func:`_state`, :func:`_iterate`, :func:`_solution`): for
+many problems whose iteration counts differ, :func:`~.batch.solve_batch` runs it in rounds
+and narrows the batch to the problems still running.
 Each iteration also records (:class:`Log`) the gradient ∂J/∂u of the current trajectory by
 the adjoint recursion λ_T = ℓ_T,x, λₖ = ℓₓ + Fₓᵀλₖ₊₁, ∂J/∂uₖ = ℓᵤ + Fᵤᵀλₖ₊₁ on the same
 linearisation (with gaps: the gradient of the Lagrangian J + Σ λₖ₊₁ᵀ(F(xₖ, uₖ) − xₖ₊₁)),
@@ -355,21 +356,45 @@ def _ddp(problem: Problem, obj: Objective, x0, xs, us, gaps, lo, hi, boxed: bool
          accept=0.1, progress: bool = False):
     """The DDP loop of :func:`solve` on the objective ``obj`` from checked (xs, us, gaps)
     (gaps None: feasible, the gap terms not traced): (:class:`Solution`, its gaps)."""
-    T, nu, nx = problem.horizon, problem.nu, problem.nx
-    cost = obj.cost(xs, us)
-    dtype = x0.dtype
-    zeros_K = jnp.zeros((T, nu, nx), dtype)
-    nan = jnp.full(max_iter + 1, jnp.nan, dtype)
     bar = _progress.Bar("ddp", max_iter, ("stop", "grad", "reg", "step")) if progress else None
+    s = _state(obj, xs, us, gaps, max_iter, reg_init, bar)
+    s = _iterate(problem, obj, x0, lo, hi, boxed, s, max_iter, tol=tol, reg_min=reg_min,
+                 reg_max=reg_max, reg_factor=reg_factor, accept=accept, bar=bar)
+    return _solution(s, bar)
+
+
+def _state(obj: Objective, xs, us, gaps, max_iter: int, reg_init, bar=None) -> dict:
+    """The DDP loop's state before its first iteration (a dict of arrays: the iterate, its
+    cost, the last pass's gains, the counters, μ and the log)."""
+    T, nu = us.shape
+    dtype = xs.dtype
+    cost = obj.cost(xs, us)
+    nan = jnp.full(max_iter + 1, jnp.nan, dtype)
+    if bar is not None:
+        cost = bar.start(cost, cost)
+    return dict(x=xs, u=us, gaps=gaps, cost=cost, K=jnp.zeros((T, nu, xs.shape[1]), dtype),
+                k=jnp.zeros((T, nu), dtype), it=0,
+                converged=jnp.asarray(False), failed=~jnp.isfinite(cost),
+                stop=jnp.asarray(jnp.inf, dtype), reg=jnp.asarray(reg_init, dtype),
+                log=Log(nan, nan, nan, nan, nan, nan))
+
+
+def _iterate(problem: Problem, obj: Objective, x0, lo, hi, boxed: bool, s: dict, until, *,
+             tol, reg_min, reg_max, reg_factor, accept, bar=None) -> dict:
+    """The DDP loop from state ``s`` (:func:`_state`) until it has converged, failed or
+    reached iteration ``until`` (≤ max_iter; may be traced): iterating again from the
+    returned state continues the same solve exactly."""
+    dtype = x0.dtype
+    feasible_start = s["gaps"] is None
 
     def cond(s):
-        return (s["it"] < max_iter) & ~s["converged"] & ~s["failed"]
+        return (s["it"] < until) & ~s["converged"] & ~s["failed"]
 
     def body(s):
         lin = _linearise(problem, s["x"], s["u"], obj)
         k, K, d1, d2, Vxx_f, ok, grad = _backward(problem, s["u"], s["gaps"], lin, s["reg"],
                                                    lo, hi, boxed)
-        gap = jnp.zeros((), dtype) if gaps is None else jnp.max(jnp.abs(s["gaps"]))
+        gap = jnp.zeros((), dtype) if feasible_start else jnp.max(jnp.abs(s["gaps"]))
         feasible = gap == 0
         converged = ok & feasible & (jnp.abs(d1) < tol)
         grad_norm = jnp.max(jnp.abs(projected_gradient(grad, s["u"], lo, hi)))
@@ -380,7 +405,7 @@ def _ddp(problem: Problem, obj: Objective, x0, xs, us, gaps, lo, hi, boxed: bool
             x_new, u_new, gaps_new, c_new = _forward(problem, x0, s["x"], s["u"], s["gaps"],
                                                      k, K, a, obj, lo, hi)
             decrease = s["cost"] - c_new
-            if gaps is None:
+            if feasible_start:
                 expected = a * (d1 + 0.5 * a * d2)
                 good = (decrease >= accept * expected) | (jnp.abs(d1) < 1e-12)
             else:
@@ -409,26 +434,26 @@ def _ddp(problem: Problem, obj: Objective, x0, xs, us, gaps, lo, hi, boxed: bool
         log = Log(*(buf.at[s["it"]].set(v) for buf, v in zip(s["log"], row)))
         it = s["it"] + jnp.where(converged, 0, 1)
         cost = jnp.where(take, c_new, s["cost"])
-        if progress:
+        if bar is not None:
             it = bar.update(it, it, cost, *row[1:5])
         return dict(x=jnp.where(take, x_new, s["x"]), u=jnp.where(take, u_new, s["u"]),
-                    gaps=None if gaps is None else jnp.where(take, gaps_new, s["gaps"]),
+                    gaps=None if feasible_start else jnp.where(take, gaps_new, s["gaps"]),
                     cost=cost, K=jnp.where(ok, K, s["K"]), k=jnp.where(ok, k, s["k"]),
                     it=it, converged=converged,
                     failed=~converged & (reg >= reg_max), stop=jnp.where(ok, d1, s["stop"]),
                     reg=reg, log=log)
 
-    if progress:
-        cost = bar.start(cost, cost)
-    s = dict(x=xs, u=us, gaps=gaps, cost=cost, K=zeros_K, k=jnp.zeros((T, nu), dtype), it=0,
-             converged=jnp.asarray(False), failed=~jnp.isfinite(cost),
-             stop=jnp.asarray(jnp.inf, dtype), reg=jnp.asarray(reg_init, dtype),
-             log=Log(nan, nan, nan, nan, nan, nan))
-    s = jax.lax.while_loop(cond, body, s)
+    return jax.lax.while_loop(cond, body, s)
+
+
+def _solution(s: dict, bar=None):
+    """(:class:`Solution`, gaps) of the final state ``s`` of :func:`_iterate`: the log's
+    last row gets the final cost and gap."""
     cost = s["cost"]
-    if progress:
+    if bar is not None:
         cost = bar.close(cost, s["it"], cost, s["converged"], s["failed"])
-    gap = jnp.zeros((), dtype) if gaps is None else jnp.max(jnp.abs(s["gaps"]))
+    gap = (jnp.zeros((), cost.dtype) if s["gaps"] is None
+           else jnp.max(jnp.abs(s["gaps"])))
     log = s["log"]._replace(cost=s["log"].cost.at[s["it"]].set(cost),
                             gap=s["log"].gap.at[s["it"]].set(gap))
     return Solution(s["x"], s["u"], s["K"], s["k"], cost, s["it"], s["converged"],
