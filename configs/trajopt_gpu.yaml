@@ -8,6 +8,7 @@ tol: 1.0e-9
 max_iter: 200
 validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)
 repeats: 3
+narrow: false         # true: optim.solve_batch's rounds, narrowed to the problems still running
 random_targets: {count: 4095, radius: 0.1, seed: 0}
 robots:
   - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,

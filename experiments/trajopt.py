@@ -28,8 +28,9 @@ definition Crocoddyl also evaluates the toolkit's solution (cost and rollout).
 Writes ``trajopt.json`` and ``trajopt.md`` into ``out_dir``. Timings: wall clock, after a
 compile call; one solve = median of ``repeats``; the batch = one call of
 ``optim.solve_batch`` for the toolkit (on the CPU its problems one at a time in a thread per
-core, the config's ``workers``, default all; on a GPU one vmapped call) and sequential solves
-for Crocoddyl.
+core, the config's ``workers``, default all; on a GPU one vmapped call, or with the config's
+``narrow: true`` rounds narrowed to the problems still running) and sequential solves for
+Crocoddyl.
 """
 
 from __future__ import annotations
@@ -237,6 +238,7 @@ def run_ours(problem, x0, tgts, cfg) -> dict:
     p_all = jax.vmap(params)(jnp.asarray(tgts))
     workers, on_cpu = cfg.get("workers"), jax.default_backend() == "cpu"
     batched = lambda p: optim.solve_batch(problem, x0, p, workers=workers,  # noqa: E731
+                                          narrow=cfg.get("narrow", False),
                                           max_iter=cfg["max_iter"], tol=cfg["tol"])
     t = time.perf_counter()
     jax.block_until_ready(batched(p_all))

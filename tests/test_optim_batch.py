@@ -74,6 +74,7 @@ def test_solve_batch_warm_starts_and_the_vmapped_path(setup, monkeypatch):
     _check(jax.tree.map(lambda a: a[1:2], shared), singles[1:2])  # one guess for all
     monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
     _check(optim.solve_batch(problem, x0, params, u_init, x_init), singles)
+    _check(optim.solve_batch(problem, x0, params, u_init, x_init, narrow=True), singles)
 
 
 def test_rounds_narrow_the_batch_and_keep_each_problems_solve(setup, monkeypatch):
@@ -91,13 +92,14 @@ def test_rounds_narrow_the_batch_and_keep_each_problems_solve(setup, monkeypatch
     batch = dict(x0=jnp.broadcast_to(x0, (n, 4)), params=params, x_init=x_init,
                  u_lower=jnp.broadcast_to(-hi, (n, 2)), u_upper=jnp.broadcast_to(hi, (n, 2)))
     widths = []
-    iterate = batch_module._iterate_all
+    compiled_rounds = batch_module._compiled_rounds
 
-    def recording(problem, lanes, states, until, options):
-        widths.append(len(states["cost"]))
-        return iterate(problem, lanes, states, until, options)
+    def recording(*args):  # the width of every round run
+        rounds = compiled_rounds(*args)
+        assert sorted(rounds, reverse=True) == [n, n // 2, n // 4]  # 12, 6, 3, built ahead
+        return {w: lambda *a, w=w, f=f: (widths.append(w), f(*a))[1] for w, f in rounds.items()}
 
-    monkeypatch.setattr(batch_module, "_iterate_all", recording)
+    monkeypatch.setattr(batch_module, "_compiled_rounds", recording)
     monkeypatch.setattr(jax, "default_backend", lambda: "gpu")  # the XLA passes, as there
     out = batch_module._solve_in_rounds(problem, batch, (("max_iter", 60),), round_iterations=2,
                                         shrink=2, min_width=2)

@@ -2,18 +2,24 @@
 
 On a GPU a batch is a ``jax.vmap`` of the solve, whose lanes all iterate until the slowest
 has stopped, and an iteration's time grows with the lanes: the Panda reach took 18.4 ms an
-iteration for 512 problems, 84.6 ms for 4096 (H200, float64, 2026-12-24). So the batch
-runs in rounds of ``ROUND_ITERATIONS`` iterations from the DDP's resumable state
-(:func:`~.ddp._iterate`), and once at most 1/``SHRINK`` of its lanes still run (and that
-is ``MIN_WIDTH`` lanes or more), those continue alone in a batch that much narrower (the
-stopped ones padding it, frozen): one more compiled program per width.
+iteration for 512 problems and 84.6 ms for 4096, where 136 of the 4096 ran to the
+200-iteration cap and under a third past iteration 50 (H200, float64, 2026-12-24). With
+``narrow=True`` the batch runs in rounds of ``ROUND_ITERATIONS`` iterations from the DDP's
+resumable state (:func:`~.ddp._iterate`), and once at most 1/``SHRINK`` of its lanes still
+run (and that is ``MIN_WIDTH`` lanes or more) those continue alone in a batch that much
+narrower, padded with a stopped (frozen) problem. Each width is one more compiled program;
+they compile concurrently in threads (five such programs of the Panda took 295 s together
+against 232 s for the largest alone on that GPU). Not yet timed on a GPU: from the two
+per-iteration times and that batch's iteration counts, 4096 → 1024 → 256 lanes would take
+the Panda's 4096 from 17 s to about 8.
 
 On the CPU the DDP iteration is a chain of small, latency-bound steps (native kernels and a
-few hundred XLA thunks for the reach problems), so a vmapped batch keeps about one core busy: the Kinova reach's 32 targets ran at 58–78 problems/s as vmapped
-chunks of 2 against 145 problems/s as two threads each solving its half one problem at a
-time (2-core EPYC, 2026-12-24). :func:`solve_batch` does the latter: the batch split into
-contiguous parts, one per worker thread, each part solved by ``jax.lax.map`` of the solve
-(one problem at a time, each stopping at its own convergence) in one compiled program.
+few hundred XLA thunks for the reach problems), so a vmapped batch keeps about one core
+busy: the Kinova reach's 32 targets ran at 58–78 problems/s as vmapped chunks of 2 against
+145 problems/s as two threads each solving its half one problem at a time (2-core EPYC,
+2026-12-24). :func:`solve_batch` does the latter: the batch split into contiguous parts,
+one per worker thread, each part solved by ``jax.lax.map`` of the solve (one problem at a
+time, each stopping at its own convergence) in one compiled program.
 """
 
 from __future__ import annotations
@@ -38,15 +44,15 @@ SHRINK = 4
 MIN_WIDTH = 256
 
 
-@functools.partial(jax.jit, static_argnames=("problem", "options"))
-def _solve_each(problem: Problem, batch: dict, options: tuple) -> Solution:
-    """The solve of every problem of ``batch`` (leading axis), one at a time
-    (``jax.lax.map``)."""
+@functools.partial(jax.jit, static_argnames=("problem", "options", "mapped"))
+def _solve_all(problem: Problem, batch: dict, options: tuple, mapped: bool) -> Solution:
+    """The solve of every problem of ``batch`` (leading axis): ``jax.lax.map`` (one at a
+    time) when ``mapped``, else ``jax.vmap``."""
     def one(b):
         return solve(problem, b["x0"], b["params"], b.get("u_init"), b.get("x_init"),
                      u_lower=b.get("u_lower"), u_upper=b.get("u_upper"), **dict(options))
 
-    return jax.lax.map(one, batch)
+    return jax.lax.map(one, batch) if mapped else jax.vmap(one)(batch)
 
 
 def _checked(problem: Problem, b: dict):
@@ -64,9 +70,8 @@ def _start_all(problem: Problem, batch: dict, options: tuple) -> dict:
 
     def one(b):
         _, _, _, _, (xs, gaps, us) = _checked(problem, b)
-        s = ddp._state(ddp.objective(problem, b["params"]), xs, us, gaps, o["max_iter"],
-                       o["reg_init"])
-        return dict(s, it=jnp.asarray(s["it"]))
+        return ddp._state(ddp.objective(problem, b["params"]), xs, us, gaps, o["max_iter"],
+                          o["reg_init"])
 
     return jax.vmap(one)(batch)
 
@@ -92,6 +97,30 @@ _put = jax.jit(lambda tree, rows, part: jax.tree.map(lambda a, b: a.at[rows].set
 _solutions = jax.jit(jax.vmap(lambda s: ddp._solution(s)[0]))
 
 
+_ROUNDS: dict = {}  # (problem, options, per-problem avals, width): the compiled round
+
+
+def _compiled_rounds(problem: Problem, batch: dict, states: dict, options: tuple,
+                     widths: list[int]) -> dict:
+    """{width: :func:`_iterate_all` compiled for ``width`` lanes}, the missing ones compiled
+    concurrently (XLA:GPU takes minutes for each; in threads they overlap)."""
+    specs = jax.eval_shape(lambda tree: tree, (batch, states))  # avals, weak types kept
+    leaves, treedef = jax.tree.flatten(specs)
+    key = (problem, options, treedef, tuple((a.shape[1:], a.dtype, a.weak_type) for a in leaves))
+
+    def build(width):
+        at = jax.tree.unflatten(treedef, [jax.ShapeDtypeStruct((width,) + a.shape[1:], a.dtype,
+                                                               weak_type=a.weak_type)
+                                          for a in leaves])
+        return _iterate_all.lower(problem, *at, 0, options).compile()
+
+    missing = [w for w in widths if key + (w,) not in _ROUNDS]
+    with ThreadPoolExecutor(max(1, len(missing))) as pool:
+        for w, compiled in zip(missing, pool.map(build, missing)):
+            _ROUNDS[key + (w,)] = compiled
+    return {w: _ROUNDS[key + (w,)] for w in widths}
+
+
 def _solve_in_rounds(problem: Problem, batch: dict, options: tuple, *,
                      round_iterations: int = ROUND_ITERATIONS, shrink: int = SHRINK,
                      min_width: int = MIN_WIDTH) -> Solution:
@@ -100,12 +129,16 @@ def _solve_in_rounds(problem: Problem, batch: dict, options: tuple, *,
     max_iter = {**_DEFAULTS, **dict(options)}["max_iter"]
     states = _start_all(problem, batch, options)
     width = len(states["cost"])
+    widths = [width]
+    while widths[-1] // shrink >= min_width:
+        widths.append(widths[-1] // shrink)
+    rounds = _compiled_rounds(problem, batch, states, options, widths)
     rows = np.arange(width)  # the problem in each lane
     lanes, lane_states, every = batch, states, None
     until = 0
     while until < max_iter:
         until = min(until + round_iterations, max_iter)
-        lane_states = _iterate_all(problem, lanes, lane_states, until, options)
+        lane_states = rounds[width](lanes, lane_states, until)
         running = ~np.asarray(lane_states["converged"] | lane_states["failed"])
         running_rows = np.unique(rows[running])
         if not len(running_rows):
@@ -131,7 +164,8 @@ def available_cpus() -> int:
 
 
 def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_lower=None,
-                u_upper=None, workers: int | None = None, **options) -> Solution:
+                u_upper=None, workers: int | None = None, narrow: bool = False,
+                **options) -> Solution:
     """Solve B problems: ``params`` a pytree whose leaves have the leading batch axis B,
     x0 (nx,), u_init (T, nu), x_init (T+1, nx), u_lower / u_upper (nu,) each shared or
     with the batch axis first (each as in :func:`~.ddp.solve`), ``options`` the solve's
@@ -139,8 +173,10 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
     :class:`~.ddp.Solution` with the batch axis first, problem i's equal to
     ``solve(problem, x0[i], params[i], …)`` to rounding. On the CPU the batch runs in
     ``workers`` threads (default: the CPUs it may run on, at most B), each solving a
-    contiguous part one problem at a time; elsewhere vmapped, in rounds that narrow the
-    batch to the problems still running (module docstring). A host-level
+    contiguous part one problem at a time; elsewhere as one ``jax.vmap``, or with
+    ``narrow`` in rounds that narrow the batch to the problems still running (module
+    docstring: its programs for the narrower widths compile concurrently with the first's,
+    a first call costs about one compilation more, each later one runs faster). A host-level
     runner: call it, do not ``jax.jit`` or ``jax.vmap`` it (``jax.vmap(optim.solve)`` is
     the traceable batch)."""
     unknown = sorted(set(options) - set(_OPTIONS))
@@ -171,13 +207,14 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
             raise ValueError(f"solve_batch: {name} has {value.shape[0]} problems, params {B}")
     opts = tuple(sorted(options.items()))
     if jax.default_backend() != "cpu":
-        return _solve_in_rounds(problem, batch, opts)
+        return (_solve_in_rounds(problem, batch, opts) if narrow
+                else _solve_all(problem, batch, opts, mapped=False))
     workers = max(1, min(int(workers or available_cpus()), B))
     size = -(-B // workers)  # equal parts (the last padded with its last problem): one program
     padded = jax.tree.map(lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], size * workers - B,
                                                                    axis=0)]), batch)
     parts = [jax.tree.map(lambda a: a[w * size:(w + 1) * size], padded) for w in range(workers)]
-    run = lambda part: jax.block_until_ready(_solve_each(problem, part, opts))  # noqa: E731
+    run = lambda part: jax.block_until_ready(_solve_all(problem, part, opts, mapped=True))  # noqa: E731
     if workers == 1:
         outs = [run(parts[0])]
     else:

@@ -373,7 +373,7 @@ def _state(obj: Objective, xs, us, gaps, max_iter: int, reg_init, bar=None) -> d
     if bar is not None:
         cost = bar.start(cost, cost)
     return dict(x=xs, u=us, gaps=gaps, cost=cost, K=jnp.zeros((T, nu, xs.shape[1]), dtype),
-                k=jnp.zeros((T, nu), dtype), it=0,
+                k=jnp.zeros((T, nu), dtype), it=jnp.zeros((), int),
                 converged=jnp.asarray(False), failed=~jnp.isfinite(cost),
                 stop=jnp.asarray(jnp.inf, dtype), reg=jnp.asarray(reg_init, dtype),
                 log=Log(nan, nan, nan, nan, nan, nan))
