@@ -2,8 +2,9 @@
 
 On a GPU a batch is a ``jax.vmap`` of the solve, whose lanes all iterate until the slowest
 has stopped, and an iteration's time grows with the lanes: the Panda reach took 18.4 ms an
-iteration for 512 problems and 84.6 ms for 4096, where 136 of the 4096 ran to the
-200-iteration cap and under a third past iteration 50 (H200, float64, 2026-12-24). With
+iteration for 512 problems and 84.6 ms for 4096 (with a line search vmapped over its step
+lengths, as fast at 4096 as this one), where 136 of the 4096 ran to the 200-iteration cap
+and under a third past iteration 50 (H200, float64, 2026-12-24). With
 ``narrow=True`` the batch runs in rounds of ``ROUND_ITERATIONS`` iterations from the DDP's
 resumable state (:func:`~.ddp._iterate`), and once at most 1/``SHRINK`` of its lanes still
 run (and that is ``MIN_WIDTH`` lanes or more) those continue alone in a batch that much
