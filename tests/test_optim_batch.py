@@ -92,14 +92,15 @@ def test_rounds_narrow_the_batch_and_keep_each_problems_solve(setup, monkeypatch
     batch = dict(x0=jnp.broadcast_to(x0, (n, 4)), params=params, x_init=x_init,
                  u_lower=jnp.broadcast_to(-hi, (n, 2)), u_upper=jnp.broadcast_to(hi, (n, 2)))
     widths = []
-    compiled_rounds = batch_module._compiled_rounds
+    programs = batch_module._programs
 
     def recording(*args):  # the width of every round run
-        rounds = compiled_rounds(*args)
+        start, rounds = programs(*args)
         assert sorted(rounds, reverse=True) == [n, n // 2, n // 4]  # 12, 6, 3, built ahead
-        return {w: lambda *a, w=w, f=f: (widths.append(w), f(*a))[1] for w, f in rounds.items()}
+        return start, {w: lambda *a, w=w, f=f: (widths.append(w), f(*a))[1]
+                       for w, f in rounds.items()}
 
-    monkeypatch.setattr(batch_module, "_compiled_rounds", recording)
+    monkeypatch.setattr(batch_module, "_programs", recording)
     monkeypatch.setattr(jax, "default_backend", lambda: "gpu")  # the XLA passes, as there
     out = batch_module._solve_in_rounds(problem, batch, (("max_iter", 60),), round_iterations=2,
                                         shrink=2, min_width=2)

@@ -98,28 +98,31 @@ _put = jax.jit(lambda tree, rows, part: jax.tree.map(lambda a, b: a.at[rows].set
 _solutions = jax.jit(jax.vmap(lambda s: ddp._solution(s)[0]))
 
 
-_ROUNDS: dict = {}  # (problem, options, per-problem avals, width): the compiled round
+_PROGRAMS: dict = {}  # (problem, options, per-problem avals, width or "start"): compiled
 
 
-def _compiled_rounds(problem: Problem, batch: dict, states: dict, options: tuple,
-                     widths: list[int]) -> dict:
-    """{width: :func:`_iterate_all` compiled for ``width`` lanes}, the missing ones compiled
-    concurrently (XLA:GPU takes minutes for each; in threads they overlap)."""
+def _programs(problem: Problem, batch: dict, options: tuple, widths: list[int]):
+    """(:func:`_start_all` compiled for ``batch``, {width: :func:`_iterate_all` compiled
+    for ``width`` lanes}), the missing ones compiled concurrently (XLA:GPU takes minutes
+    for each; in threads they overlap)."""
+    states = jax.eval_shape(lambda b: _start_all(problem, b, options), batch)
     specs = jax.eval_shape(lambda tree: tree, (batch, states))  # avals, weak types kept
     leaves, treedef = jax.tree.flatten(specs)
     key = (problem, options, treedef, tuple((a.shape[1:], a.dtype, a.weak_type) for a in leaves))
 
     def build(width):
+        if width == "start":
+            return _start_all.lower(problem, batch, options).compile()
         at = jax.tree.unflatten(treedef, [jax.ShapeDtypeStruct((width,) + a.shape[1:], a.dtype,
                                                                weak_type=a.weak_type)
                                           for a in leaves])
         return _iterate_all.lower(problem, *at, 0, options).compile()
 
-    missing = [w for w in widths if key + (w,) not in _ROUNDS]
+    missing = [w for w in ["start", *widths] if key + (w,) not in _PROGRAMS]
     with ThreadPoolExecutor(max(1, len(missing))) as pool:
         for w, compiled in zip(missing, pool.map(build, missing)):
-            _ROUNDS[key + (w,)] = compiled
-    return {w: _ROUNDS[key + (w,)] for w in widths}
+            _PROGRAMS[key + (w,)] = compiled
+    return _PROGRAMS[key + ("start",)], {w: _PROGRAMS[key + (w,)] for w in widths}
 
 
 def _solve_in_rounds(problem: Problem, batch: dict, options: tuple, *,
@@ -128,12 +131,12 @@ def _solve_in_rounds(problem: Problem, batch: dict, options: tuple, *,
     """The vmapped solve of ``batch`` in rounds, narrowed as its problems stop (module
     docstring); problem i's result is its own solve's."""
     max_iter = {**_DEFAULTS, **dict(options)}["max_iter"]
-    states = _start_all(problem, batch, options)
-    width = len(states["cost"])
+    width = len(jax.tree.leaves(batch)[0])
     widths = [width]
     while widths[-1] // shrink >= min_width:
         widths.append(widths[-1] // shrink)
-    rounds = _compiled_rounds(problem, batch, states, options, widths)
+    start, rounds = _programs(problem, batch, options, widths)
+    states = start(batch)
     rows = np.arange(width)  # the problem in each lane
     lanes, lane_states, every = batch, states, None
     until = 0
@@ -176,8 +179,7 @@ def solve_batch(problem: Problem, x0, params, u_init=None, x_init=None, *, u_low
     ``workers`` threads (default: the CPUs it may run on, at most B), each solving a
     contiguous part one problem at a time; elsewhere as one ``jax.vmap``, or with
     ``narrow`` in rounds that narrow the batch to the problems still running (module
-    docstring: its programs for the narrower widths compile concurrently with the first's,
-    a first call costs about one compilation more, each later one runs faster). A host-level
+    docstring; its programs for each width compile concurrently on the first call). A host-level
     runner: call it, do not ``jax.jit`` or ``jax.vmap`` it (``jax.vmap(optim.solve)`` is
     the traceable batch)."""
     unknown = sorted(set(options) - set(_OPTIONS))
