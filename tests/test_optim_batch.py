@@ -108,7 +108,7 @@ def test_rounds_narrow_the_batch_and_keep_each_problems_solve(setup, monkeypatch
                            u_upper=hi, max_iter=60) for i in range(n)]
     its = [int(s.iterations) for s in singles]
     assert sum(bool(s.converged) for s in singles) == n - 1 and max(its) == 60 > 4 * min(its)
-    assert widths[0] == n and min(widths) == 3 and widths == sorted(widths, reverse=True)  # 12, 6, 3
+    assert widths[0] == n and min(widths) == 3 and widths == sorted(widths, reverse=True)
     _check(out, singles)
     for i, s in enumerate(singles):
         np.testing.assert_allclose(out.log.cost[i], s.log.cost, rtol=1e-12, equal_nan=True)

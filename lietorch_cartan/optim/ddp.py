@@ -41,8 +41,8 @@ Everything is one ``lax.while_loop``: ``jax.jit`` with the problem static, and `
 over (x0, params, u_init, x_init, u_lower, u_upper) gives per-problem ``converged`` and
 ``iterations`` (a batch loops until all problems have stopped; stopped ones are frozen).
 The loop's state is resumable (:func:`_state`, :func:`_iterate`, :func:`_solution`): for
-many problems whose iteration counts differ, :func:`~.batch.solve_batch` runs it in rounds
-and narrows the batch to the problems still running.
+many problems whose iteration counts differ, :func:`~.batch.solve_batch` with
+``narrow=True`` runs it in rounds and narrows the batch to the problems still running.
 Each iteration also records (:class:`Log`) the gradient ∂J/∂u of the current trajectory by
 the adjoint recursion λ_T = ℓ_T,x, λₖ = ℓₓ + Fₓᵀλₖ₊₁, ∂J/∂uₖ = ℓᵤ + Fᵤᵀλₖ₊₁ on the same
 linearisation (with gaps: the gradient of the Lagrangian J + Σ λₖ₊₁ᵀ(F(xₖ, uₖ) − xₖ₊₁)),
