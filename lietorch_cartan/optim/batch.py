@@ -56,11 +56,9 @@ def _solve_all(problem: Problem, batch: dict, options: tuple, mapped: bool) -> S
     return jax.lax.map(one, batch) if mapped else jax.vmap(one)(batch)
 
 
-def _checked(problem: Problem, b: dict):
-    """(x0, lo, hi, boxed, the initial (xs, gaps, us)) of one problem of a batch."""
-    x0, us, lo, hi, boxed = ddp._start(problem, b["x0"], b.get("u_init"), b.get("u_lower"),
-                                       b.get("u_upper"))
-    return x0, lo, hi, boxed, (*ddp._initial_states(problem, x0, us, b.get("x_init")), us)
+def _started(problem: Problem, b: dict):
+    """:func:`~.ddp._start` of one problem of a batch: (x0, us, lo, hi, boxed)."""
+    return ddp._start(problem, b["x0"], b.get("u_init"), b.get("u_lower"), b.get("u_upper"))
 
 
 @functools.partial(jax.jit, static_argnames=("problem", "options"))
@@ -70,7 +68,8 @@ def _start_all(problem: Problem, batch: dict, options: tuple) -> dict:
     o = {**_DEFAULTS, **dict(options)}
 
     def one(b):
-        _, _, _, _, (xs, gaps, us) = _checked(problem, b)
+        x0, us, *_ = _started(problem, b)
+        xs, gaps = ddp._initial_states(problem, x0, us, b.get("x_init"))
         return ddp._state(ddp.objective(problem, b["params"]), xs, us, gaps, o["max_iter"],
                           o["reg_init"])
 
@@ -84,7 +83,7 @@ def _iterate_all(problem: Problem, batch: dict, states: dict, until, options: tu
     o = {**_DEFAULTS, **dict(options)}
 
     def one(b, s):
-        x0, lo, hi, boxed, _ = _checked(problem, b)
+        x0, _, lo, hi, boxed = _started(problem, b)
         return ddp._iterate(problem, ddp.objective(problem, b["params"]), x0, lo, hi, boxed, s,
                             until, tol=o["tol"], reg_min=o["reg_min"], reg_max=o["reg_max"],
                             reg_factor=o["reg_factor"], accept=o["accept"])
@@ -147,9 +146,7 @@ def _solve_in_rounds(problem: Problem, batch: dict, options: tuple, *,
         running_rows = np.unique(rows[running])
         if not len(running_rows):
             break
-        narrower = width
-        while narrower // shrink >= min_width and len(running_rows) <= narrower // shrink:
-            narrower //= shrink
+        narrower = min(w for w in widths if w >= len(running_rows))
         if narrower < width:  # the running problems alone, padded with a stopped one
             every = lane_states if every is None else _put(every, rows, lane_states)
             stopped = rows[~running][0]
