@@ -1,5 +1,6 @@
 """The native Riccati backward pass against the XLA scan it replaces (random stage models,
-with and without gaps, float32 and float64, under jax.vmap), and its failure signal."""
+general steps and semi-implicit Euler ones given by their factors, with and without gaps,
+float32 and float64, under jax.vmap), and its failure signal."""
 
 from types import SimpleNamespace
 
@@ -9,21 +10,29 @@ import numpy as np
 import pytest
 
 from lietorch_cartan.dynamics._fast import native
-from lietorch_cartan.optim import _riccati, ddp
+from lietorch_cartan.optim import _dynamics, _riccati, ddp
 
 pytestmark = pytest.mark.skipif(not native.available(), reason="needs a C++ compiler")
-T, NX, NU = 7, 6, 3
+T, NX, NU, DT = 7, 6, 3, 0.05
 
 
-def stage_models(seed, dtype, spd=True):
+def stage_models(seed, dtype, spd=True, euler=False):
+    """(lin as ddp._linearise returns it, gaps); ``euler``: the steps semi-implicit Euler
+    ones, their factors (∂q̈/∂q, ∂q̈/∂q̇, M⁻¹) in lin."""
     rng = np.random.default_rng(seed)
 
     def sym(n, shift):
         a = rng.normal(size=(n, n))
         return a @ a.T / n + shift * np.eye(n)
 
-    fx = np.eye(NX) + 0.1 * rng.normal(size=(T, NX, NX))
-    fu = 0.1 * rng.normal(size=(T, NX, NU))
+    if euler:
+        factors = (rng.normal(size=(T, NU, NU)), rng.normal(size=(T, NU, NU)),
+                   np.stack([sym(NU, 0.5) for _ in range(T)]))
+        fx, fu = map(np.asarray, _dynamics.euler_jacobians(DT, *factors))
+    else:
+        factors = None
+        fx = np.eye(NX) + 0.1 * rng.normal(size=(T, NX, NX))
+        fu = 0.1 * rng.normal(size=(T, NX, NU))
     lx, lu = rng.normal(size=(T, NX)), rng.normal(size=(T, NU))
     lxx = np.stack([sym(NX, 0.1) for _ in range(T)])
     luu = np.stack([sym(NU, 0.5 if spd else -3.0) for _ in range(T)])
@@ -31,12 +40,13 @@ def stage_models(seed, dtype, spd=True):
     Vx, Vxx = rng.normal(size=NX), sym(NX, 1.0)
     gaps = 0.01 * rng.normal(size=(T + 1, NX))
     cast = lambda a: jnp.asarray(a, dtype)  # noqa: E731
-    lin = (cast(fx), cast(fu), (None, *map(cast, (lx, lu, lxx, lux, luu))),
+    lin = (cast(fx), cast(fu), None if factors is None else tuple(map(cast, factors)),
+           (None, *map(cast, (lx, lu, lxx, lux, luu))),
            (None, cast(Vx), None, cast(Vxx), None, None))
     return lin, cast(gaps)
 
 
-PROBLEM = SimpleNamespace(nx=NX, nu=NU, horizon=T)
+PROBLEM = SimpleNamespace(nx=NX, nu=NU, horizon=T, dt=DT)
 
 
 def backward(lin, gaps, reg, native_pass: bool, monkeypatch):
@@ -48,8 +58,9 @@ def backward(lin, gaps, reg, native_pass: bool, monkeypatch):
 
 @pytest.mark.parametrize("dtype, tol", [(jnp.float64, 1e-12), (jnp.float32, 2e-5)])
 @pytest.mark.parametrize("with_gaps", [False, True])
-def test_native_pass_equals_the_xla_scan(dtype, tol, with_gaps, monkeypatch):
-    lin, gaps = stage_models(0, dtype)
+@pytest.mark.parametrize("euler", [False, True])
+def test_native_pass_equals_the_xla_scan(dtype, tol, with_gaps, euler, monkeypatch):
+    lin, gaps = stage_models(0, dtype, euler=euler)
     gaps = gaps if with_gaps else None
     reg = jnp.asarray(1e-3, dtype)
     ours = backward(lin, gaps, reg, True, monkeypatch)
@@ -66,8 +77,9 @@ def test_native_pass_equals_the_xla_scan(dtype, tol, with_gaps, monkeypatch):
                                    err_msg=name)
 
 
-def test_native_pass_under_vmap_equals_one_by_one(monkeypatch):
-    cases = [stage_models(seed, jnp.float64) for seed in range(3)]
+@pytest.mark.parametrize("euler", [False, True])
+def test_native_pass_under_vmap_equals_one_by_one(euler, monkeypatch):
+    cases = [stage_models(seed, jnp.float64, euler=euler) for seed in range(3)]
     lins = jax.tree.map(lambda *xs: jnp.stack(xs), *[c[0] for c in cases])
     gaps = jnp.stack([c[1] for c in cases])
     regs = jnp.asarray([1e-9, 1e-3, 1.0])
@@ -82,8 +94,9 @@ def test_native_pass_under_vmap_equals_one_by_one(monkeypatch):
                 np.testing.assert_array_equal(np.asarray(a[b]), np.asarray(c))
 
 
-def test_native_pass_reports_an_indefinite_q_uu(monkeypatch):
-    lin, _ = stage_models(1, jnp.float64, spd=False)
+@pytest.mark.parametrize("euler", [False, True])
+def test_native_pass_reports_an_indefinite_q_uu(euler, monkeypatch):
+    lin, _ = stage_models(1, jnp.float64, spd=False, euler=euler)
     ours = backward(lin, None, jnp.asarray(1e-9), True, monkeypatch)
     ref = backward(lin, None, jnp.asarray(1e-9), False, monkeypatch)
     assert not bool(ours[5]) and not bool(ref[5])

@@ -52,12 +52,24 @@ def step_derivatives(problem, x, u):
     if problem.integrator == "rk4":
         fx, fu = jax.jacfwd(lambda x, u: step(problem, x, u), argnums=(0, 1))(x, u)
         return step(problem, x, u), fx, fu
-    model, dt, nv = problem.model, problem.dt, problem.model.nv
-    aq, av, minv = _fd_derivatives(model, x[:nv], x[nv:], u, problem.gravity)
-    eye = jnp.eye(nv, dtype=x.dtype)
-    fx = jnp.block([[eye + dt * dt * aq, dt * eye + dt * dt * av], [dt * aq, eye + dt * av]])
-    fu = jnp.concatenate([dt * dt * minv, dt * minv])
-    return step(problem, x, u), fx, fu
+    return (step(problem, x, u),
+            *euler_jacobians(problem.dt, *euler_factors(problem, x, u)))
+
+
+def euler_factors(problem, x, u):
+    """(∂q̈/∂q, ∂q̈/∂q̇, M⁻¹) (nv, nv) at x (nx,), u (nu,): the factors of a semi-implicit
+    Euler step's Jacobians (:func:`euler_jacobians`)."""
+    nv = problem.model.nv
+    return _fd_derivatives(problem.model, x[:nv], x[nv:], u, problem.gravity)
+
+
+def euler_jacobians(dt, aq, av, minv):
+    """(∂F/∂x (..., nx, nx), ∂F/∂u (..., nx, nu)) of semi-implicit Euler steps of size dt
+    from their factors (..., nv, nv) (module docstring)."""
+    eye = jnp.eye(aq.shape[-1], dtype=aq.dtype)
+    fx = jnp.concatenate([jnp.concatenate([eye + dt * dt * aq, dt * eye + dt * dt * av], -1),
+                          jnp.concatenate([dt * aq, eye + dt * av], -1)], -2)
+    return fx, jnp.concatenate([dt * dt * minv, dt * minv], -2)
 
 
 def difference(model, x1, x0):

@@ -8,9 +8,20 @@ over compile-time sizes (one kernel per dtype, nx and nz, built at -O3 whatever
 Measured (2-core EPYC, 2026-12-24): the Kinova's pass 0.22 ms for T = 100 against ~1–1.6 ms
 for the scan; its reach solve 1.6× faster. Per node, from the carry (V′ₓ, V′ₓₓ, λ′):
 
-    Q_z = ℓ_z + Fᵀ V′ₓ,  Q_zz = ℓ_zz + Fᵀ V′ₓₓ F,  [k K] = Q_uu⁻¹ [Q_u Q_ux] (Cholesky),
-    Vₓ = Qₓ − Q_uxᵀ k,  Vₓₓ = sym(Qₓₓ − Q_uxᵀ K) + μI,  d₁ = Q_u·k,  d₂ = −d₁,
-    gaps f̄: Vₓ += Vₓₓ f̄, d₁ −= Vₓ·f̄, d₂ += f̄ᵀVₓₓ f̄;  λ = ℓₓ + Fₓᵀλ′, ∂J/∂u = ℓᵤ + Fᵤᵀλ′.
+    Q_z = ℓ_z + Fᵀ V′ₓ,  Q_zz = ℓ_zz + Fᵀ V′ₓₓ F,  Q_uu = L Lᵀ (Cholesky),
+    Y = L⁻¹ [Q_u Q_ux],  [k K] = L⁻ᵀ Y = Q_uu⁻¹ [Q_u Q_ux],
+    Vₓ = Qₓ − Q_uxᵀ k = Qₓ − Y_xᵀ Y_u,  Vₓₓ = Qₓₓ − Q_uxᵀ K + μI = Qₓₓ − Y_xᵀ Y_x + μI,
+    d₁ = Q_u·k = |Y_u|²,  d₂ = −d₁,
+    gaps f̄: Vₓ += Vₓₓ f̄, d₁ −= Vₓ·f̄, d₂ += f̄ᵀVₓₓ f̄;  λ = ℓₓ + Fₓᵀλ′, ∂J/∂u = ℓᵤ + Fᵤᵀλ′
+
+(Vₓₓ from Y is symmetric by construction: its upper triangle, mirrored). For a
+semi-implicit Euler step (`lietorch_cartan.optim._dynamics`) the kernel takes the
+factors instead of F: F = [S 0] + G P with S = [[I, dt I], [0, I]], G = [dt² I; dt I] and
+P = [∂q̈/∂q ∂q̈/∂q̇ M⁻¹] (nv × nz), so Fᵀy = [Sᵀy; 0] + Pᵀ(Gᵀy) and
+V′ₓₓF = [V′ₓₓS 0] + (V′ₓₓG) P take products with P's nv rows instead of F's nx = 2nv.
+The kernel alone on one core of this EPYC (2026-12-24, T = 100, best of alternating
+runs), against the kernel before both: nv = 6 (the Kinova) 166 µs against 222 (181 with Y
+alone), nv = 9 (the Panda) 351 against 424 (420).
 
 A Q_uu that is not positive definite gives NaN (as XLA's Cholesky), which the caller reads
 as a failed pass. First order only: the pass is not differentiated (the solvers' loops
@@ -34,9 +45,14 @@ _SOURCE = r"""// lietorch_cartan.optim._riccati: the DDP backward pass without a
 #pragma GCC optimize("O3")  // vectorise the loops below whatever the build's -O level
 typedef @T@ T;
 constexpr int64_t nx = @NX@, nz = @NZ@, nu = nz - nx, w = 1 + nx;  // this kernel's sizes
+// euler: the step is semi-implicit Euler (nu = nv = nx / 2), F = [S 0] + G P with
+// S = [[I, dt I], [0, I]], G = [dt² I; dt I] and P = [∂q̈/∂q ∂q̈/∂q̇ M⁻¹] (nv, nz)
+constexpr bool euler = @EULER@;
+constexpr int64_t nv = nx / 2;
 
 struct Args {
-  const T *fx, *fu, *lx, *lu, *lxx, *lux, *luu, *Vx_T, *Vxx_T, *lam_T, *gap, *reg;
+  const T *fx, *fu, *aq, *av, *minv, *dt;  // (Fₓ, Fᵤ), or with euler (∂q̈/∂q, ∂q̈/∂q̇, M⁻¹, dt)
+  const T *lx, *lu, *lxx, *lux, *luu, *Vx_T, *Vxx_T, *lam_T, *gap, *reg;
   T *k, *K, *d1, *d2, *grad, *Vxx_f;
   int64_t T_, p0, p1;
   std::atomic<int64_t>* pending;
@@ -46,19 +62,31 @@ static void problems(void* data) {
   const Args& a = *(const Args*)data;
   const int64_t H = a.T_;
   // on the stack: ≤ 0.6 MB in double at the largest nz this kernel takes (MAX_NZ in Python)
-  T Vx[nx], Vxx[nx * nx], lam[nx], Vxxn[nx * nx], VF[nx * nz], Qz[nz], g2[nz], Qzz[nz * nz],
-      L[nu * nu], X[nu * w], F[nx * nz];
+  T Vx[nx], Vxx[nx * nx], lam[nx], VF[nx * nz], Qz[nz], g2[nz], Qzz[nz * nz],
+      L[nu * nu], X[nu * w], F[nx * nz], P[nv * nz], W[nx * nv], R[nv * nz], gv[nv], gl[nv], inv[nu];
   for (int64_t p = a.p0; p < a.p1; ++p) {
     const T mu = a.reg[p];
     for (int64_t i = 0; i < nx; ++i) { Vx[i] = a.Vx_T[p * nx + i]; lam[i] = a.lam_T[p * nx + i]; }
     for (int64_t i = 0; i < nx * nx; ++i) Vxx[i] = a.Vxx_T[p * nx * nx + i];
     for (int64_t t = H - 1; t >= 0; --t) {
       const int64_t n = p * H + t;
-      // the stage model on z = (x, u): F = [Fₓ Fᵤ], ℓ_z = (ℓₓ, ℓᵤ), Q_zz from ℓ_zz + μ on uu
-      const T *fx = a.fx + n * nx * nx, *fu = a.fu + n * nx * nu, *lux = a.lux + n * nu * nx;
-      for (int64_t i = 0; i < nx; ++i) {
-        for (int64_t j = 0; j < nx; ++j) F[i * nz + j] = fx[i * nx + j];
-        for (int64_t j = 0; j < nu; ++j) F[i * nz + nx + j] = fu[i * nu + j];
+      // the stage model on z = (x, u): F = [Fₓ Fᵤ] (or P), ℓ_z = (ℓₓ, ℓᵤ), ℓ_zz + μ on uu
+      const T* lux = a.lux + n * nu * nx;
+      const T dt = euler ? a.dt[p] : T(0), dt2 = dt * dt;
+      if constexpr (euler) {
+        const T *aq = a.aq + n * nv * nv, *av = a.av + n * nv * nv, *minv = a.minv + n * nv * nv;
+        for (int64_t i = 0; i < nv; ++i)
+          for (int64_t j = 0; j < nv; ++j) {
+            P[i * nz + j] = aq[i * nv + j];
+            P[i * nz + nv + j] = av[i * nv + j];
+            P[i * nz + nx + j] = minv[i * nv + j];
+          }
+      } else {
+        const T *fx = a.fx + n * nx * nx, *fu = a.fu + n * nx * nu;
+        for (int64_t i = 0; i < nx; ++i) {
+          for (int64_t j = 0; j < nx; ++j) F[i * nz + j] = fx[i * nx + j];
+          for (int64_t j = 0; j < nu; ++j) F[i * nz + nx + j] = fu[i * nu + j];
+        }
       }
       for (int64_t j = 0; j < nx; ++j) Qz[j] = a.lx[n * nx + j];
       for (int64_t j = 0; j < nu; ++j) Qz[nx + j] = a.lu[n * nu + j];
@@ -70,36 +98,87 @@ static void problems(void* data) {
         for (int64_t c = 0; c < nu; ++c)
           Qzz[(nx + r) * nz + nx + c] = a.luu[(n * nu + r) * nu + c] + (r == c ? mu : T(0));
       const T* f = a.gap + n * nx;
-      for (int64_t j = 0; j < nz; ++j) g2[j] = 0;
-      for (int64_t i = 0; i < nx; ++i)
-        for (int64_t j = 0; j < nz; ++j) {
-          Qz[j] += F[i * nz + j] * Vx[i];
-          g2[j] += F[i * nz + j] * lam[i];
+      // Q_z += Fᵀ V′ₓ, g2 = Fᵀ λ′, VF = V′ₓₓ F, then Q_zz += Fᵀ VF on and above the diagonal
+      // (ℓ_zz and V′ₓₓ are symmetric), mirrored. With euler Fᵀy = [Sᵀy; 0] + Pᵀ(Gᵀy) and
+      // V′ₓₓF = [V′ₓₓS 0] + (V′ₓₓG) P: products with P (nv rows) instead of F (nx rows)
+      if constexpr (euler) {
+        for (int64_t m = 0; m < nv; ++m) {
+          gv[m] = dt2 * Vx[m] + dt * Vx[nv + m];
+          gl[m] = dt2 * lam[m] + dt * lam[nv + m];
         }
-      for (int64_t i = 0; i < nx; ++i) {
-        T* row = &VF[i * nz];
-        for (int64_t j = 0; j < nz; ++j) row[j] = 0;
-        for (int64_t m = 0; m < nx; ++m) {
-          const T v = Vxx[i * nx + m];
-          for (int64_t j = 0; j < nz; ++j) row[j] += v * F[m * nz + j];
+        for (int64_t j = 0; j < nv; ++j) {
+          Qz[j] += Vx[j];
+          Qz[nv + j] += dt * Vx[j] + Vx[nv + j];
+          g2[j] = lam[j];
+          g2[nv + j] = dt * lam[j] + lam[nv + j];
+          g2[nx + j] = 0;
         }
+        for (int64_t m = 0; m < nv; ++m)
+          for (int64_t j = 0; j < nz; ++j) {
+            Qz[j] += P[m * nz + j] * gv[m];
+            g2[j] += P[m * nz + j] * gl[m];
+          }
+        for (int64_t i = 0; i < nx; ++i)
+          for (int64_t m = 0; m < nv; ++m)
+            W[i * nv + m] = dt2 * Vxx[i * nx + m] + dt * Vxx[i * nx + nv + m];
+        for (int64_t i = 0; i < nx; ++i) {
+          T* row = &VF[i * nz];
+          for (int64_t c = 0; c < nv; ++c) {
+            row[c] = Vxx[i * nx + c];
+            row[nv + c] = dt * Vxx[i * nx + c] + Vxx[i * nx + nv + c];
+            row[nx + c] = 0;
+          }
+          for (int64_t m = 0; m < nv; ++m) {
+            const T v = W[i * nv + m];
+            for (int64_t j = 0; j < nz; ++j) row[j] += v * P[m * nz + j];
+          }
+        }
+        for (int64_t m = 0; m < nv; ++m)  // R = Gᵀ VF
+          for (int64_t c = 0; c < nz; ++c)
+            R[m * nz + c] = dt2 * VF[m * nz + c] + dt * VF[(nv + m) * nz + c];
+        for (int64_t r = 0; r < nv; ++r) {  // [Sᵀ 0]ᵀ VF
+          for (int64_t c = r; c < nz; ++c) Qzz[r * nz + c] += VF[r * nz + c];
+          for (int64_t c = nv + r; c < nz; ++c)
+            Qzz[(nv + r) * nz + c] += dt * VF[r * nz + c] + VF[(nv + r) * nz + c];
+        }
+        for (int64_t m = 0; m < nv; ++m)  // Pᵀ R
+          for (int64_t r = 0; r < nz; ++r) {
+            const T v = P[m * nz + r];
+            for (int64_t c = r; c < nz; ++c) Qzz[r * nz + c] += v * R[m * nz + c];
+          }
+      } else {
+        for (int64_t j = 0; j < nz; ++j) g2[j] = 0;
+        for (int64_t i = 0; i < nx; ++i)
+          for (int64_t j = 0; j < nz; ++j) {
+            Qz[j] += F[i * nz + j] * Vx[i];
+            g2[j] += F[i * nz + j] * lam[i];
+          }
+        for (int64_t i = 0; i < nx; ++i) {
+          T* row = &VF[i * nz];
+          for (int64_t j = 0; j < nz; ++j) row[j] = 0;
+          for (int64_t m = 0; m < nx; ++m) {
+            const T v = Vxx[i * nx + m];
+            for (int64_t j = 0; j < nz; ++j) row[j] += v * F[m * nz + j];
+          }
+        }
+        for (int64_t i = 0; i < nx; ++i)
+          for (int64_t r = 0; r < nz; ++r) {
+            const T v = F[i * nz + r];
+            for (int64_t c = r; c < nz; ++c) Qzz[r * nz + c] += v * VF[i * nz + c];
+          }
       }
-      // Q_zz += Fᵀ V′ₓₓ F on and above the diagonal (ℓ_zz and V′ₓₓ are symmetric), mirrored
-      for (int64_t i = 0; i < nx; ++i)
-        for (int64_t r = 0; r < nz; ++r) {
-          const T v = F[i * nz + r];
-          for (int64_t c = r; c < nz; ++c) Qzz[r * nz + c] += v * VF[i * nz + c];
-        }
       for (int64_t r = 1; r < nz; ++r)
         for (int64_t c = 0; c < r; ++c) Qzz[r * nz + c] = Qzz[c * nz + r];
-      // Cholesky Q_uu = L Lᵀ (lower); a non-positive pivot gives NaN
+      // Cholesky Q_uu = L Lᵀ (lower), with the pivots' reciprocals; a non-positive pivot
+      // gives NaN
       for (int64_t r = 0; r < nu; ++r)
         for (int64_t c = 0; c <= r; ++c) {
           T s = Qzz[(nx + r) * nz + nx + c];
           for (int64_t m = 0; m < c; ++m) s -= L[r * nu + m] * L[c * nu + m];
-          L[r * nu + c] = r == c ? std::sqrt(s) : s / L[c * nu + c];
+          if (r == c) inv[r] = T(1) / std::sqrt(s);
+          L[r * nu + c] = r == c ? std::sqrt(s) : s * inv[c];
         }
-      // X = [k K] = Q_uu⁻¹ [Q_u Q_ux]
+      // Y = L⁻¹ [Q_u Q_ux], then X = [k K] = L⁻ᵀ Y = Q_uu⁻¹ [Q_u Q_ux]
       for (int64_t r = 0; r < nu; ++r) {
         X[r * w] = Qz[nx + r];
         for (int64_t c = 0; c < nx; ++c) X[r * w + 1 + c] = Qzz[(nx + r) * nz + c];
@@ -107,33 +186,34 @@ static void problems(void* data) {
       for (int64_t r = 0; r < nu; ++r) {
         for (int64_t m = 0; m < r; ++m)
           for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[r * nu + m] * X[m * w + c];
-        for (int64_t c = 0; c < w; ++c) X[r * w + c] /= L[r * nu + r];
+        for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
+      }
+      // from Y: d₁ = Q_u·k = |Y_u|², Vₓ = Qₓ − Q_uxᵀk = Qₓ − Y_xᵀY_u, Vₓₓ = Qₓₓ − Y_xᵀY_x + μI
+      // (symmetric: its upper triangle, mirrored); V′ₓ and λ′ are consumed, updated in place
+      T d1 = 0;
+      for (int64_t r = 0; r < nu; ++r) d1 += X[r * w] * X[r * w];
+      for (int64_t i = 0; i < nx; ++i) {
+        Vx[i] = Qz[i];
+        lam[i] = a.lx[n * nx + i] + g2[i];
+        for (int64_t j = i; j < nx; ++j) Vxx[i * nx + j] = Qzz[i * nz + j];
+      }
+      for (int64_t r = 0; r < nu; ++r) {
+        const T* y = &X[r * w + 1];
+        for (int64_t i = 0; i < nx; ++i) {
+          Vx[i] -= y[i] * X[r * w];
+          for (int64_t j = i; j < nx; ++j) Vxx[i * nx + j] -= y[i] * y[j];
+        }
+      }
+      for (int64_t i = 0; i < nx; ++i) {
+        Vxx[i * nx + i] += mu;
+        for (int64_t j = 0; j < i; ++j) Vxx[i * nx + j] = Vxx[j * nx + i];
       }
       for (int64_t r = nu - 1; r >= 0; --r) {
         for (int64_t m = r + 1; m < nu; ++m)
           for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[m * nu + r] * X[m * w + c];
-        for (int64_t c = 0; c < w; ++c) X[r * w + c] /= L[r * nu + r];
-      }
-      T d1 = 0;
-      for (int64_t r = 0; r < nu; ++r) d1 += Qz[nx + r] * X[r * w];
-      for (int64_t i = 0; i < nx; ++i) {  // V′ₓ and λ′ are consumed: the carry is updated in place
-        Vx[i] = Qz[i];
-        lam[i] = a.lx[n * nx + i] + g2[i];
-        for (int64_t j = 0; j < nx; ++j) Vxxn[i * nx + j] = Qzz[i * nz + j];
-      }
-      for (int64_t r = 0; r < nu; ++r) {
-        const T* qux = &Qzz[(nx + r) * nz];
-        const T* x = &X[r * w];
-        for (int64_t i = 0; i < nx; ++i) {
-          Vx[i] -= qux[i] * x[0];
-          for (int64_t j = 0; j < nx; ++j) Vxxn[i * nx + j] -= qux[i] * x[1 + j];
-        }
+        for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
       }
       T dv = 0, fVf = 0;
-      for (int64_t i = 0; i < nx; ++i) {
-        for (int64_t j = 0; j < nx; ++j)
-          Vxx[i * nx + j] = T(0.5) * (Vxxn[i * nx + j] + Vxxn[j * nx + i]) + (i == j ? mu : T(0));
-      }
       T* Vxx_f = a.Vxx_f + n * nx;
       for (int64_t i = 0; i < nx; ++i) {
         T s = 0;
@@ -159,12 +239,17 @@ static T* ret(XLA_FFI_CallFrame* cf, int k) { return ffi_ret<T>(cf, k); }
 
 extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
   if (!ffi_execute(cf)) return nullptr;
-  const XLA_FFI_Buffer* fx = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx, nx)
+  const XLA_FFI_Buffer* fx = (const XLA_FFI_Buffer*)cf->args.args[0];  // (..., T, nx or nv, ·)
   const int64_t H = fx->dims[fx->rank - 3], B = ffi_batch(cf, 0, 3);
+  constexpr int o = euler ? 4 : 2;  // the dynamics' arguments come first
   ffi_split<Args>(cf, problems, B, ffi_threads(cf, B), [&](int64_t p0, int64_t p1,
                                                           std::atomic<int64_t>* pending) {
-    return Args{arg(cf, 0), arg(cf, 1), arg(cf, 2), arg(cf, 3), arg(cf, 4), arg(cf, 5),
-                arg(cf, 6), arg(cf, 7), arg(cf, 8), arg(cf, 9), arg(cf, 10), arg(cf, 11),
+    const T* none = nullptr;
+    return Args{euler ? none : arg(cf, 0), euler ? none : arg(cf, 1),
+                euler ? arg(cf, 0) : none, euler ? arg(cf, 1) : none,
+                euler ? arg(cf, 2) : none, euler ? arg(cf, 3) : none,
+                arg(cf, o), arg(cf, o + 1), arg(cf, o + 2), arg(cf, o + 3), arg(cf, o + 4),
+                arg(cf, o + 5), arg(cf, o + 6), arg(cf, o + 7), arg(cf, o + 8), arg(cf, o + 9),
                 ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3), ret(cf, 4), ret(cf, 5), H, p0,
                 p1, pending};
   });
@@ -186,27 +271,34 @@ def available(dtype, nz: int) -> bool:
 
 
 @functools.cache
-def _target(dtype: np.dtype, nx: int, nz: int) -> str:
+def _target(dtype: np.dtype, nx: int, nz: int, euler: bool) -> str:
     from lietorch_cartan.dynamics._fast import native
     from lietorch_cartan.dynamics._fast.codegen import fill_template
 
-    source = fill_template(_SOURCE, dtype, NX=nx, NZ=nz)
+    source = fill_template(_SOURCE, dtype, NX=nx, NZ=nz, EULER=str(euler).lower())
     return native.register(source, "lietorch_cartan_riccati", "riccati")
 
 
-def backward(fx, fu, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps, reg):
-    """One problem's pass: the step Jacobians Fₓ (T, nx, nx), Fᵤ (T, nx, nu), the stage
-    costs' ℓₓ (T, nx), ℓᵤ (T, nu), ℓₓₓ (T, nx, nx), ℓᵤₓ (T, nu, nx), ℓᵤᵤ (T, nu, nu)
-    (symmetric; the kernel reads ℓ_zz on and above the diagonal), the terminal V′ₓ (nx,)
-    (at the rolled-out state), V′ₓₓ + μI (nx, nx) and λ_T = ℓ_T,x (nx,), node k's gap f̄ₖ
-    (T, nx) (zeros when feasible), μ () (added to Q_uu here); returns (k (T, nu),
-    K (T, nu, nx), d₁ (T,), d₂ (T,), ∂J/∂u (T, nu), Vₓₓf̄ (T, nx)).
+def backward(step, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps, reg):
+    """One problem's pass: ``step`` the step Jacobians (Fₓ (T, nx, nx), Fᵤ (T, nx, nu)),
+    or for a semi-implicit Euler step of size dt () its factors (∂q̈/∂q, ∂q̈/∂q̇, M⁻¹)
+    (each (T, nv, nv), nu = nv, `lietorch_cartan.optim._dynamics`) and dt, the products
+    then taken with them (half the multiply-adds); the stage costs' ℓₓ (T, nx),
+    ℓᵤ (T, nu), ℓₓₓ (T, nx, nx), ℓᵤₓ (T, nu, nx), ℓᵤᵤ (T, nu, nu) (symmetric; the kernel
+    reads ℓ_zz on and above the diagonal), the terminal V′ₓ (nx,) (at the rolled-out
+    state), V′ₓₓ + μI (nx, nx) and λ_T = ℓ_T,x (nx,), node k's gap f̄ₖ (T, nx) (zeros when
+    feasible), μ () (added to Q_uu here); returns (k (T, nu), K (T, nu, nx), d₁ (T,),
+    d₂ (T,), ∂J/∂u (T, nu), Vₓₓf̄ (T, nx)).
     """
-    T, nx, nu = fu.shape
-    dtype = fx.dtype
+    T, nu = lu.shape
+    nx = lx.shape[1]
+    dtype = lx.dtype
+    euler = len(step) == 4
+    if euler:
+        step = (*step[:3], jax.numpy.asarray(step[3], dtype))
     shapes = [jax.ShapeDtypeStruct(s, dtype) for s in
               ((T, nu), (T, nu, nx), (T,), (T,), (T, nu), (T, nx))]
-    call = jax.ffi.ffi_call(_target(np.dtype(dtype), nx, nx + nu), shapes,
+    call = jax.ffi.ffi_call(_target(np.dtype(dtype), nx, nx + nu, euler), shapes,
                             vmap_method="broadcast_all")
-    return tuple(call(fx, fu, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps,
+    return tuple(call(*step, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps,
                       reg.astype(dtype)))

@@ -181,8 +181,17 @@ def objective(problem: Problem, params) -> Objective:
 
 
 def _linearise(problem: Problem, xs, us, obj: Objective):
-    fx, fu = jax.vmap(lambda x, u: _dynamics.step_derivatives(problem, x, u)[1:])(xs[:-1], us)
-    return (fx, fu) + obj.quadratic(xs, us)
+    """(Fₓ (T, nx, nx), Fᵤ (T, nx, nu), the semi-implicit Euler step's factors
+    (∂q̈/∂q, ∂q̈/∂q̇, M⁻¹) (each (T, nv, nv); None for RK4), the running stage models, the
+    terminal one) along (xs, us); XLA drops whichever of the first three is not used."""
+    if problem.integrator == "rk4":
+        fx, fu = jax.vmap(lambda x, u: _dynamics.step_derivatives(problem, x, u)[1:])(
+            xs[:-1], us)
+        factors = None
+    else:
+        factors = jax.vmap(lambda x, u: _dynamics.euler_factors(problem, x, u))(xs[:-1], us)
+        fx, fu = _dynamics.euler_jacobians(problem.dt, *factors)
+    return (fx, fu, factors) + obj.quadratic(xs, us)
 
 
 def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
@@ -190,7 +199,7 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
     some Q_uu + μI is not SPD; d₁, d₂ include the gaps' terms (module docstring; gaps None:
     a feasible solve, no gap terms traced, Vₓₓf̄ None); ``boxed`` False (no finite bound):
     k = Q_uu⁻¹Q_u, K = Q_uu⁻¹Q_ux without the QP."""
-    fx, fu, (_, lx, lu, lxx, lux, luu), term = lin
+    fx, fu, factors, (_, lx, lu, lxx, lux, luu), term = lin
     _, Vx, _, Vxx, _, _ = term
     nx = problem.nx
     eye_x = jnp.eye(nx, dtype=us.dtype)
@@ -203,7 +212,8 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
     f = None if gaps is None else gaps[:-1]
     if not boxed and _riccati.available(us.dtype, nx + problem.nu):  # the scan below, natively
         zeros = jnp.zeros((problem.horizon, nx), us.dtype)
-        k, K, d1, d2, grad, Vxx_f = _riccati.backward(fx, fu, lx, lu, lxx, lux, luu, Vx_T, Vxx,
+        step = (fx, fu) if factors is None else (*factors, problem.dt)
+        k, K, d1, d2, grad, Vxx_f = _riccati.backward(step, lx, lu, lxx, lux, luu, Vx_T, Vxx,
                                                       Vx, zeros if f is None else f, reg)
         return _backward_totals(k, K, d1, d2, grad, Vxx_f, Vx_T, Vxx_f_T, gaps)
 
