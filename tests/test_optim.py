@@ -296,6 +296,38 @@ def test_reach_problem_is_crocoddyls_reach(arm):
                             weights=dict(placement=1, state=1, control=1))
 
 
+def test_shared_residuals_give_the_per_node_cost_and_models(arm, problem):
+    """A residual in both the running and the terminal cost (the tip placement) is taken at
+    the T + 1 nodes in one batch: the total cost and the DDP's stage models equal those
+    taken node by node (`running_cost`, `terminal_cost`, `quadratic_model`), with a
+    per-node target (PerStep, row T the terminal node's)."""
+    from lietorch_cartan.optim import ddp
+    from lietorch_cartan.optim.problem import quadratic_model
+
+    tip = problem.running[0].fn
+    assert problem.shared_residuals() == (tip,)
+    other = optim.Problem(arm, T, DT, gravity=GRAVITY, running=problem.running,
+                          terminal=[optim.Residual(optim.frame_placement(arm, "tip"), 1.0)])
+    assert other.shared_residuals() == ()
+    rng = np.random.default_rng(5)
+    xs, us = jnp.asarray(rng.normal(size=(T + 1, 4))), jnp.asarray(rng.normal(size=(T, 2)))
+    targets = jax.vmap(lambda q: frame_pose(arm, q, "tip"))(
+        jnp.asarray(rng.normal(size=(T + 1, 2))))
+    p = dict(target=optim.PerStep(targets), x_ref=X0)
+    by_node = sum(problem.running_cost(xs[k], us[k], p, k) for k in range(T))
+    by_node += problem.terminal_cost(xs[T], p)
+    assert float(problem.total_cost(xs, us, p)) == pytest.approx(float(by_node), rel=1e-14)
+    run, term = jax.jit(ddp.objective(problem, p).quadratic)(xs, us)
+    for k in range(T + 1):
+        last = k == T
+        want = quadratic_model(problem.terminal if last else problem.running, xs[k],
+                               jnp.zeros(2) if last else us[k], problem.node_params(p, k),
+                               1.0 if last else DT)
+        got = term if last else tuple(a[k] for a in run)
+        for name, a, b in zip(("l", "lx", "lu", "lxx", "lux", "luu"), got, want):
+            np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13, err_msg=f"{name} {k}")
+
+
 def test_bad_inputs_raise(arm, problem):
     tip = optim.frame_placement(arm, "tip")
     with pytest.raises(ValueError, match="integrator"):

@@ -62,7 +62,7 @@ import numpy as np
 from lietorch_cartan.dynamics import gravity_torques
 from lietorch_cartan.optim import _dynamics, _progress, _riccati
 from lietorch_cartan.optim import _forward as _forward_native
-from lietorch_cartan.optim.problem import Problem, quadratic_model
+from lietorch_cartan.optim.problem import Problem, quadratic_model, residual_jacobian
 
 ALPHAS = tuple(0.5 ** i for i in range(10))
 ACCEPT_NEGATIVE = 2.0  # Crocoddyl's th_acceptnegstep
@@ -167,14 +167,18 @@ class Objective(NamedTuple):
 def objective(problem: Problem, params) -> Objective:
     """``problem``'s own cost with ``params`` (step k's terms with
     ``problem.node_params(params, k)``)."""
-    zero_u = jnp.zeros(problem.nu)
+    shared = problem.shared_residuals()
 
     def quadratic(xs, us):
-        run = jax.vmap(lambda x, u, k: quadratic_model(
-            problem.running, x, u, problem.node_params(params, k), problem.dt))(
-                xs[:-1], us, jnp.arange(problem.horizon))
-        term = quadratic_model(problem.terminal, xs[-1], zero_u.astype(xs.dtype),
-                               problem.node_params(params, problem.horizon), 1.0)
+        given = problem.at_nodes(lambda x, u, q: tuple(residual_jacobian(fn, x, u, q)
+                                                       for fn in shared), xs, us, params)
+        run = jax.vmap(lambda x, u, k, g: quadratic_model(
+            problem.running, x, u, problem.node_params(params, k), problem.dt,
+            dict(zip(shared, g))))(xs[:-1], us, jnp.arange(problem.horizon),
+                                   jax.tree.map(lambda a: a[:-1], given))
+        term = quadratic_model(problem.terminal, xs[-1], jnp.zeros(problem.nu, xs.dtype),
+                               problem.node_params(params, problem.horizon), 1.0,
+                               dict(zip(shared, jax.tree.map(lambda a: a[-1], given))))
         return run, term
 
     return Objective(lambda xs, us: problem.total_cost(xs, us, params), quadratic)

@@ -427,10 +427,32 @@ class Problem:
 
     def total_cost(self, xs, us, p):
         """Σₖ dt·ℓ(xₖ, uₖ; pₖ) + ℓ_T(x_T; p_T) for xs (T+1, nx), us (T, nu), pₖ =
-        ``node_params(p, k)``."""
-        steps = jnp.arange(self.horizon)
-        run = jax.vmap(self.running_cost, (0, 0, None, 0))(xs[:-1], us, p, steps)
-        return jnp.sum(run) + self.terminal_cost(xs[-1], p)
+        ``node_params(p, k)``; the :meth:`shared_residuals` taken at the T + 1 nodes at
+        once."""
+        shared = self.shared_residuals()
+        given = self.at_nodes(lambda x, u, q: tuple(fn(x, u, q) for fn in shared), xs, us, p)
+        run = jax.vmap(lambda x, u, k, g: self.dt * _cost(
+            self.running, x, u, self.node_params(p, k), dict(zip(shared, g))))(
+                xs[:-1], us, jnp.arange(self.horizon), tuple(g[:-1] for g in given))
+        term = _cost(self.terminal, xs[-1], jnp.zeros(self.nu, xs.dtype),
+                     self.node_params(p, self.horizon), dict(zip(shared, (g[-1] for g in given))))
+        return jnp.sum(run) + term
+
+    def shared_residuals(self) -> tuple:
+        """The residual functions of the terminal cost that a running residual has too
+        (the same function, e.g. the reach's placement): evaluated at the T + 1 nodes in
+        one batch, not T and then 1 (XLA:CPU runs a batch's elementwise operations as
+        small loops of their own, ~1 µs each: the Kinova reach's DDP iteration and its
+        line search ran 97 and 45 of them before, 61 and 28 with the placement shared)."""
+        running = [t.fn for t in self.running if isinstance(t, Residual)]
+        return tuple(dict.fromkeys(t.fn for t in self.terminal if isinstance(t, Residual)
+                                   and any(t.fn is fn for fn in running)))
+
+    def at_nodes(self, f, xs, us, p):
+        """f(xₖ, uₖ, pₖ) at the nodes k = 0…T (u_T zeros), stacked on a leading axis."""
+        us = jnp.concatenate([us, jnp.zeros((1, self.nu), us.dtype)])
+        return jax.vmap(lambda x, u, k: f(x, u, self.node_params(p, k)))(
+            xs, us, jnp.arange(self.horizon + 1))
 
 
 REACH_WEIGHTS = ("placement", "state", "control", "terminal")
@@ -463,20 +485,34 @@ def _constraint_values(terms, x, u, p):
     return stack(Equality), stack(Inequality)
 
 
-def _cost(terms, x, u, p):
+def _cost(terms, x, u, p, given=None):
+    """The terms' cost at (x, u); ``given`` maps a residual's fn to its value here."""
     total = jnp.zeros((), x.dtype)
     for t in terms:
         if isinstance(t, Residual):
-            r = t.fn(x, u, p)
+            r = given[t.fn] if given and t.fn in given else t.fn(x, u, p)
             total = total + 0.5 * t.weight * jnp.sum(r * r)
         else:
             total = total + t.weight * t.fn(x, u, p)
     return total
 
 
-def quadratic_model(terms, x, u, p, scale):
+def residual_jacobian(fn, x, u, p):
+    """(r (m,), ∂r/∂(x, u) (m, nx + nu)) of a residual function at (x, u)
+    (:func:`quadratic_model`)."""
+    if hasattr(fn, "value_and_jacobian"):
+        return fn.value_and_jacobian(x, u, p)
+    nx = x.shape[0]
+    f = lambda z: fn(z[:nx], z[nx:], p)  # noqa: E731
+    z = jnp.concatenate([x, u])
+    r = f(z)
+    return r, (jax.jacrev if r.size < z.size else jax.jacfwd)(f)(z)
+
+
+def quadratic_model(terms, x, u, p, scale, given=None):
     """scale·(ℓ, ℓₓ, ℓᵤ, ℓₓₓ, ℓᵤₓ, ℓᵤᵤ) of the terms at (x, u): Gauss–Newton for residuals,
-    exact second derivatives for scalar costs. A residual's Jacobian is its own
+    exact second derivatives for scalar costs; ``given`` maps a residual's fn to its value
+    and Jacobian here. A residual's Jacobian is its own
     (``fn.value_and_jacobian``), else taken in reverse mode when it has fewer rows than (x, u) has
     entries (measured 2.7× faster than forward mode for a pose residual), else forward; a
     residual's ``jacobian_columns`` confine its products (`._gauss_newton.products`) to
@@ -491,12 +527,7 @@ def quadratic_model(terms, x, u, p, scale):
     hxx, hux, huu = (jnp.zeros(s, x.dtype) for s in ((nx, nx), (nu, nx), (nu, nu)))
     for t in terms:
         if isinstance(t, Residual):
-            f = lambda z, t=t: t.fn(*split(z), p)
-            if hasattr(t.fn, "value_and_jacobian"):
-                r, J = t.fn.value_and_jacobian(x, u, p)
-            else:
-                r = f(z)
-                J = (jax.jacrev if r.size < z.size else jax.jacfwd)(f)(z)
+            r, J = given[t.fn] if given and t.fn in given else residual_jacobian(t.fn, x, u, p)
             value += 0.5 * t.weight * jnp.sum(r * r)
             a, b = getattr(t.fn, "jacobian_columns", lambda nx, nu: (0, nx + nu))(nx, nu)
             xs, us = (min(a, nx), min(b, nx)), (max(a, nx) - nx, max(b, nx) - nx)  # in x, u
