@@ -8,7 +8,9 @@ tol: 1.0e-9
 max_iter: 200
 validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than planned (s)
 repeats: 3
-narrow: false         # true: optim.solve_batch's rounds, narrowed to the problems still running
+narrow: true          # optim.solve_batch's rounds, narrowed to the problems still running: the
+                      # Panda's 4096 at 406–425 problems/s against 240–246 for one vmap (H200,
+                      # 2026-12-24), its first call compiling four programs (282 s)
 random_targets: {count: 4095, radius: 0.1, seed: 0}
 robots:
   - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,

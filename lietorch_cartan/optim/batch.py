@@ -9,10 +9,12 @@ and under a third past iteration 50 (H200, float64, 2026-12-24). With
 resumable state (:func:`~.ddp._iterate`), and once at most 1/``SHRINK`` of its lanes still
 run (and that is ``MIN_WIDTH`` lanes or more) those continue alone in a batch that much
 narrower, padded with a stopped (frozen) problem. Each width is one more compiled program;
-they compile concurrently in threads (five such programs of the Panda took 295 s together
-against 232 s for the largest alone on that GPU). Not yet timed on a GPU: from the two
-per-iteration times and that batch's iteration counts, 4096 → 1024 → 256 lanes would take
-the Panda's 4096 from 17 s to about 8.
+they compile concurrently in threads. On that GPU (two calls, 2026-12-24 15:56–16:04 UTC)
+the Panda's 4096 ran 4096 lanes to iteration 60, 1024 to 130 and 256 to 200 in 9.65–10.09 s
+(406–425 problems/s) against 16.6–17.0 s (240–246) as one ``jax.vmap``, with the same
+iterations and costs to 4.4e-16; its first call, which compiles the start and the three
+widths (beside the vmapped program, in another thread), took 282 s, and 80 s from JAX's
+on-disk cache (``JAX_COMPILATION_CACHE_DIR``), where tracing and lowering still run.
 
 On the CPU the DDP iteration is a chain of small, latency-bound steps (native kernels and a
 few hundred XLA thunks for the reach problems), so a vmapped batch keeps about one core
