@@ -1,6 +1,7 @@
 """The native Riccati backward pass against the XLA scan it replaces (random stage models,
 general steps and semi-implicit Euler ones given by their factors, with and without gaps,
-float32 and float64, under jax.vmap), and its failure signal."""
+without and with an active control box, float32 and float64, under jax.vmap), and its
+failure signal."""
 
 from types import SimpleNamespace
 
@@ -49,22 +50,39 @@ def stage_models(seed, dtype, spd=True, euler=False):
 PROBLEM = SimpleNamespace(nx=NX, nu=NU, horizon=T, dt=DT)
 
 
-def backward(lin, gaps, reg, native_pass: bool, monkeypatch):
+def backward(lin, gaps, reg, native_pass: bool, monkeypatch, box=None):
+    """ddp._backward on the native pass or the XLA scan; ``box`` None or (us, lo, hi)."""
     with monkeypatch.context() as m:
         m.setattr(_riccati, "available", lambda dtype, nz: native_pass)
-        us = jnp.zeros((T, NU), lin[0].dtype)
-        return ddp._backward(PROBLEM, us, gaps, lin, reg, None, None, boxed=False)
+        if box is None:
+            us = jnp.zeros((T, NU), lin[0].dtype)
+            return ddp._backward(PROBLEM, us, gaps, lin, reg, None, None, boxed=False)
+        return ddp._backward(PROBLEM, box[0], gaps, lin, reg, box[1], box[2], boxed=True)
+
+
+def box(seed, dtype):
+    """(us, lo, hi): controls and a box (one side infinite) that clamps some of δu."""
+    rng = np.random.default_rng(seed)
+    us = jnp.asarray(rng.normal(size=(T, NU)), dtype)
+    return us, jnp.asarray([-0.3, -np.inf, -1.0], dtype), jnp.asarray([0.2, 0.5, np.inf], dtype)
 
 
 @pytest.mark.parametrize("dtype, tol", [(jnp.float64, 1e-12), (jnp.float32, 2e-5)])
 @pytest.mark.parametrize("with_gaps", [False, True])
 @pytest.mark.parametrize("euler", [False, True])
-def test_native_pass_equals_the_xla_scan(dtype, tol, with_gaps, euler, monkeypatch):
+@pytest.mark.parametrize("boxed", [False, True])
+def test_native_pass_equals_the_xla_scan(dtype, tol, with_gaps, euler, boxed, monkeypatch):
     lin, gaps = stage_models(0, dtype, euler=euler)
     gaps = gaps if with_gaps else None
     reg = jnp.asarray(1e-3, dtype)
-    ours = backward(lin, gaps, reg, True, monkeypatch)
-    ref = backward(lin, gaps, reg, False, monkeypatch)
+    b = box(0, dtype) if boxed else None
+    ours = backward(lin, gaps, reg, True, monkeypatch, b)
+    ref = backward(lin, gaps, reg, False, monkeypatch, b)
+    if boxed:  # the box is active: some controls clamped at some nodes, some free
+        k = np.asarray(ref[0])
+        at_bound = np.isclose(np.asarray(b[0]) - k, np.asarray(b[1])) | np.isclose(
+            np.asarray(b[0]) - k, np.asarray(b[2]))
+        assert 0 < at_bound.sum() < at_bound.size
     names = ("k", "K", "d1", "d2", "Vxx_f", "ok", "grad")
     assert bool(ours[5]) and bool(ref[5])
     for name, a, b in zip(names, ours, ref):
@@ -78,18 +96,19 @@ def test_native_pass_equals_the_xla_scan(dtype, tol, with_gaps, euler, monkeypat
 
 
 @pytest.mark.parametrize("euler", [False, True])
-def test_native_pass_under_vmap_equals_one_by_one(euler, monkeypatch):
+@pytest.mark.parametrize("boxed", [False, True])
+def test_native_pass_under_vmap_equals_one_by_one(euler, boxed, monkeypatch):
     cases = [stage_models(seed, jnp.float64, euler=euler) for seed in range(3)]
     lins = jax.tree.map(lambda *xs: jnp.stack(xs), *[c[0] for c in cases])
     gaps = jnp.stack([c[1] for c in cases])
     regs = jnp.asarray([1e-9, 1e-3, 1.0])
+    us, lo, hi = box(1, jnp.float64) if boxed else (jnp.zeros((T, NU)), None, None)
     with monkeypatch.context() as m:
         m.setattr(_riccati, "available", lambda dtype, nz: True)
         batched = jax.jit(jax.vmap(lambda lin, g, r: ddp._backward(
-            PROBLEM, jnp.zeros((T, NU)), g, lin, r, None, None, boxed=False)))(lins, gaps, regs)
+            PROBLEM, us, g, lin, r, lo, hi, boxed=boxed)))(lins, gaps, regs)
         for b, (lin, g) in enumerate(cases):
-            one = ddp._backward(PROBLEM, jnp.zeros((T, NU)), g, lin, regs[b], None, None,
-                                boxed=False)
+            one = ddp._backward(PROBLEM, us, g, lin, regs[b], lo, hi, boxed=boxed)
             for a, c in zip(batched, one):
                 np.testing.assert_array_equal(np.asarray(a[b]), np.asarray(c))
 

@@ -1,9 +1,12 @@
-"""The DDP's Riccati backward pass without a control box, as one native (C++) kernel on the CPU.
+"""The DDP's Riccati backward pass, with or without a control box, as one native (C++) kernel
+on the CPU.
 
 XLA:CPU runs the backward scan's small products one operation at a time (~10 µs a node for
-the Kinova's 12 × 18 stage matrices, most of it per-operation cost); this kernel runs the same
-recursion (`lietorch_cartan.optim.ddp` module docstring, without the box QP) in plain loops
-over compile-time sizes (one kernel per dtype, nx and nz, built at -O3 whatever
+the Kinova's 12 × 18 stage matrices, most of it per-operation cost, and more with the box
+QP's loops in each node); this kernel runs the same recursion (`lietorch_cartan.optim.ddp`
+module docstring, the box QP as `~.ddp.box_qp`: the same projected Newton steps, line search
+and stops) in plain loops
+over compile-time sizes (one kernel per dtype, nx, nz, step form and box, built at -O3 whatever
 ``LIETORCH_CARTAN_NATIVE_OPT`` says), the problems of a batch split over XLA's thread pool.
 Measured (2-core EPYC, 2026-12-24): the Kinova's pass 0.22 ms for T = 100 against ~1–1.6 ms
 for the scan; its reach solve 1.6× faster. Per node, from the carry (V′ₓ, V′ₓₓ, λ′):
@@ -21,7 +24,10 @@ P = [∂q̈/∂q ∂q̈/∂q̇ M⁻¹] (nv × nz), so Fᵀy = [Sᵀy; 0] + Pᵀ(
 V′ₓₓF = [V′ₓₓS 0] + (V′ₓₓG) P take products with P's nv rows instead of F's nx = 2nv.
 The kernel alone on one core of this EPYC (2026-12-24, T = 100, best of alternating
 runs), against the kernel before both: nv = 6 (the Kinova) 166 µs against 222 (181 with Y
-alone), nv = 9 (the Panda) 351 against 424 (420).
+alone), nv = 9 (the Panda) 351 against 424 (420). With a box (k = −δ from the QP,
+K = Q_ff⁻¹Q_ux on the free rows, Vₓ, Vₓₓ by the general expressions) the reach solves with
+a ±30 N·m torque box took 15.9 against 48.8 ms (Kinova) and 41.4 against 148.7 ms (Panda)
+on the XLA scan, in-process A/B, the same iterations and costs to 1e-16.
 
 A Q_uu that is not positive definite gives NaN (as XLA's Cholesky), which the caller reads
 as a failed pass. First order only: the pass is not differentiated (the solvers' loops
@@ -36,6 +42,7 @@ import jax
 import numpy as np
 
 _SOURCE = r"""// lietorch_cartan.optim._riccati: the DDP backward pass without a box
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -49,14 +56,94 @@ constexpr int64_t nx = @NX@, nz = @NZ@, nu = nz - nx, w = 1 + nx;  // this kerne
 // S = [[I, dt I], [0, I]], G = [dt² I; dt I] and P = [∂q̈/∂q ∂q̈/∂q̇ M⁻¹] (nv, nz)
 constexpr bool euler = @EULER@;
 constexpr int64_t nv = nx / 2;
+// box: the controls' box lo ≤ u + δu ≤ hi, δu from the box QP (ddp.box_qp's projected Newton)
+constexpr bool box = @BOX@;
 
 struct Args {
   const T *fx, *fu, *aq, *av, *minv, *dt;  // (Fₓ, Fᵤ), or with euler (∂q̈/∂q, ∂q̈/∂q̇, M⁻¹, dt)
   const T *lx, *lu, *lxx, *lux, *luu, *Vx_T, *Vxx_T, *lam_T, *gap, *reg;
+  const T *u, *lo, *hi;  // with box: the controls (T, nu) and the box (nu,)
   T *k, *K, *d1, *d2, *grad, *Vxx_f;
   int64_t T_, p0, p1;
   std::atomic<int64_t>* pending;
 };
+
+// L Lᵀ = H with the rows and columns off ``free`` replaced by the identity's (lower; the
+// pivots' reciprocals in inv); a non-positive pivot gives NaN
+static void cholesky_free(const T* H, const bool* free, T* L, T* inv) {
+  for (int64_t r = 0; r < nu; ++r)
+    for (int64_t c = 0; c <= r; ++c) {
+      T s = free[r] && free[c] ? H[r * nu + c] : T(r == c);
+      for (int64_t m = 0; m < c; ++m) s -= L[r * nu + m] * L[c * nu + m];
+      if (r == c) inv[r] = T(1) / std::sqrt(s);
+      L[r * nu + c] = r == c ? std::sqrt(s) : s * inv[c];
+    }
+}
+
+// X (nu, cols, row stride ld) ← (L Lᵀ)⁻¹ X, columns c0 … cols − 1
+static void cholesky_solve(const T* L, const T* inv, T* X, int64_t ld, int64_t c0, int64_t cols) {
+  for (int64_t r = 0; r < nu; ++r) {
+    for (int64_t m = 0; m < r; ++m)
+      for (int64_t c = c0; c < cols; ++c) X[r * ld + c] -= L[r * nu + m] * X[m * ld + c];
+    for (int64_t c = c0; c < cols; ++c) X[r * ld + c] *= inv[r];
+  }
+  for (int64_t r = nu - 1; r >= 0; --r) {
+    for (int64_t m = r + 1; m < nu; ++m)
+      for (int64_t c = c0; c < cols; ++c) X[r * ld + c] -= L[m * nu + r] * X[m * ld + c];
+    for (int64_t c = c0; c < cols; ++c) X[r * ld + c] *= inv[r];
+  }
+}
+
+// The box QP min ½δᵀHδ + gᵀδ, lb ≤ δ ≤ ub by projected Newton exactly as ddp.box_qp (at most
+// 50 steps, Armijo 0.1 with halving to 1e-10, stopped when |g_free|² ≤ 1e-20 |g|²): δ and
+// the final free set (strictly inside the box, not clamped by the gradient); L, inv the
+// Cholesky factor of H on it
+static void box_qp(const T* H, const T* g, const T* lb, const T* ub, T* d, bool* free, T* L,
+                   T* inv) {
+  T grad[nu], step[nu], trial[nu], gg = 0;
+  auto clip = [&](int64_t r, T x) { return std::min(std::max(x, lb[r]), ub[r]); };
+  auto model = [&](const T* x) {  // ½xᵀHx + gᵀx
+    T s = 0;
+    for (int64_t r = 0; r < nu; ++r) {
+      T hx = 0;
+      for (int64_t c = 0; c < nu; ++c) hx += H[r * nu + c] * x[c];
+      s += T(0.5) * x[r] * hx + g[r] * x[r];
+    }
+    return s;
+  };
+  auto reduced = [&]() {  // the gradient at d, the free set and H's factor on it
+    for (int64_t r = 0; r < nu; ++r) {
+      T s = g[r];
+      for (int64_t c = 0; c < nu; ++c) s += H[r * nu + c] * d[c];
+      grad[r] = s;
+      free[r] = !((d[r] <= lb[r] && s > 0) || (d[r] >= ub[r] && s < 0));
+    }
+    cholesky_free(H, free, L, inv);
+  };
+  for (int64_t r = 0; r < nu; ++r) { gg += g[r] * g[r]; d[r] = clip(r, T(0)); }
+  for (int it = 0; it < 50; ++it) {
+    reduced();
+    T gf2 = 0;
+    for (int64_t r = 0; r < nu; ++r) { step[r] = free[r] ? grad[r] : T(0); gf2 += step[r] * step[r]; }
+    cholesky_solve(L, inv, step, 1, 0, 1);
+    const T f0 = model(d);
+    T a = T(0.5);
+    for (int64_t r = 0; r < nu; ++r) trial[r] = clip(r, d[r] - step[r]);
+    for (;;) {
+      T slope = 0;
+      for (int64_t r = 0; r < nu; ++r) slope += grad[r] * (trial[r] - d[r]);
+      if (!(a > T(1e-10) && model(trial) > f0 + T(0.1) * slope)) break;
+      for (int64_t r = 0; r < nu; ++r) trial[r] = clip(r, d[r] - a * step[r]);
+      a *= T(0.5);
+    }
+    const bool small = gf2 <= T(1e-20) * gg;
+    if (!small) for (int64_t r = 0; r < nu; ++r) d[r] = trial[r];
+    if (small || a <= T(1e-10)) break;
+  }
+  reduced();
+  for (int64_t r = 0; r < nu; ++r) free[r] = free[r] && d[r] > lb[r] && d[r] < ub[r];
+  cholesky_free(H, free, L, inv);
+}
 
 static void problems(void* data) {
   const Args& a = *(const Args*)data;
@@ -169,49 +256,100 @@ static void problems(void* data) {
       }
       for (int64_t r = 1; r < nz; ++r)
         for (int64_t c = 0; c < r; ++c) Qzz[r * nz + c] = Qzz[c * nz + r];
-      // Cholesky Q_uu = L Lᵀ (lower), with the pivots' reciprocals; a non-positive pivot
-      // gives NaN
-      for (int64_t r = 0; r < nu; ++r)
-        for (int64_t c = 0; c <= r; ++c) {
-          T s = Qzz[(nx + r) * nz + nx + c];
-          for (int64_t m = 0; m < c; ++m) s -= L[r * nu + m] * L[c * nu + m];
-          if (r == c) inv[r] = T(1) / std::sqrt(s);
-          L[r * nu + c] = r == c ? std::sqrt(s) : s * inv[c];
+      T d1 = 0, d2 = 0;
+      for (int64_t i = 0; i < nx; ++i) lam[i] = a.lx[n * nx + i] + g2[i];
+      if constexpr (box) {
+        // δu from the box QP (H = Q_uu + μI): k = −δ, K = Q_ff⁻¹Q_ux on the free rows, 0 on
+        // the clamped ones; Vₓ = Qₓ − KᵀQ_u − Q_uxᵀk + KᵀQ_uu k,
+        // Vₓₓ = sym(Qₓₓ − KᵀQ_ux − Q_uxᵀK + KᵀQ_uuK) + μI, d₁ = Q_u·k, d₂ = −kᵀQ_uu k
+        T H[nu * nu], lb[nu], ub[nu], dl[nu], Hk[nu], HK[nu * nx];
+        bool free[nu];
+        for (int64_t r = 0; r < nu; ++r) {
+          lb[r] = a.lo[p * nu + r] - a.u[n * nu + r];
+          ub[r] = a.hi[p * nu + r] - a.u[n * nu + r];
+          for (int64_t c = 0; c < nu; ++c) H[r * nu + c] = Qzz[(nx + r) * nz + nx + c];
         }
-      // Y = L⁻¹ [Q_u Q_ux], then X = [k K] = L⁻ᵀ Y = Q_uu⁻¹ [Q_u Q_ux]
-      for (int64_t r = 0; r < nu; ++r) {
-        X[r * w] = Qz[nx + r];
-        for (int64_t c = 0; c < nx; ++c) X[r * w + 1 + c] = Qzz[(nx + r) * nz + c];
-      }
-      for (int64_t r = 0; r < nu; ++r) {
-        for (int64_t m = 0; m < r; ++m)
-          for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[r * nu + m] * X[m * w + c];
-        for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
-      }
-      // from Y: d₁ = Q_u·k = |Y_u|², Vₓ = Qₓ − Q_uxᵀk = Qₓ − Y_xᵀY_u, Vₓₓ = Qₓₓ − Y_xᵀY_x + μI
-      // (symmetric: its upper triangle, mirrored); V′ₓ and λ′ are consumed, updated in place
-      T d1 = 0;
-      for (int64_t r = 0; r < nu; ++r) d1 += X[r * w] * X[r * w];
-      for (int64_t i = 0; i < nx; ++i) {
-        Vx[i] = Qz[i];
-        lam[i] = a.lx[n * nx + i] + g2[i];
-        for (int64_t j = i; j < nx; ++j) Vxx[i * nx + j] = Qzz[i * nz + j];
-      }
-      for (int64_t r = 0; r < nu; ++r) {
-        const T* y = &X[r * w + 1];
+        box_qp(H, &Qz[nx], lb, ub, dl, free, L, inv);
+        for (int64_t r = 0; r < nu; ++r) {
+          X[r * w] = -dl[r];
+          for (int64_t c = 0; c < nx; ++c) X[r * w + 1 + c] = free[r] ? Qzz[(nx + r) * nz + c] : T(0);
+        }
+        cholesky_solve(L, inv, X, w, 1, w);
+        for (int64_t r = 0; r < nu; ++r) {
+          T s = 0;
+          for (int64_t c = 0; c < nu; ++c) s += H[r * nu + c] * X[c * w];
+          Hk[r] = s;
+          d1 += Qz[nx + r] * X[r * w];
+          d2 -= X[r * w] * s;
+          for (int64_t j = 0; j < nx; ++j) {
+            T t = 0;
+            for (int64_t c = 0; c < nu; ++c) t += H[r * nu + c] * X[c * w + 1 + j];
+            HK[r * nx + j] = t;
+          }
+        }
         for (int64_t i = 0; i < nx; ++i) {
-          Vx[i] -= y[i] * X[r * w];
-          for (int64_t j = i; j < nx; ++j) Vxx[i * nx + j] -= y[i] * y[j];
+          Vx[i] = Qz[i];
+          for (int64_t j = 0; j < nx; ++j) Vxx[i * nx + j] = Qzz[i * nz + j];
         }
-      }
-      for (int64_t i = 0; i < nx; ++i) {
-        Vxx[i * nx + i] += mu;
-        for (int64_t j = 0; j < i; ++j) Vxx[i * nx + j] = Vxx[j * nx + i];
-      }
-      for (int64_t r = nu - 1; r >= 0; --r) {
-        for (int64_t m = r + 1; m < nu; ++m)
-          for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[m * nu + r] * X[m * w + c];
-        for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
+        for (int64_t r = 0; r < nu; ++r) {
+          const T *qux = &Qzz[(nx + r) * nz], *K = &X[r * w + 1], k = X[r * w];
+          for (int64_t i = 0; i < nx; ++i) {
+            Vx[i] -= K[i] * Qz[nx + r] + qux[i] * k - K[i] * Hk[r];
+            for (int64_t j = 0; j < nx; ++j)
+              Vxx[i * nx + j] -= K[i] * qux[j] + qux[i] * K[j] - K[i] * HK[r * nx + j];
+          }
+        }
+        for (int64_t i = 0; i < nx; ++i) {
+          for (int64_t j = 0; j < i; ++j) {
+            const T v = T(0.5) * (Vxx[i * nx + j] + Vxx[j * nx + i]);
+            Vxx[i * nx + j] = Vxx[j * nx + i] = v;
+          }
+          Vxx[i * nx + i] += mu;
+        }
+      } else {
+        // Cholesky Q_uu = L Lᵀ (lower), with the pivots' reciprocals; a non-positive pivot
+        // gives NaN
+        for (int64_t r = 0; r < nu; ++r)
+          for (int64_t c = 0; c <= r; ++c) {
+            T s = Qzz[(nx + r) * nz + nx + c];
+            for (int64_t m = 0; m < c; ++m) s -= L[r * nu + m] * L[c * nu + m];
+            if (r == c) inv[r] = T(1) / std::sqrt(s);
+            L[r * nu + c] = r == c ? std::sqrt(s) : s * inv[c];
+          }
+        // Y = L⁻¹ [Q_u Q_ux], then X = [k K] = L⁻ᵀ Y = Q_uu⁻¹ [Q_u Q_ux]
+        for (int64_t r = 0; r < nu; ++r) {
+          X[r * w] = Qz[nx + r];
+          for (int64_t c = 0; c < nx; ++c) X[r * w + 1 + c] = Qzz[(nx + r) * nz + c];
+        }
+        for (int64_t r = 0; r < nu; ++r) {
+          for (int64_t m = 0; m < r; ++m)
+            for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[r * nu + m] * X[m * w + c];
+          for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
+        }
+        // from Y: d₁ = Q_u·k = |Y_u|², Vₓ = Qₓ − Q_uxᵀk = Qₓ − Y_xᵀY_u, Vₓₓ = Qₓₓ − Y_xᵀY_x + μI
+        // (symmetric: its upper triangle, mirrored); V′ₓ and λ′ are consumed, updated in place
+        for (int64_t r = 0; r < nu; ++r) d1 += X[r * w] * X[r * w];
+        d2 = -d1;
+        for (int64_t i = 0; i < nx; ++i) {
+          Vx[i] = Qz[i];
+          for (int64_t j = i; j < nx; ++j) Vxx[i * nx + j] = Qzz[i * nz + j];
+        }
+        for (int64_t r = 0; r < nu; ++r) {
+          const T* y = &X[r * w + 1];
+          for (int64_t i = 0; i < nx; ++i) {
+            Vx[i] -= y[i] * X[r * w];
+            for (int64_t j = i; j < nx; ++j) Vxx[i * nx + j] -= y[i] * y[j];
+          }
+        }
+        for (int64_t i = 0; i < nx; ++i) {
+          Vxx[i * nx + i] += mu;
+          for (int64_t j = 0; j < i; ++j) Vxx[i * nx + j] = Vxx[j * nx + i];
+        }
+        for (int64_t r = nu - 1; r >= 0; --r) {
+          for (int64_t m = r + 1; m < nu; ++m)
+            for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[m * nu + r] * X[m * w + c];
+          for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
+        }
       }
       T dv = 0, fVf = 0;
       T* Vxx_f = a.Vxx_f + n * nx;
@@ -223,7 +361,7 @@ static void problems(void* data) {
       }
       for (int64_t i = 0; i < nx; ++i) { dv += Vx[i] * f[i]; fVf += f[i] * Vxx_f[i]; }
       a.d1[n] = d1 - dv;
-      a.d2[n] = -d1 + fVf;
+      a.d2[n] = d2 + fVf;
       for (int64_t r = 0; r < nu; ++r) {
         a.k[n * nu + r] = X[r * w];
         a.grad[n * nu + r] = a.lu[n * nu + r] + g2[nx + r];
@@ -250,7 +388,8 @@ extern "C" XLA_FFI_Error* lietorch_cartan_riccati(XLA_FFI_CallFrame* cf) {
                 euler ? arg(cf, 2) : none, euler ? arg(cf, 3) : none,
                 arg(cf, o), arg(cf, o + 1), arg(cf, o + 2), arg(cf, o + 3), arg(cf, o + 4),
                 arg(cf, o + 5), arg(cf, o + 6), arg(cf, o + 7), arg(cf, o + 8), arg(cf, o + 9),
-                ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3), ret(cf, 4), ret(cf, 5), H, p0,
+                box ? arg(cf, o + 10) : none, box ? arg(cf, o + 11) : none,
+                box ? arg(cf, o + 12) : none, ret(cf, 0), ret(cf, 1), ret(cf, 2), ret(cf, 3), ret(cf, 4), ret(cf, 5), H, p0,
                 p1, pending};
   });
   return nullptr;
@@ -271,15 +410,16 @@ def available(dtype, nz: int) -> bool:
 
 
 @functools.cache
-def _target(dtype: np.dtype, nx: int, nz: int, euler: bool) -> str:
+def _target(dtype: np.dtype, nx: int, nz: int, euler: bool, box: bool) -> str:
     from lietorch_cartan.dynamics._fast import native
     from lietorch_cartan.dynamics._fast.codegen import fill_template
 
-    source = fill_template(_SOURCE, dtype, NX=nx, NZ=nz, EULER=str(euler).lower())
+    source = fill_template(_SOURCE, dtype, NX=nx, NZ=nz, EULER=str(euler).lower(),
+                           BOX=str(box).lower())
     return native.register(source, "lietorch_cartan_riccati", "riccati")
 
 
-def backward(step, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps, reg):
+def backward(step, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps, reg, box=None):
     """One problem's pass: ``step`` the step Jacobians (Fₓ (T, nx, nx), Fᵤ (T, nx, nu)),
     or for a semi-implicit Euler step of size dt () its factors (∂q̈/∂q, ∂q̈/∂q̇, M⁻¹)
     (each (T, nv, nv), nu = nv, `lietorch_cartan.optim._dynamics`) and dt, the products
@@ -287,8 +427,9 @@ def backward(step, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps, reg):
     ℓᵤ (T, nu), ℓₓₓ (T, nx, nx), ℓᵤₓ (T, nu, nx), ℓᵤᵤ (T, nu, nu) (symmetric; the kernel
     reads ℓ_zz on and above the diagonal), the terminal V′ₓ (nx,) (at the rolled-out
     state), V′ₓₓ + μI (nx, nx) and λ_T = ℓ_T,x (nx,), node k's gap f̄ₖ (T, nx) (zeros when
-    feasible), μ () (added to Q_uu here); returns (k (T, nu), K (T, nu, nx), d₁ (T,),
-    d₂ (T,), ∂J/∂u (T, nu), Vₓₓf̄ (T, nx)).
+    feasible), μ () (added to Q_uu here), ``box`` None or (u (T, nu), lo (nu,), hi (nu,)):
+    δu from the box QP on lo − uₖ ≤ δu ≤ hi − uₖ (`~.ddp.box_qp`); returns (k (T, nu),
+    K (T, nu, nx), d₁ (T,), d₂ (T,), ∂J/∂u (T, nu), Vₓₓf̄ (T, nx)).
     """
     T, nu = lu.shape
     nx = lx.shape[1]
@@ -298,7 +439,7 @@ def backward(step, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps, reg):
         step = (*step[:3], jax.numpy.asarray(step[3], dtype))
     shapes = [jax.ShapeDtypeStruct(s, dtype) for s in
               ((T, nu), (T, nu, nx), (T,), (T,), (T, nu), (T, nx))]
-    call = jax.ffi.ffi_call(_target(np.dtype(dtype), nx, nx + nu, euler), shapes,
-                            vmap_method="broadcast_all")
+    call = jax.ffi.ffi_call(_target(np.dtype(dtype), nx, nx + nu, euler, box is not None),
+                            shapes, vmap_method="broadcast_all")
     return tuple(call(*step, lx, lu, lxx, lux, luu, Vx_T, Vxx_T, lam_T, gaps,
-                      reg.astype(dtype)))
+                      reg.astype(dtype), *(() if box is None else box)))

@@ -12,8 +12,8 @@ where the control step δu = −k − K δx solves the box QP
 min ½δuᵀQᵤᵤδu + Qᵤᵀδu, lb − u ≤ δu ≤ ub − u by projected Newton (Bertsekas 1982; Tassa
 et al. §III.B, Crocoddyl's BoxQP), K = Q_ff⁻¹ Qᵤₓ on the free rows and 0 on the clamped
 ones (without finite bounds: k = Q_uu⁻¹Qᵤ, K = Q_uu⁻¹Qᵤₓ, no QP), and V = Q(δx, −k − Kδx)
-(the general expressions, valid with clamped rows), V′ₓₓ + μI. Without a finite bound, on
-the CPU with a C++ compiler, the pass is one native kernel (:mod:`._riccati`).
+(the general expressions, valid with clamped rows), V′ₓₓ + μI. On the CPU with a C++
+compiler the pass, box QP included, is one native kernel (:mod:`._riccati`).
 The forward pass rolls out the nonlinear step with uₖ ← clip(uₖ − αkₖ − Kₖ(x̂ₖ ⊖ xₖ)) for
 α = 1, ½, …, 2⁻⁹ (on the CPU, for fixed-base models stepped by semi-implicit Euler, one
 native kernel, :mod:`._forward`) and accepts the first α whose actual cost decrease is at
@@ -214,11 +214,12 @@ def _backward(problem: Problem, us, gaps, lin, reg, lo, hi, boxed: bool):
         Vx_T = Vx + Vxx_f_T  # at the rolled-out terminal state
 
     f = None if gaps is None else gaps[:-1]
-    if not boxed and _riccati.available(us.dtype, nx + problem.nu):  # the scan below, natively
+    if _riccati.available(us.dtype, nx + problem.nu):  # the scan below, natively
         zeros = jnp.zeros((problem.horizon, nx), us.dtype)
         step = (fx, fu) if factors is None else (*factors, problem.dt)
         k, K, d1, d2, grad, Vxx_f = _riccati.backward(step, lx, lu, lxx, lux, luu, Vx_T, Vxx,
-                                                      Vx, zeros if f is None else f, reg)
+                                                      Vx, zeros if f is None else f, reg,
+                                                      (us, lo, hi) if boxed else None)
         return _backward_totals(k, K, d1, d2, grad, Vxx_f, Vx_T, Vxx_f_T, gaps)
 
     # the stage models on z = (x, u): F = [Fₓ Fᵤ] (T, nx, nz), ℓ_z (T, nz), ℓ_zz + μ on uu
