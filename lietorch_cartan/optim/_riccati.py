@@ -68,29 +68,33 @@ struct Args {
   std::atomic<int64_t>* pending;
 };
 
-// L Lᵀ = H with the rows and columns off ``free`` replaced by the identity's (lower; the
-// pivots' reciprocals in inv); a non-positive pivot gives NaN
-static void cholesky_free(const T* H, const bool* free, T* L, T* inv) {
+// L Lᵀ = H (nu × nu, row stride ld) with the rows and columns off ``free`` replaced by the
+// identity's (L lower, the pivots' reciprocals in inv); a non-positive pivot gives NaN
+static void cholesky_free(const T* H, int64_t ld, const bool* free, T* L, T* inv) {
   for (int64_t r = 0; r < nu; ++r)
     for (int64_t c = 0; c <= r; ++c) {
-      T s = free[r] && free[c] ? H[r * nu + c] : T(r == c);
+      T s = free[r] && free[c] ? H[r * ld + c] : T(r == c);
       for (int64_t m = 0; m < c; ++m) s -= L[r * nu + m] * L[c * nu + m];
       if (r == c) inv[r] = T(1) / std::sqrt(s);
       L[r * nu + c] = r == c ? std::sqrt(s) : s * inv[c];
     }
 }
 
-// X (nu, cols, row stride ld) ← (L Lᵀ)⁻¹ X, columns c0 … cols − 1
-static void cholesky_solve(const T* L, const T* inv, T* X, int64_t ld, int64_t c0, int64_t cols) {
+// X (nu rows, row stride ld) ← L⁻¹ X on its columns c0 … c1 − 1
+static void lower_solve(const T* L, const T* inv, T* X, int64_t ld, int64_t c0, int64_t c1) {
   for (int64_t r = 0; r < nu; ++r) {
     for (int64_t m = 0; m < r; ++m)
-      for (int64_t c = c0; c < cols; ++c) X[r * ld + c] -= L[r * nu + m] * X[m * ld + c];
-    for (int64_t c = c0; c < cols; ++c) X[r * ld + c] *= inv[r];
+      for (int64_t c = c0; c < c1; ++c) X[r * ld + c] -= L[r * nu + m] * X[m * ld + c];
+    for (int64_t c = c0; c < c1; ++c) X[r * ld + c] *= inv[r];
   }
+}
+
+// X ← L⁻ᵀ X, as lower_solve
+static void upper_solve(const T* L, const T* inv, T* X, int64_t ld, int64_t c0, int64_t c1) {
   for (int64_t r = nu - 1; r >= 0; --r) {
     for (int64_t m = r + 1; m < nu; ++m)
-      for (int64_t c = c0; c < cols; ++c) X[r * ld + c] -= L[m * nu + r] * X[m * ld + c];
-    for (int64_t c = c0; c < cols; ++c) X[r * ld + c] *= inv[r];
+      for (int64_t c = c0; c < c1; ++c) X[r * ld + c] -= L[m * nu + r] * X[m * ld + c];
+    for (int64_t c = c0; c < c1; ++c) X[r * ld + c] *= inv[r];
   }
 }
 
@@ -118,14 +122,15 @@ static void box_qp(const T* H, const T* g, const T* lb, const T* ub, T* d, bool*
       grad[r] = s;
       free[r] = !((d[r] <= lb[r] && s > 0) || (d[r] >= ub[r] && s < 0));
     }
-    cholesky_free(H, free, L, inv);
+    cholesky_free(H, nu, free, L, inv);
   };
   for (int64_t r = 0; r < nu; ++r) { gg += g[r] * g[r]; d[r] = clip(r, T(0)); }
   for (int it = 0; it < 50; ++it) {
     reduced();
     T gf2 = 0;
     for (int64_t r = 0; r < nu; ++r) { step[r] = free[r] ? grad[r] : T(0); gf2 += step[r] * step[r]; }
-    cholesky_solve(L, inv, step, 1, 0, 1);
+    lower_solve(L, inv, step, 1, 0, 1);
+    upper_solve(L, inv, step, 1, 0, 1);
     const T f0 = model(d);
     T a = T(0.5);
     for (int64_t r = 0; r < nu; ++r) trial[r] = clip(r, d[r] - step[r]);
@@ -142,7 +147,7 @@ static void box_qp(const T* H, const T* g, const T* lb, const T* ub, T* d, bool*
   }
   reduced();
   for (int64_t r = 0; r < nu; ++r) free[r] = free[r] && d[r] > lb[r] && d[r] < ub[r];
-  cholesky_free(H, free, L, inv);
+  cholesky_free(H, nu, free, L, inv);
 }
 
 static void problems(void* data) {
@@ -272,9 +277,11 @@ static void problems(void* data) {
         box_qp(H, &Qz[nx], lb, ub, dl, free, L, inv);
         for (int64_t r = 0; r < nu; ++r) {
           X[r * w] = -dl[r];
-          for (int64_t c = 0; c < nx; ++c) X[r * w + 1 + c] = free[r] ? Qzz[(nx + r) * nz + c] : T(0);
+          for (int64_t c = 0; c < nx; ++c)
+            X[r * w + 1 + c] = free[r] ? Qzz[(nx + r) * nz + c] : T(0);
         }
-        cholesky_solve(L, inv, X, w, 1, w);
+        lower_solve(L, inv, X, w, 1, w);
+        upper_solve(L, inv, X, w, 1, w);
         for (int64_t r = 0; r < nu; ++r) {
           T s = 0;
           for (int64_t c = 0; c < nu; ++c) s += H[r * nu + c] * X[c * w];
@@ -307,25 +314,15 @@ static void problems(void* data) {
           Vxx[i * nx + i] += mu;
         }
       } else {
-        // Cholesky Q_uu = L Lᵀ (lower), with the pivots' reciprocals; a non-positive pivot
-        // gives NaN
-        for (int64_t r = 0; r < nu; ++r)
-          for (int64_t c = 0; c <= r; ++c) {
-            T s = Qzz[(nx + r) * nz + nx + c];
-            for (int64_t m = 0; m < c; ++m) s -= L[r * nu + m] * L[c * nu + m];
-            if (r == c) inv[r] = T(1) / std::sqrt(s);
-            L[r * nu + c] = r == c ? std::sqrt(s) : s * inv[c];
-          }
-        // Y = L⁻¹ [Q_u Q_ux], then X = [k K] = L⁻ᵀ Y = Q_uu⁻¹ [Q_u Q_ux]
+        // Q_uu = L Lᵀ; Y = L⁻¹ [Q_u Q_ux], then X = [k K] = L⁻ᵀ Y = Q_uu⁻¹ [Q_u Q_ux]
+        bool all[nu];
+        for (int64_t r = 0; r < nu; ++r) all[r] = true;
+        cholesky_free(&Qzz[nx * nz + nx], nz, all, L, inv);
         for (int64_t r = 0; r < nu; ++r) {
           X[r * w] = Qz[nx + r];
           for (int64_t c = 0; c < nx; ++c) X[r * w + 1 + c] = Qzz[(nx + r) * nz + c];
         }
-        for (int64_t r = 0; r < nu; ++r) {
-          for (int64_t m = 0; m < r; ++m)
-            for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[r * nu + m] * X[m * w + c];
-          for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
-        }
+        lower_solve(L, inv, X, w, 0, w);
         // from Y: d₁ = Q_u·k = |Y_u|², Vₓ = Qₓ − Q_uxᵀk = Qₓ − Y_xᵀY_u, Vₓₓ = Qₓₓ − Y_xᵀY_x + μI
         // (symmetric: its upper triangle, mirrored); V′ₓ and λ′ are consumed, updated in place
         for (int64_t r = 0; r < nu; ++r) d1 += X[r * w] * X[r * w];
@@ -345,11 +342,7 @@ static void problems(void* data) {
           Vxx[i * nx + i] += mu;
           for (int64_t j = 0; j < i; ++j) Vxx[i * nx + j] = Vxx[j * nx + i];
         }
-        for (int64_t r = nu - 1; r >= 0; --r) {
-          for (int64_t m = r + 1; m < nu; ++m)
-            for (int64_t c = 0; c < w; ++c) X[r * w + c] -= L[m * nu + r] * X[m * w + c];
-          for (int64_t c = 0; c < w; ++c) X[r * w + c] *= inv[r];
-        }
+        upper_solve(L, inv, X, w, 0, w);
       }
       T dv = 0, fVf = 0;
       T* Vxx_f = a.Vxx_f + n * nx;
