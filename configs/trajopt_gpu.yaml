@@ -10,7 +10,9 @@ validate_dt: 0.001    # MuJoCo's step when the plans are replayed finer than pla
 repeats: 3
 narrow: true          # optim.solve_batch's rounds, narrowed to the problems still running: the
                       # Panda's 4096 at 406–425 problems/s against 240–246 for one vmap (H200,
-                      # 2026-12-24), its first call compiling four programs (282 s)
+                      # 2026-12-24, rounds of 10 down to 256 lanes; 435 with the default
+                      # rounds of 5 down to 128 on an H100), its first call compiling more
+                      # programs (start and six widths: 284 s on the H100)
 random_targets: {count: 4095, radius: 0.1, seed: 0}
 robots:
   - {name: kinova, frame: j2s6s200_end_effector, srdf: kinova_description/srdf/kinova.srdf,

@@ -14,7 +14,12 @@ the Panda's 4096 ran 4096 lanes to iteration 60, 1024 to 130 and 256 to 200 in 9
 (406–425 problems/s) against 16.6–17.0 s (240–246) as one ``jax.vmap``, with the same
 iterations and costs to 4.4e-16; its first call, which compiles the start and the three
 widths (beside the vmapped program, in another thread), took 282 s, and 80 s from JAX's
-on-disk cache (``JAX_COMPILATION_CACHE_DIR``), where tracing and lowering still run.
+on-disk cache (``JAX_COMPILATION_CACHE_DIR``), where tracing and lowering still run. Those
+were rounds of 10 with SHRINK 4 down to 256 lanes; on an H100 (2026-12-24 16:30–16:37 UTC,
+one call, alternating) rounds of 5 halving down to 128 lanes (4096 to iteration 45, 2048 to
+55, 1024 to 85, 512 to 125, 256 to 200) took 9.39–9.41 s (435–436 problems/s) against
+10.44 s (392) for those and 9.67 s (423) for rounds of 10 halving, the same iterations and
+costs; its start and six widths compiled concurrently in 284 s.
 
 On the CPU the DDP iteration is a chain of small, latency-bound steps (native kernels and a
 few hundred XLA thunks for the reach problems), so a vmapped batch keeps about one core
@@ -42,9 +47,9 @@ from lietorch_cartan.optim.problem import Problem
 
 _OPTIONS = ("max_iter", "tol", "reg_init", "reg_min", "reg_max", "reg_factor", "accept")
 _DEFAULTS = {name: inspect.signature(solve).parameters[name].default for name in _OPTIONS}
-ROUND_ITERATIONS = 10  # between the host's looks at which problems still run
-SHRINK = 4
-MIN_WIDTH = 256
+ROUND_ITERATIONS = 5  # between the host's looks at which problems still run
+SHRINK = 2
+MIN_WIDTH = 128
 
 
 @functools.partial(jax.jit, static_argnames=("problem", "options", "mapped"))
