@@ -157,14 +157,13 @@ static void problems(void* data) {
   T Vx[nx], Vxx[nx * nx], lam[nx], VF[nx * nz], Qz[nz], g2[nz], Qzz[nz * nz],
       L[nu * nu], X[nu * w], F[nx * nz], P[nv * nz], W[nx * nv], R[nv * nz], gv[nv], gl[nv], inv[nu];
   for (int64_t p = a.p0; p < a.p1; ++p) {
-    const T mu = a.reg[p];
+    const T mu = a.reg[p], dt = euler ? a.dt[p] : T(0), dt2 = dt * dt;
     for (int64_t i = 0; i < nx; ++i) { Vx[i] = a.Vx_T[p * nx + i]; lam[i] = a.lam_T[p * nx + i]; }
     for (int64_t i = 0; i < nx * nx; ++i) Vxx[i] = a.Vxx_T[p * nx * nx + i];
     for (int64_t t = H - 1; t >= 0; --t) {
       const int64_t n = p * H + t;
       // the stage model on z = (x, u): F = [Fₓ Fᵤ] (or P), ℓ_z = (ℓₓ, ℓᵤ), ℓ_zz + μ on uu
       const T* lux = a.lux + n * nu * nx;
-      const T dt = euler ? a.dt[p] : T(0), dt2 = dt * dt;
       if constexpr (euler) {
         const T *aq = a.aq + n * nv * nv, *av = a.av + n * nv * nv, *minv = a.minv + n * nv * nv;
         for (int64_t i = 0; i < nv; ++i)

@@ -167,19 +167,11 @@ class Objective(NamedTuple):
 def objective(problem: Problem, params) -> Objective:
     """``problem``'s own cost with ``params`` (step k's terms with
     ``problem.node_params(params, k)``)."""
-    shared = problem.shared_residuals()
-
     def quadratic(xs, us):
-        given = problem.at_nodes(lambda x, u, q: tuple(residual_jacobian(fn, x, u, q)
-                                                       for fn in shared), xs, us, params)
-        run = jax.vmap(lambda x, u, k, g: quadratic_model(
-            problem.running, x, u, problem.node_params(params, k), problem.dt,
-            dict(zip(shared, g))))(xs[:-1], us, jnp.arange(problem.horizon),
-                                   jax.tree.map(lambda a: a[:-1], given))
-        term = quadratic_model(problem.terminal, xs[-1], jnp.zeros(problem.nu, xs.dtype),
-                               problem.node_params(params, problem.horizon), 1.0,
-                               dict(zip(shared, jax.tree.map(lambda a: a[-1], given))))
-        return run, term
+        return problem.by_node(
+            xs, us, params, residual_jacobian,
+            lambda x, u, q, given: quadratic_model(problem.running, x, u, q, problem.dt, given),
+            lambda x, u, q, given: quadratic_model(problem.terminal, x, u, q, 1.0, given))
 
     return Objective(lambda xs, us: problem.total_cost(xs, us, params), quadratic)
 

@@ -427,15 +427,11 @@ class Problem:
 
     def total_cost(self, xs, us, p):
         """Σₖ dt·ℓ(xₖ, uₖ; pₖ) + ℓ_T(x_T; p_T) for xs (T+1, nx), us (T, nu), pₖ =
-        ``node_params(p, k)``; the :meth:`shared_residuals` taken at the T + 1 nodes at
-        once."""
-        shared = self.shared_residuals()
-        given = self.at_nodes(lambda x, u, q: tuple(fn(x, u, q) for fn in shared), xs, us, p)
-        run = jax.vmap(lambda x, u, k, g: self.dt * _cost(
-            self.running, x, u, self.node_params(p, k), dict(zip(shared, g))))(
-                xs[:-1], us, jnp.arange(self.horizon), tuple(g[:-1] for g in given))
-        term = _cost(self.terminal, xs[-1], jnp.zeros(self.nu, xs.dtype),
-                     self.node_params(p, self.horizon), dict(zip(shared, (g[-1] for g in given))))
+        ``node_params(p, k)`` (:meth:`by_node`)."""
+        run, term = self.by_node(
+            xs, us, p, lambda fn, x, u, q: fn(x, u, q),
+            lambda x, u, q, given: self.dt * _cost(self.running, x, u, q, given),
+            lambda x, u, q, given: _cost(self.terminal, x, u, q, given))
         return jnp.sum(run) + term
 
     def shared_residuals(self) -> tuple:
@@ -448,11 +444,22 @@ class Problem:
         return tuple(dict.fromkeys(t.fn for t in self.terminal if isinstance(t, Residual)
                                    and any(t.fn is fn for fn in running)))
 
-    def at_nodes(self, f, xs, us, p):
-        """f(xₖ, uₖ, pₖ) at the nodes k = 0…T (u_T zeros), stacked on a leading axis."""
-        us = jnp.concatenate([us, jnp.zeros((1, self.nu), us.dtype)])
-        return jax.vmap(lambda x, u, k: f(x, u, self.node_params(p, k)))(
-            xs, us, jnp.arange(self.horizon + 1))
+    def by_node(self, xs, us, p, evaluate, running, terminal):
+        """(running(xₖ, uₖ, pₖ, given) stacked over the steps k = 0…T−1,
+        terminal(x_T, 0, p_T, given)) for xs (T+1, nx), us (T, nu), pₖ = ``node_params(p, k)``,
+        where ``given`` maps each of the :meth:`shared_residuals` to evaluate(fn, xₖ, uₖ, pₖ),
+        taken at the T + 1 nodes in one batch (u_T zeros)."""
+        shared = self.shared_residuals()
+        T = self.horizon
+        us_all = jnp.concatenate([us, jnp.zeros((1, self.nu), us.dtype)])
+        given = jax.vmap(lambda x, u, k: tuple(evaluate(fn, x, u, self.node_params(p, k))
+                                               for fn in shared))(xs, us_all, jnp.arange(T + 1))
+        run = jax.vmap(lambda x, u, k, g: running(x, u, self.node_params(p, k),
+                                                  dict(zip(shared, g))))(
+            xs[:-1], us, jnp.arange(T), jax.tree.map(lambda a: a[:-1], given))
+        term = terminal(xs[-1], us_all[-1], self.node_params(p, T),
+                        dict(zip(shared, jax.tree.map(lambda a: a[-1], given))))
+        return run, term
 
 
 REACH_WEIGHTS = ("placement", "state", "control", "terminal")
